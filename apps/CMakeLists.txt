@@ -1,0 +1,13 @@
+# The xyolo command: git-style subcommands, one file each, thin over the libraries.
+add_executable(xyolo
+  main.cpp
+  dataset_options.cpp
+  dataset_boxes.cpp
+  synth.cpp
+  validate.cpp
+  convert.cpp
+  show.cpp
+  stats.cpp
+)
+target_link_libraries(xyolo PRIVATE xyolo_dataset CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
+target_compile_options(xyolo PRIVATE -Wall -Wextra)

@@ -1,0 +1,19 @@
+// Each xyolo subcommand lives in its own file: it adds its options to the parser and, when chosen,
+// sets `run` to the function that does the work. `run` returns the exit code.
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace xyolo::apps {
+
+using Run = std::function<int()>;
+
+void add_convert(CLI::App& app, Run& run);
+void add_validate(CLI::App& app, Run& run);
+void add_show(CLI::App& app, Run& run);
+void add_stats(CLI::App& app, Run& run);
+void add_synth(CLI::App& app, Run& run);
+
+}  // namespace xyolo::apps

@@ -1,0 +1,32 @@
+// xyolo: from freshly labelled images to a deployed ball and goal-post detector.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include "command.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"xyolo: turn ImageTagger labels into a Darknet dataset and a ball and goal-post detector"};
+  app.require_subcommand(1, 1);
+  app.footer("Run 'xyolo COMMAND --help' for a command's options.");
+  xyolo::apps::Run run;
+  for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_validate, xyolo::apps::add_convert,
+                   xyolo::apps::add_show, xyolo::apps::add_stats})
+    add(app, run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "xyolo: " << e.what() << "\n" << "Run 'xyolo --help' for usage.\n";
+    return 2;
+  }
+  try {
+    return run ? run() : 2;
+  } catch (const std::exception& e) {
+    std::cerr << "xyolo: error: " << e.what() << "\n";
+    return 1;
+  }
+}

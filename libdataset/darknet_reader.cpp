@@ -1,0 +1,163 @@
+// Darknet datasets as both Darknets lay them out: obj.data names the lists and obj.names, each list
+// line an image, each image a label file of "class cx cy w h" lines (normalised to the image).
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "text_util.h"
+#include "xyolo/dataset/image_file.h"
+#include "xyolo/dataset/readers.h"
+#include "xyolo/dataset/schema.h"
+
+namespace fs = std::filesystem;
+
+namespace xyolo::dataset {
+namespace {
+
+struct DataFile {
+  std::map<std::string, std::string> values;
+  std::map<std::string, int> lines;
+};
+
+DataFile read_data_file(const std::string& path) {
+  DataFile data;
+  std::istringstream lines(read_text_file(path));
+  int number = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++number;
+    line = trim(line.substr(0, line.find('#')));
+    if (line.empty()) continue;
+    const size_t equals = line.find('=');
+    if (equals == std::string::npos)
+      throw InputError({path, number}, "expected KEY = VALUE, got '" + line + "'");
+    const std::string key = trim(line.substr(0, equals));
+    data.values[key] = trim(line.substr(equals + 1));
+    data.lines[key] = number;
+  }
+  nlohmann::json object(data.values);
+  for (const SchemaProblem& p : validate_against_schema(object, "darknet-obj-data.schema.json")) {
+    const std::string key = p.path.empty() ? "" : p.path.front();
+    throw InputError({path, data.lines.count(key) ? data.lines[key] : 0},
+                     (key.empty() ? "" : key + ": ") + p.message);
+  }
+  return data;
+}
+
+// Darknet resolves these paths from where it runs; datasets are run from their own folder.
+std::string resolve(const fs::path& base, const std::string& path) {
+  const fs::path p(path);
+  if (p.is_absolute()) return p.string();
+  const fs::path beside = base / p;
+  return fs::exists(beside) || !fs::exists(p) ? beside.lexically_normal().string() : p.string();
+}
+
+std::vector<std::string> read_lines(const std::string& path) {
+  std::vector<std::string> result;
+  std::istringstream lines(read_text_file(path));
+  for (std::string line; std::getline(lines, line);)
+    if (!trim(line).empty()) result.push_back(trim(line));
+  return result;
+}
+
+std::string find_label_file(const std::string& image_path) {
+  for (const std::string& candidate : {alexeyab_label_path(image_path), pjreddie_label_path(image_path)})
+    if (candidate != image_path && fs::exists(candidate)) return candidate;
+  throw InputError({image_path, 0}, "no label file: looked for " + alexeyab_label_path(image_path) +
+                                        " and " + pjreddie_label_path(image_path));
+}
+
+std::vector<Annotation> read_label_file(const std::string& path, int width, int height,
+                                        const std::vector<std::string>& types) {
+  std::vector<Annotation> annotations;
+  std::istringstream lines(read_text_file(path));
+  int number = 0;
+  for (std::string line; std::getline(lines, line);) {
+    ++number;
+    if (trim(line).empty()) continue;
+    std::istringstream fields(line);
+    std::vector<std::string> values;
+    for (std::string v; fields >> v;) values.push_back(v);
+    int cls = 0;
+    double cx, cy, w, h;
+    if (values.size() != 5 || !parse_int(values[0], cls) || !parse_double(values[1], cx) ||
+        !parse_double(values[2], cy) || !parse_double(values[3], w) || !parse_double(values[4], h))
+      throw InputError({path, number}, "expected 'CLASS CX CY W H', got '" + trim(line) + "'");
+    if (cls < 0 || size_t(cls) >= types.size())
+      throw InputError({path, number}, "class " + values[0] + " outside 0.." +
+                                           std::to_string(types.size() - 1) + " of obj.names");
+    Annotation a;
+    a.type = types[cls];
+    a.where = {path, number};
+    a.vector = {{(cx - w / 2) * width, (cy - h / 2) * height}, {(cx + w / 2) * width, (cy + h / 2) * height}};
+    annotations.push_back(std::move(a));
+  }
+  return annotations;
+}
+
+}  // namespace
+
+std::string pjreddie_label_path(const std::string& image_path) {
+  std::string path = image_path;
+  const std::pair<const char*, const char*> rules[] = {
+      {"images", "labels"}, {"JPEGImages", "labels"}, {"raw", "labels"}, {".jpg", ".txt"},
+      {".png", ".txt"},     {".JPG", ".txt"},         {".JPEG", ".txt"}};
+  for (const auto& [find, replace] : rules) {
+    const size_t at = path.find(find);
+    if (at != std::string::npos) path.replace(at, strlen(find), replace);
+  }
+  return path;
+}
+
+std::string alexeyab_label_path(const std::string& image_path) {
+  return fs::path(image_path).replace_extension(".txt").string();
+}
+
+Export read_darknet(const std::string& path, const ReadOptions& options) {
+  const std::string data_path = fs::is_directory(path) ? (fs::path(path) / "obj.data").string() : path;
+  const fs::path base = fs::path(data_path).parent_path();
+  const DataFile data = read_data_file(data_path);
+  Export result;
+  result.path = data_path;
+  result.format = ExportFormat::kDarknet;
+  result.boxes_are_labels = true;
+  result.sha256 = sha256_file(data_path);
+
+  const std::string names_path = resolve(base, data.values.at("names"));
+  std::vector<std::string> types = read_lines(names_path);
+  const int classes = std::stoi(data.values.at("classes"));
+  if (int(types.size()) != classes)
+    throw InputError({data_path, data.lines.at("classes")},
+                     "classes = " + std::to_string(classes) + " but " + names_path + " has " +
+                         std::to_string(types.size()) + " names");
+  for (const auto& [id, type] : options.darknet_types) {
+    if (id < 0 || id >= classes)
+      throw InputError({data_path, 0}, "--classes names id " + std::to_string(id) +
+                                           ", outside 0.." + std::to_string(classes - 1));
+    types[id] = type;
+  }
+  for (const char* list_key : {"train", "valid", "test"}) {
+    auto it = data.values.find(list_key);
+    if (it == data.values.end()) continue;
+    const std::string list_path = resolve(base, it->second);
+    for (const std::string& line : read_lines(list_path)) {
+      ImageEntry image;
+      image.name = line;
+      image.images_dir = fs::path(line).is_absolute() ? "" : base.string();
+      image.where = {list_path, 0};
+      const std::string image_path = resolve(base, line);
+      const std::vector<unsigned char> bytes = read_file_bytes(image_path);
+      const ImageHeader header = inspect_image_bytes(bytes);
+      if (header.width <= 0 || header.height <= 0)
+        throw InputError({image_path, 0}, "not a readable JPEG or PNG image");
+      image.width = header.width;
+      image.height = header.height;
+      image.annotations = read_label_file(find_label_file(image_path), image.width, image.height, types);
+      result.images.push_back(std::move(image));
+    }
+    if (std::string(list_key) == "valid") break;  // "test" is an older name for the same list
+  }
+  return result;
+}
+
+}  // namespace xyolo::dataset

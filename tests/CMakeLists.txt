@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests read the real data of ../shared/data in place and skip with a message when it is absent.
+get_filename_component(XYOLO_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
+
+function(xyolo_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main xyolo_test_support)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(xyolo_test_support STATIC support/test_support.cpp)
+target_include_directories(xyolo_test_support PUBLIC support)
+target_link_libraries(xyolo_test_support PUBLIC GTest::gtest xyolo_dataset)
+target_compile_definitions(xyolo_test_support PUBLIC
+  XYOLO_SHARED_DATA="${XYOLO_SHARED_DATA}"
+  XYOLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  XYOLO_BINARY="$<TARGET_FILE:xyolo>")
+
+xyolo_test(test_dataset
+  libdataset/test_imagetagger_lines.cpp
+  libdataset/test_imagetagger_yaml.cpp
+  libdataset/test_labels.cpp
+)
+target_link_libraries(test_dataset PRIVATE xyolo_dataset)
