@@ -38,9 +38,9 @@ static int run_show(const ShowOptions& o) {
   }
   progress.finish();
   if (!sheet.empty())
-    dataset::write_image_atomically((fs::path(o.out) / "contact-sheet.jpg").string(),
+    dataset::write_image_atomically((fs::path(o.out) / "contact-sheet.png").string(),
                                     dataset::tile_images(sheet, 4, {sheet[0].cols * 320 / sheet[0].rows, 320}));
-  std::cout << "drew " << count << " images into " << o.out << " (first 16 in contact-sheet.jpg)\n";
+  std::cout << "drew " << count << " images into " << o.out << " (first 16 in contact-sheet.png)\n";
   return 0;
 }
 

@@ -49,7 +49,7 @@ struct TemporaryFolder {
 // "sub/x.jpeg" (a JPEG) -> "images/sub/x.jpg": the extension both Darknets turn into ".txt".
 std::string output_image_path(const PreparedImage& image) {
   fs::path path = fs::path("images") / image.name;
-  path.replace_extension(canonical_extension(image.kind));
+  if (image.kind != ImageKind::kUnknown) path.replace_extension(canonical_extension(image.kind));
   return path.generic_string();
 }
 
@@ -204,7 +204,7 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
     try {
       if (options.use_images) place_image(image, target, write);
     } catch (const std::exception& e) {
-      report.error({image.source, 0}, image.name, -1, e.what());
+      report.error(image.where, image.name, -1, "image " + image.source + ": " + e.what());
     }
     const std::string labels = label_text(image.boxes);
     write_text(temporary.path / alexeyab_label_path(image_paths[i]), labels);

@@ -70,6 +70,7 @@ PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const Da
     for (const ImageEntry& entry : e.images) {
       PreparedImage image;
       image.name = entry.name;
+      image.where = entry.where;
       entries.emplace_back(&e, &entry);
       const std::string unsafe = unsafe_name_reason(entry.name);
       if (!unsafe.empty()) {
@@ -98,7 +99,15 @@ PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const Da
       image.usable = false;
       check_image_file(image, *entry, report);
     }
-    if (image.usable) image.boxes = convert_annotations(*entry, e->boxes_are_labels, options.labels, report);
+    if (!image.usable) return progress.advance();
+    if (entry->width > 0) {
+      image.boxes = convert_annotations(*entry, e->boxes_are_labels, options.labels, report);
+    } else {  // the line format: sizes come from the image files
+      ImageEntry sized = *entry;
+      sized.width = image.width;
+      sized.height = image.height;
+      image.boxes = convert_annotations(sized, e->boxes_are_labels, options.labels, report);
+    }
     progress.advance();
   });
   progress.finish();
@@ -110,7 +119,7 @@ void check_images_decode(PreparedDataset& data, const DatasetOptions& options, R
   parallel_for(data.images.size(), options.threads, [&](size_t i) {
     PreparedImage& image = data.images[i];
     if (image.usable && cv::imread(image.source, cv::IMREAD_COLOR).empty()) {
-      report.error({image.source, 0}, image.name, -1, "image cannot be decoded");
+      report.error(image.where, image.name, -1, "image " + image.source + " cannot be decoded");
       image.usable = false;
     }
     progress.advance();

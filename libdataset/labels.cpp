@@ -145,8 +145,11 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
         outside = true;
         break;
       }
-      const Point inside{std::clamp(p.x, 0.0, W), std::clamp(p.y, 0.0, H)};
-      if (!(inside == p)) clipped = true, p = inside;
+      // Darknet labels carry 6 decimals, so their corners may overshoot an edge by a rounding
+      // error; that is taken as it is, not clipped.
+      const double kRounding = 1e-3;
+      const bool beyond = p.x < -kRounding || p.x > W + kRounding || p.y < -kRounding || p.y > H + kRounding;
+      if (beyond) clipped = true, p = {std::clamp(p.x, 0.0, W), std::clamp(p.y, 0.0, H)};
     }
     if (outside) continue;
     if (clipped) {

@@ -52,14 +52,15 @@ std::string DatasetStats::text() const {
   out << images << " images, " << negatives << " without boxes";
   if (images) out << " (" << 100 * negatives / images << "%)";
   out << "\n";
-  out << "class         boxes  images   box size sqrt(w*h) in px:";
-  for (size_t b = 0; b < 7; ++b) out << " " << size_bucket_name(b);
+  char line[160];
+  std::snprintf(line, sizeof line, "%-12s %6s %7s   box size sqrt(w*h) in px:", "class", "boxes", "images");
+  out << line << "\n" << std::string(28, ' ');
+  for (size_t b = 0; b < 7; ++b) std::snprintf(line, sizeof line, "%7s", size_bucket_name(b)), out << line;
   out << "\n";
   for (const ClassStats& c : classes) {
-    char line[128];
-    std::snprintf(line, sizeof line, "%-12s %6d  %6d  ", c.name.c_str(), c.boxes, c.images);
-    out << line << "                         ";
-    for (size_t b = 0; b < 7; ++b) out << " " << c.size_histogram[b];
+    std::snprintf(line, sizeof line, "%-12s %6d %7d  ", c.name.c_str(), c.boxes, c.images);
+    out << line;
+    for (size_t b = 0; b < 7; ++b) std::snprintf(line, sizeof line, "%7d", c.size_histogram[b]), out << line;
     out << "\n";
   }
   return out.str();
@@ -72,7 +73,7 @@ cv::Mat stats_chart(const DatasetStats& stats) {
     const ClassStats& c = stats.classes[k];
     const int top = int(k) * (panel + caption);
     cv::putText(chart, c.name + ": " + std::to_string(c.boxes) + " boxes in " + std::to_string(c.images) +
-                           " images (left: where the box centres are; right: box sizes in px)",
+                           " images; box centres | sizes sqrt(w*h), px",
                 {4, top + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     double max_count = 0;
     cv::minMaxLoc(c.heatmap, nullptr, &max_count);

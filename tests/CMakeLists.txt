@@ -24,3 +24,10 @@ xyolo_test(test_dataset
   libdataset/test_labels.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
+
+xyolo_test(test_apps
+  apps/test_convert.cpp
+  apps/test_darknet_compat.cpp
+)
+target_link_libraries(test_apps PRIVATE xyolo_dataset)
+add_dependencies(test_apps xyolo)

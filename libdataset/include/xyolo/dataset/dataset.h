@@ -46,6 +46,7 @@ struct PreparedImage {
   int width = 0;
   int height = 0;
   std::string group;   // split group
+  SourceLocation where;  // where the export names the image
   std::vector<LabelBox> boxes;
   bool usable = false;  // false when a problem was reported for the image itself
 };
