@@ -1,5 +1,6 @@
 // Darknet datasets as both Darknets lay them out: obj.data names the lists and obj.names, each list
 // line an image, each image a label file of "class cx cy w h" lines (normalised to the image).
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
@@ -113,47 +114,84 @@ std::string alexeyab_label_path(const std::string& image_path) {
   return fs::path(image_path).replace_extension(".txt").string();
 }
 
+namespace {
+
+// The images of a dataset folder that has no obj.data: every JPEG/PNG in DIR/images, else in DIR.
+std::vector<std::string> images_in_folder(const fs::path& dir) {
+  const fs::path folder = fs::is_directory(dir / "images") ? dir / "images" : dir;
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string ext = to_lower(entry.path().extension().string());
+    if (entry.is_regular_file() && (ext == ".jpg" || ext == ".jpeg" || ext == ".png"))
+      names.push_back(fs::relative(entry.path(), dir).generic_string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+ImageEntry read_darknet_image(const fs::path& base, const std::string& line, const SourceLocation& where,
+                              const std::vector<std::string>& types) {
+  ImageEntry image;
+  image.name = line;
+  image.images_dir = fs::path(line).is_absolute() ? "" : base.string();
+  image.where = where;
+  const std::string image_path = resolve(base, line);
+  const ImageHeader header = inspect_image_bytes(read_file_bytes(image_path));
+  if (header.width <= 0 || header.height <= 0)
+    throw InputError(where, "image " + image_path + " is not a readable JPEG or PNG");
+  image.width = header.width;
+  image.height = header.height;
+  image.annotations = read_label_file(find_label_file(image_path), image.width, image.height, types);
+  return image;
+}
+
+}  // namespace
+
 Export read_darknet(const std::string& path, const ReadOptions& options) {
+  const bool bare_folder = fs::is_directory(path) && !fs::exists(fs::path(path) / "obj.data");
   const std::string data_path = fs::is_directory(path) ? (fs::path(path) / "obj.data").string() : path;
   const fs::path base = fs::path(data_path).parent_path();
-  const DataFile data = read_data_file(data_path);
+  DataFile data;
+  if (bare_folder) {  // images with labels beside them and obj.names: AlexeyAB's plain layout
+    if (!fs::exists(base / "obj.names"))
+      throw InputError({path, 0}, "a Darknet dataset needs obj.data, or obj.names beside its images");
+    data.values = {{"names", "obj.names"}};
+  } else {
+    data = read_data_file(data_path);
+  }
   Export result;
-  result.path = data_path;
+  result.path = bare_folder ? (base / "obj.names").string() : data_path;
   result.format = ExportFormat::kDarknet;
   result.boxes_are_labels = true;
-  result.sha256 = sha256_file(data_path);
+  result.sha256 = sha256_file(result.path);
 
   const std::string names_path = resolve(base, data.values.at("names"));
   std::vector<std::string> types = read_lines(names_path);
-  const int classes = std::stoi(data.values.at("classes"));
+  const int classes = bare_folder ? int(types.size()) : std::stoi(data.values.at("classes"));
   if (int(types.size()) != classes)
     throw InputError({data_path, data.lines.at("classes")},
                      "classes = " + std::to_string(classes) + " but " + names_path + " has " +
                          std::to_string(types.size()) + " names");
   for (const auto& [id, type] : options.darknet_types) {
     if (id < 0 || id >= classes)
-      throw InputError({data_path, 0}, "--classes names id " + std::to_string(id) +
-                                           ", outside 0.." + std::to_string(classes - 1));
+      throw InputError({result.path, 0}, "--classes names id " + std::to_string(id) + ", outside 0.." +
+                                             std::to_string(classes - 1));
     types[id] = type;
+  }
+  if (bare_folder) {
+    for (const std::string& name : images_in_folder(base))
+      result.images.push_back(read_darknet_image(base, name, {(base / name).string(), 0}, types));
+    return result;
   }
   for (const char* list_key : {"train", "valid", "test"}) {
     auto it = data.values.find(list_key);
     if (it == data.values.end()) continue;
     const std::string list_path = resolve(base, it->second);
-    for (const std::string& line : read_lines(list_path)) {
-      ImageEntry image;
-      image.name = line;
-      image.images_dir = fs::path(line).is_absolute() ? "" : base.string();
-      image.where = {list_path, 0};
-      const std::string image_path = resolve(base, line);
-      const std::vector<unsigned char> bytes = read_file_bytes(image_path);
-      const ImageHeader header = inspect_image_bytes(bytes);
-      if (header.width <= 0 || header.height <= 0)
-        throw InputError({image_path, 0}, "not a readable JPEG or PNG image");
-      image.width = header.width;
-      image.height = header.height;
-      image.annotations = read_label_file(find_label_file(image_path), image.width, image.height, types);
-      result.images.push_back(std::move(image));
+    int number = 0;
+    std::istringstream lines(read_text_file(list_path));
+    for (std::string line; std::getline(lines, line);) {
+      ++number;
+      if (!trim(line).empty()) result.images.push_back(read_darknet_image(base, trim(line), {list_path, number}, types));
     }
     if (std::string(list_key) == "valid") break;  // "test" is an older name for the same list
   }

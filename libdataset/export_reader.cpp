@@ -28,8 +28,9 @@ ExportFormat parse_format_name(const std::string& name) {
 
 ExportFormat detect_format(const std::string& path) {
   if (fs::is_directory(path)) {
-    if (fs::exists(fs::path(path) / "obj.data")) return ExportFormat::kDarknet;
-    throw InputError({path, 0}, "a folder without obj.data: give an export file or a Darknet dataset");
+    if (fs::exists(fs::path(path) / "obj.data") || fs::exists(fs::path(path) / "obj.names"))
+      return ExportFormat::kDarknet;
+    throw InputError({path, 0}, "a folder without obj.data or obj.names: give an export file or a Darknet dataset");
   }
   std::ifstream in(path);
   if (!in) throw InputError({path, 0}, "cannot open file");

@@ -22,6 +22,7 @@ xyolo_test(test_dataset
   libdataset/test_imagetagger_lines.cpp
   libdataset/test_imagetagger_yaml.cpp
   libdataset/test_labels.cpp
+  libdataset/test_darknet_reader.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 
