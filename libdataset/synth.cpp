@@ -41,7 +41,8 @@ void draw_field(cv::Mat& img, int horizon, std::mt19937_64& rng) {
     y += stripe;
   }
   cv::Mat grain(field.size(), CV_16SC3);
-  cv::randn(grain, cv::Scalar::all(0), cv::Scalar::all(uniform(rng, 4, 12)));
+  cv::RNG grain_rng(rng());  // not cv::theRNG(): that one is per thread, so output would depend on threads
+  grain_rng.fill(grain, cv::RNG::NORMAL, cv::Scalar::all(0), cv::Scalar::all(uniform(rng, 4, 12)));
   cv::Mat field16;
   field.convertTo(field16, CV_16SC3);
   field16 += grain;

@@ -23,6 +23,10 @@ xyolo_test(test_dataset
   libdataset/test_imagetagger_yaml.cpp
   libdataset/test_labels.cpp
   libdataset/test_darknet_reader.cpp
+  libdataset/test_split.cpp
+  libdataset/test_image_file.cpp
+  libdataset/test_synth.cpp
+  libdataset/test_schemas.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 
