@@ -18,7 +18,6 @@ add_subdirectory(libinfer)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(Threads REQUIRED)
 find_package(OpenCVModules REQUIRED)  # cmake/FindOpenCVModules.cmake: core, imgproc, imgcodecs
-find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(valijson REQUIRED)
 find_package(CLI11 REQUIRED)

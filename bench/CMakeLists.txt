@@ -1,1 +1,7 @@
+# Benchmarks (not tests): Google Benchmark programs and the scripts that run them against peers.
+find_package(benchmark REQUIRED)
+get_filename_component(XYOLO_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
 
+add_executable(bench_dataset bench_dataset.cpp)
+target_link_libraries(bench_dataset PRIVATE xyolo_dataset benchmark::benchmark)
+target_compile_definitions(bench_dataset PRIVATE XYOLO_SHARED_DATA="${XYOLO_SHARED_DATA}")

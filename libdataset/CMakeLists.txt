@@ -1,5 +1,8 @@
 # libdataset: annotation formats, labels, validation, splits, synthetic scenes.
 find_package(OpenSSL REQUIRED)  # SHA-256 of the source exports, recorded in dataset.json
+# libyaml: its event parser is 10x faster than yaml-cpp's node builder on ImageTagger exports.
+find_path(LIBYAML_INCLUDE_DIR yaml.h REQUIRED)
+find_library(LIBYAML_LIBRARY yaml REQUIRED)
 
 add_library(xyolo_dataset STATIC
   error.cpp
@@ -9,6 +12,7 @@ add_library(xyolo_dataset STATIC
   export_reader.cpp
   imagetagger_lines.cpp
   imagetagger_yaml.cpp
+  yaml_tree.cpp
   darknet_reader.cpp
   report.cpp
   labels.cpp
@@ -23,5 +27,6 @@ add_library(xyolo_dataset STATIC
 target_include_directories(xyolo_dataset PUBLIC include)
 target_link_libraries(xyolo_dataset
   PUBLIC nlohmann_json::nlohmann_json OpenCV::core_imgproc_imgcodecs Threads::Threads
-  PRIVATE xyolo_schemas valijson yaml-cpp OpenSSL::Crypto)
+  PRIVATE xyolo_schemas valijson ${LIBYAML_LIBRARY} OpenSSL::Crypto)
+target_include_directories(xyolo_dataset PRIVATE ${LIBYAML_INCLUDE_DIR})
 target_compile_options(xyolo_dataset PRIVATE -Wall -Wextra)

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config git clang-format
   # libraries of the product (only the OpenCV modules we use: libopencv-dev drags in VTK and Qt)
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
-  libceres-dev libassimp-dev libyaml-cpp-dev nlohmann-json3-dev libvalijson-dev libcli11-dev
+  libceres-dev libassimp-dev libyaml-dev libyaml-cpp-dev nlohmann-json3-dev libvalijson-dev libcli11-dev
   libdnnl-dev libssl-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev

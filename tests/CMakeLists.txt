@@ -33,6 +33,7 @@ target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 xyolo_test(test_apps
   apps/test_convert.cpp
   apps/test_darknet_compat.cpp
+  apps/test_main_job.cpp
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset)
 add_dependencies(test_apps xyolo)

@@ -117,7 +117,7 @@ TEST(ImageTaggerYaml, SchemaProblemsNameTheYamlLine) {
   EXPECT_EQ(message.rfind(file + ":6: not an ImageTagger YAML export: at images.a.png.annotations.0.vector", 0), 0u)
       << message;
   message = error_of(dir, "images:\n  a.png:\n    height: 10\n");
-  EXPECT_EQ(message.rfind(file + ":3: not an ImageTagger YAML export", 0), 0u) << message;
+  EXPECT_EQ(message.rfind(file + ":2: not an ImageTagger YAML export: at images.a.png: Missing required property 'width'", 0), 0u) << message;
   message = error_of(dir, "pictures: {}\n");
   EXPECT_EQ(message.rfind(file + ":1: not an ImageTagger YAML export", 0), 0u) << message;
   message = error_of(dir, "images:\n  a.png: {width: 1\n");
