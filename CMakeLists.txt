@@ -8,12 +8,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# libinfer builds with nothing but a C++ compiler, so it can be compiled alone on a robot:
-#   cmake -S libinfer -B build-pi
 option(XYOLO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(XYOLO_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
-
-add_subdirectory(libinfer)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(Threads REQUIRED)

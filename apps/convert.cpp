@@ -20,17 +20,21 @@ static dataset::WriteOptions write_options(const ConvertOptions& o) {
   if (!o.resize.empty()) {
     int width = 0, height = 0;
     char x = 0, extra = 0;
-    if (std::sscanf(o.resize.c_str(), "%d%c%d%c", &width, &x, &height, &extra) != 3 || (x != 'x' && x != 'X') ||
-        width < 1 || height < 1)
+    if (std::sscanf(o.resize.c_str(), "%d%c%d%c", &width, &x, &height, &extra) != 3 ||
+        (x != 'x' && x != 'X') || width < 1 || height < 1)
       throw std::invalid_argument("--resize " + o.resize + ": expected WxH, e.g. 256x256");
     w.resize = std::make_pair(width, height);
   }
   w.absolute_paths = o.absolute_paths;
   w.overwrite = o.overwrite;
-  if (o.image_mode == "hardlink") w.image_mode = dataset::ImageMode::kHardlink;
-  else if (o.image_mode == "symlink") w.image_mode = dataset::ImageMode::kSymlink;
-  else if (o.image_mode == "copy") w.image_mode = dataset::ImageMode::kCopy;
-  else throw std::invalid_argument("--image-mode: expected hardlink, symlink or copy");
+  if (o.image_mode == "hardlink")
+    w.image_mode = dataset::ImageMode::kHardlink;
+  else if (o.image_mode == "symlink")
+    w.image_mode = dataset::ImageMode::kSymlink;
+  else if (o.image_mode == "copy")
+    w.image_mode = dataset::ImageMode::kCopy;
+  else
+    throw std::invalid_argument("--image-mode: expected hardlink, symlink or copy");
   return w;
 }
 
@@ -38,26 +42,32 @@ static int run_convert(const ConvertOptions& o) {
   const dataset::DatasetOptions options = dataset_options(o.input);
   const dataset::WriteOptions write = write_options(o);
   dataset::Report report;
-  const dataset::PreparedDataset data = dataset::prepare_dataset(export_inputs(o.input), options, report);
+  const dataset::PreparedDataset data =
+      dataset::prepare_dataset(export_inputs(o.input), options, report);
   (report.ok(options.strict) ? std::cout : std::cerr) << report.summary(options.strict);
   if (!report.ok(options.strict)) {
     std::cerr << "xyolo: error: " << report.errors() << " error(s), " << report.warnings()
               << " warning(s) in the inputs: nothing written (see above)\n";
     return 1;
   }
-  const dataset::WriteSummary summary = dataset::write_darknet_dataset(data, o.out, options, write, report);
+  const dataset::WriteSummary summary =
+      dataset::write_darknet_dataset(data, o.out, options, write, report);
   std::cout << summary.text() << "wrote " << o.out << "\n";
   return 0;
 }
 
 void add_convert(CLI::App& app, Run& run) {
   auto o = std::make_shared<ConvertOptions>();
-  CLI::App* c = app.add_subcommand("convert", "exports -> validated, split Darknet dataset (obj.data, lists, labels)");
+  CLI::App* c = app.add_subcommand(
+      "convert", "exports -> validated, split Darknet dataset (obj.data, lists, labels)");
   add_export_options(*c, o->input);
-  c->add_option("-o,--out", o->out, "output dataset folder (must not exist, unless --overwrite)")->required();
-  c->add_option("--resize", o->resize, "stretch images to WxH (e.g. 256x256); labels are unchanged");
+  c->add_option("-o,--out", o->out, "output dataset folder (must not exist, unless --overwrite)")
+      ->required();
+  c->add_option("--resize", o->resize,
+                "stretch images to WxH (e.g. 256x256); labels are unchanged");
   c->add_flag("--absolute-paths", o->absolute_paths, "absolute paths in obj.data and the lists");
-  c->add_option("--image-mode", o->image_mode, "hardlink, symlink or copy (without --resize)")->capture_default_str();
+  c->add_option("--image-mode", o->image_mode, "hardlink, symlink or copy (without --resize)")
+      ->capture_default_str();
   c->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
   c->callback([o, &run] { run = [o] { return run_convert(*o); }; });
 }

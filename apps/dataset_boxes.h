@@ -18,6 +18,7 @@ struct LoadedDataset {
 LoadedDataset load_darknet_dataset(const std::string& path);
 
 // An image's annotations (2-point boxes with class-name types) back as normalised boxes.
-std::vector<dataset::LabelBox> boxes_of(const dataset::ImageEntry& image, const std::vector<std::string>& names);
+std::vector<dataset::LabelBox> boxes_of(const dataset::ImageEntry& image,
+                                        const std::vector<std::string>& names);
 
 }  // namespace xyolo::apps

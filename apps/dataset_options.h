@@ -14,10 +14,10 @@ struct ExportOptions {
   std::vector<std::string> exports;
   std::vector<std::string> images;  // one for all, or one per export
   std::string format = "auto";
-  std::string classes;       // Darknet ids: "0=ball,4=goalpost"
-  std::string class_map;     // aliases: "goal=goalpost"
+  std::string classes;    // Darknet ids: "0=ball,4=goalpost"
+  std::string class_map;  // aliases: "goal=goalpost"
   std::string goalpost_boxes = "auto";
-  std::string drop;          // "blurred,concealed"
+  std::string drop;  // "blurred,concealed"
   bool strict = false;
   bool no_images = false;
   std::string group_by = "auto";

@@ -6,7 +6,8 @@
 #include "command.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"xyolo: turn ImageTagger labels into a Darknet dataset and a ball and goal-post detector"};
+  CLI::App app{
+      "xyolo: turn ImageTagger labels into a Darknet dataset and a ball and goal-post detector"};
   app.require_subcommand(1, 1);
   app.footer("Run 'xyolo COMMAND --help' for a command's options.");
   xyolo::apps::Run run;
@@ -20,7 +21,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    std::cerr << "xyolo: " << e.what() << "\n" << "Run 'xyolo --help' for usage.\n";
+    std::cerr << "xyolo: " << e.what() << "\n"
+              << "Run 'xyolo --help' for usage.\n";
     return 2;
   }
   try {

@@ -32,14 +32,17 @@ static int run_show(const ShowOptions& o) {
     cv::Mat image = cv::imread(source.string());
     if (image.empty()) throw std::runtime_error(source.string() + ": image cannot be decoded");
     dataset::draw_boxes(image, boxes_of(images[i], loaded.class_names), loaded.class_names);
-    dataset::write_image_atomically((fs::path(o.out) / fs::path(images[i].name).filename()).replace_extension(".jpg").string(), image);
+    dataset::write_image_atomically(
+        (fs::path(o.out) / fs::path(images[i].name).filename()).replace_extension(".jpg").string(),
+        image);
     if (sheet.size() < 16) sheet.push_back(image);
     progress.advance();
   }
   progress.finish();
   if (!sheet.empty())
-    dataset::write_image_atomically((fs::path(o.out) / "contact-sheet.png").string(),
-                                    dataset::tile_images(sheet, 4, {sheet[0].cols * 320 / sheet[0].rows, 320}));
+    dataset::write_image_atomically(
+        (fs::path(o.out) / "contact-sheet.png").string(),
+        dataset::tile_images(sheet, 4, {sheet[0].cols * 320 / sheet[0].rows, 320}));
   std::cout << "drew " << count << " images into " << o.out << " (first 16 in contact-sheet.png)\n";
   return 0;
 }
@@ -49,7 +52,8 @@ void add_show(CLI::App& app, Run& run) {
   CLI::App* c = app.add_subcommand("show", "draw a Darknet dataset's boxes on its images");
   c->add_option("dataset", o->dataset, "Darknet dataset folder or obj.data")->required();
   c->add_option("-o,--out", o->out, "folder for the drawn images")->required();
-  c->add_option("--limit", o->limit, "draw at most this many images (0: all)")->capture_default_str();
+  c->add_option("--limit", o->limit, "draw at most this many images (0: all)")
+      ->capture_default_str();
   c->add_flag("--quiet", o->quiet, "no progress lines");
   c->callback([o, &run] { run = [o] { return run_show(*o); }; });
 }

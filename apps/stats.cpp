@@ -26,7 +26,8 @@ static int run_stats(const StatsOptions& o) {
 
 void add_stats(CLI::App& app, Run& run) {
   auto o = std::make_shared<StatsOptions>();
-  CLI::App* c = app.add_subcommand("stats", "per-class counts, box size histogram, box position heatmap");
+  CLI::App* c =
+      app.add_subcommand("stats", "per-class counts, box size histogram, box position heatmap");
   c->add_option("dataset", o->dataset, "Darknet dataset folder or obj.data")->required();
   c->add_option("--png", o->png, "write the heatmap and histogram picture here (e.g. stats.png)");
   c->callback([o, &run] { run = [o] { return run_stats(*o); }; });

@@ -18,15 +18,18 @@ static int run_validate(const ValidateOptions& o) {
   if (options.use_images) dataset::check_images_decode(data, options, report);
   (report.ok(options.strict) ? std::cout : std::cerr) << report.summary(options.strict);
   if (!o.report.empty())
-    dataset::write_file_atomically(o.report, dataset::validation_report_json(data, report, options.strict).dump(2) + "\n");
+    dataset::write_file_atomically(
+        o.report, dataset::validation_report_json(data, report, options.strict).dump(2) + "\n");
   return report.ok(options.strict) ? 0 : 1;
 }
 
 void add_validate(CLI::App& app, Run& run) {
   auto o = std::make_shared<ValidateOptions>();
-  CLI::App* c = app.add_subcommand("validate", "check exports and images, report every problem, write nothing");
+  CLI::App* c = app.add_subcommand("validate",
+                                   "check exports and images, report every problem, write nothing");
   add_export_options(*c, o->input);
-  c->add_option("--report", o->report, "also write the JSON report (schemas/validation-report.schema.json)");
+  c->add_option("--report", o->report,
+                "also write the JSON report (schemas/validation-report.schema.json)");
   c->callback([o, &run] { run = [o] { return run_validate(*o); }; });
 }
 

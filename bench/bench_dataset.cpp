@@ -43,8 +43,10 @@ void BM_TorsoYamlParseOnly(benchmark::State& state) {
 BENCHMARK(BM_TorsoYamlParseOnly)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_RobocupConvertResize256(benchmark::State& state) {
-  const std::string lines = shared("robocup_ml.imagetagger.txt"), images = shared("robocup_ml/images");
-  if (lines.empty() || images.empty()) return state.SkipWithError("../shared/data/robocup_ml is absent");
+  const std::string lines = shared("robocup_ml.imagetagger.txt"),
+                    images = shared("robocup_ml/images");
+  if (lines.empty() || images.empty())
+    return state.SkipWithError("../shared/data/robocup_ml is absent");
   const fs::path out = fs::temp_directory_path() / ("xyolo-bench-" + std::to_string(getpid()));
   DatasetOptions options;
   options.threads = int(state.range(0));
@@ -59,7 +61,8 @@ void BM_RobocupConvertResize256(benchmark::State& state) {
     images_done += data.images.size();
   }
   fs::remove_all(out);
-  state.counters["images_per_s"] = benchmark::Counter(double(images_done), benchmark::Counter::kIsRate);
+  state.counters["images_per_s"] =
+      benchmark::Counter(double(images_done), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_RobocupConvertResize256)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

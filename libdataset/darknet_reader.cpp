@@ -62,7 +62,8 @@ std::vector<std::string> read_lines(const std::string& path) {
 }
 
 std::string find_label_file(const std::string& image_path) {
-  for (const std::string& candidate : {alexeyab_label_path(image_path), pjreddie_label_path(image_path)})
+  for (const std::string& candidate :
+       {alexeyab_label_path(image_path), pjreddie_label_path(image_path)})
     if (candidate != image_path && fs::exists(candidate)) return candidate;
   throw InputError({image_path, 0}, "no label file: looked for " + alexeyab_label_path(image_path) +
                                         " and " + pjreddie_label_path(image_path));
@@ -90,7 +91,8 @@ std::vector<Annotation> read_label_file(const std::string& path, int width, int 
     Annotation a;
     a.type = types[cls];
     a.where = {path, number};
-    a.vector = {{(cx - w / 2) * width, (cy - h / 2) * height}, {(cx + w / 2) * width, (cy + h / 2) * height}};
+    a.vector = {{(cx - w / 2) * width, (cy - h / 2) * height},
+                {(cx + w / 2) * width, (cy + h / 2) * height}};
     annotations.push_back(std::move(a));
   }
   return annotations;
@@ -129,8 +131,8 @@ std::vector<std::string> images_in_folder(const fs::path& dir) {
   return names;
 }
 
-ImageEntry read_darknet_image(const fs::path& base, const std::string& line, const SourceLocation& where,
-                              const std::vector<std::string>& types) {
+ImageEntry read_darknet_image(const fs::path& base, const std::string& line,
+                              const SourceLocation& where, const std::vector<std::string>& types) {
   ImageEntry image;
   image.name = line;
   image.images_dir = fs::path(line).is_absolute() ? "" : base.string();
@@ -141,7 +143,8 @@ ImageEntry read_darknet_image(const fs::path& base, const std::string& line, con
     throw InputError(where, "image " + image_path + " is not a readable JPEG or PNG");
   image.width = header.width;
   image.height = header.height;
-  image.annotations = read_label_file(find_label_file(image_path), image.width, image.height, types);
+  image.annotations =
+      read_label_file(find_label_file(image_path), image.width, image.height, types);
   return image;
 }
 
@@ -149,12 +152,14 @@ ImageEntry read_darknet_image(const fs::path& base, const std::string& line, con
 
 Export read_darknet(const std::string& path, const ReadOptions& options) {
   const bool bare_folder = fs::is_directory(path) && !fs::exists(fs::path(path) / "obj.data");
-  const std::string data_path = fs::is_directory(path) ? (fs::path(path) / "obj.data").string() : path;
+  const std::string data_path =
+      fs::is_directory(path) ? (fs::path(path) / "obj.data").string() : path;
   const fs::path base = fs::path(data_path).parent_path();
   DataFile data;
   if (bare_folder) {  // images with labels beside them and obj.names: AlexeyAB's plain layout
     if (!fs::exists(base / "obj.names"))
-      throw InputError({path, 0}, "a Darknet dataset needs obj.data, or obj.names beside its images");
+      throw InputError({path, 0},
+                       "a Darknet dataset needs obj.data, or obj.names beside its images");
     data.values = {{"names", "obj.names"}};
   } else {
     data = read_data_file(data_path);
@@ -174,8 +179,8 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
                          std::to_string(types.size()) + " names");
   for (const auto& [id, type] : options.darknet_types) {
     if (id < 0 || id >= classes)
-      throw InputError({result.path, 0}, "--classes names id " + std::to_string(id) + ", outside 0.." +
-                                             std::to_string(classes - 1));
+      throw InputError({result.path, 0}, "--classes names id " + std::to_string(id) +
+                                             ", outside 0.." + std::to_string(classes - 1));
     types[id] = type;
   }
   if (bare_folder) {
@@ -191,7 +196,8 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
     std::istringstream lines(read_text_file(list_path));
     for (std::string line; std::getline(lines, line);) {
       ++number;
-      if (!trim(line).empty()) result.images.push_back(read_darknet_image(base, trim(line), {list_path, number}, types));
+      if (!trim(line).empty())
+        result.images.push_back(read_darknet_image(base, trim(line), {list_path, number}, types));
     }
     if (std::string(list_key) == "valid") break;  // "test" is an older name for the same list
   }

@@ -1,4 +1,5 @@
-// Writes a Darknet dataset that both Darknets read, built in a temporary sibling folder and renamed.
+// Writes a Darknet dataset that both Darknets read, built in a temporary sibling folder and
+// renamed.
 #include <unistd.h>
 
 #include <filesystem>
@@ -64,15 +65,18 @@ void place_image(const PreparedImage& image, const fs::path& target, const Write
   if (pixels.empty()) throw std::runtime_error("image cannot be decoded");
   if (resize) {
     cv::Mat resized;
-    cv::resize(pixels, resized, cv::Size(write.resize->first, write.resize->second), 0, 0, cv::INTER_AREA);
+    cv::resize(pixels, resized, cv::Size(write.resize->first, write.resize->second), 0, 0,
+               cv::INTER_AREA);
     const std::vector<int> params = {cv::IMWRITE_JPEG_QUALITY, write.jpeg_quality};
-    if (!cv::imwrite(target.string(), resized, image.kind == ImageKind::kJpeg ? params : std::vector<int>{}))
+    if (!cv::imwrite(target.string(), resized,
+                     image.kind == ImageKind::kJpeg ? params : std::vector<int>{}))
       throw std::runtime_error("cannot write " + target.string());
     return;
   }
   std::error_code failed;
   if (write.image_mode == ImageMode::kHardlink) fs::create_hard_link(image.source, target, failed);
-  if (write.image_mode == ImageMode::kSymlink) fs::create_symlink(fs::absolute(image.source), target, failed);
+  if (write.image_mode == ImageMode::kSymlink)
+    fs::create_symlink(fs::absolute(image.source), target, failed);
   if (write.image_mode == ImageMode::kCopy || failed) fs::copy_file(image.source, target);
 }
 
@@ -99,11 +103,13 @@ nlohmann::json side_json(const PreparedDataset& data, const std::vector<int>& in
   return {{"images", indices.size()}, {"negatives", negatives}, {"boxes", boxes}};
 }
 
-nlohmann::json dataset_json(const PreparedDataset& data, const Split& split, const DatasetOptions& options,
-                            const WriteOptions& write, const Report& report) {
+nlohmann::json dataset_json(const PreparedDataset& data, const Split& split,
+                            const DatasetOptions& options, const WriteOptions& write,
+                            const Report& report) {
   const FootRule& foot = options.labels.foot;
   nlohmann::json class_map = nlohmann::json::object();
-  for (const auto& [type, cls] : options.labels.classes.classes) class_map[type] = data.class_names[cls];
+  for (const auto& [type, cls] : options.labels.classes.classes)
+    class_map[type] = data.class_names[cls];
   nlohmann::json groups = nlohmann::json::array();
   for (const SplitGroup& g : split.groups)
     groups.push_back({{"name", g.name}, {"images", g.images}, {"side", g.test ? "test" : "train"}});
@@ -147,22 +153,26 @@ std::string WriteSummary::text() const {
   const auto& classes = dataset_json["classes"];
   for (const char* side : {"train", "test"}) {
     const auto& s = dataset_json[side];
-    out << side << ": " << s["images"].get<int>() << " images (" << s["negatives"].get<int>() << " negatives)";
+    out << side << ": " << s["images"].get<int>() << " images (" << s["negatives"].get<int>()
+        << " negatives)";
     for (size_t c = 0; c < classes.size(); ++c)
       out << ", " << s["boxes"][c].get<int>() << " " << classes[c].get<std::string>();
     out << "\n";
   }
   out << split.groups.size() << " groups:";
-  for (const SplitGroup& g : split.groups) out << " " << g.name << "=" << g.images << (g.test ? "(test)" : "");
+  for (const SplitGroup& g : split.groups)
+    out << " " << g.name << "=" << g.images << (g.test ? "(test)" : "");
   out << "\n";
   for (const std::string& w : split.warnings) out << "warning: " << w << "\n";
   return out.str();
 }
 
 WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::string& out_dir,
-                                   const DatasetOptions& options, const WriteOptions& write, Report& report) {
+                                   const DatasetOptions& options, const WriteOptions& write,
+                                   Report& report) {
   if (!report.ok(options.strict))
-    throw std::runtime_error(std::to_string(report.errors()) + " error(s), " + std::to_string(report.warnings()) +
+    throw std::runtime_error(std::to_string(report.errors()) + " error(s), " +
+                             std::to_string(report.warnings()) +
                              " warning(s) in the inputs: nothing written");
   const fs::path out = fs::absolute(out_dir).lexically_normal();
   if (fs::exists(out) && !write.overwrite)
@@ -175,22 +185,26 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
   for (size_t i = 0; i < data.images.size(); ++i) {
     const PreparedImage& image = data.images[i];
     image_paths[i] = output_image_path(image);
-    for (const std::string& path :
-         {image_paths[i], alexeyab_label_path(image_paths[i]), pjreddie_label_path(image_paths[i])}) {
+    for (const std::string& path : {image_paths[i], alexeyab_label_path(image_paths[i]),
+                                    pjreddie_label_path(image_paths[i])}) {
       auto [it, fresh] = claimed.emplace(path, i);
       if (!fresh && it->second != i)
-        throw InputError({image.source, 0}, "images " + data.images[it->second].name + " and " + image.name +
-                                                " would both be written as " + path + "; rename one");
+        throw InputError({image.source, 0}, "images " + data.images[it->second].name + " and " +
+                                                image.name + " would both be written as " + path +
+                                                "; rename one");
     }
   }
   WriteSummary summary;
-  summary.split = split_by_groups([&] {
-    std::vector<std::string> groups;
-    for (const PreparedImage& image : data.images) groups.push_back(image.group);
-    return groups;
-  }(), options.split);
+  summary.split = split_by_groups(
+      [&] {
+        std::vector<std::string> groups;
+        for (const PreparedImage& image : data.images) groups.push_back(image.group);
+        return groups;
+      }(),
+      options.split);
 
-  TemporaryFolder temporary{out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))};
+  TemporaryFolder temporary{
+      out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))};
   fs::remove_all(temporary.path);
   fs::create_directories(temporary.path / "images");
   fs::create_directories(temporary.path / "labels");
@@ -212,7 +226,8 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
     progress.advance();
   });
   progress.finish();
-  if (!report.ok(options.strict)) throw std::runtime_error("images failed to decode or write: nothing written");
+  if (!report.ok(options.strict))
+    throw std::runtime_error("images failed to decode or write: nothing written");
 
   const fs::path list_base = write.absolute_paths ? out : fs::path();
   auto list_text = [&](const std::vector<int>& indices) {
@@ -226,18 +241,21 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
   write_text(temporary.path / "train.txt", list_text(summary.split.train));
   write_text(temporary.path / "test.txt", list_text(summary.split.test));
   const auto path_of = [&](const char* file) { return (list_base / file).generic_string(); };
-  write_text(temporary.path / "obj.data", "classes = " + std::to_string(data.class_names.size()) +
-                                              "\ntrain = " + path_of("train.txt") + "\nvalid = " + path_of("test.txt") +
-                                              "\nnames = " + path_of("obj.names") + "\nbackup = " + path_of("backup") + "/\n");
+  write_text(temporary.path / "obj.data",
+             "classes = " + std::to_string(data.class_names.size()) +
+                 "\ntrain = " + path_of("train.txt") + "\nvalid = " + path_of("test.txt") +
+                 "\nnames = " + path_of("obj.names") + "\nbackup = " + path_of("backup") + "/\n");
   summary.dataset_json = dataset_json(data, summary.split, options, write, report);
   for (const auto* schema : {"dataset.schema.json"})
     for (const SchemaProblem& p : validate_against_schema(summary.dataset_json, schema))
       throw std::logic_error("dataset.json breaks its schema: " + p.message);  // our own invariant
   write_text(temporary.path / "dataset.json", summary.dataset_json.dump(2) + "\n");
-  write_text(temporary.path / "validation.json", validation_report_json(data, report, options.strict).dump(2) + "\n");
+  write_text(temporary.path / "validation.json",
+             validation_report_json(data, report, options.strict).dump(2) + "\n");
 
   if (fs::exists(out)) {
-    const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(getpid()));
+    const fs::path old =
+        out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(getpid()));
     fs::rename(out, old);
     fs::rename(temporary.path, out);
     fs::remove_all(old);

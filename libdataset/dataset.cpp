@@ -19,7 +19,8 @@ std::string unsafe_name_reason(const std::string& name) {
   if (name.empty()) return "empty image name";
   if (name.find('\\') != std::string::npos) return "a backslash in the image name";
   const fs::path path(name);
-  if (path.is_absolute()) return "an absolute image path: names must be relative to the image folder";
+  if (path.is_absolute())
+    return "an absolute image path: names must be relative to the image folder";
   for (const fs::path& part : path)
     if (part == "..") return "'..' in the image name would leave the image folder";
   return "";
@@ -42,8 +43,8 @@ void check_image_file(PreparedImage& image, const ImageEntry& entry, Report& rep
     return error("truncated image: " + image.source);
   if (entry.width > 0 && (header.width != entry.width || header.height != entry.height))
     return error("image " + image.source + " is " + std::to_string(header.width) + "x" +
-                 std::to_string(header.height) + " but the export says " + std::to_string(entry.width) +
-                 "x" + std::to_string(entry.height));
+                 std::to_string(header.height) + " but the export says " +
+                 std::to_string(entry.width) + "x" + std::to_string(entry.height));
   image.kind = header.kind;
   image.width = header.width;
   image.height = header.height;
@@ -52,8 +53,8 @@ void check_image_file(PreparedImage& image, const ImageEntry& entry, Report& rep
 
 }  // namespace
 
-PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const DatasetOptions& options,
-                                Report& report) {
+PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs,
+                                const DatasetOptions& options, Report& report) {
   PreparedDataset data;
   data.class_names = options.labels.classes.names;
   for (const ExportInput& input : inputs) {
@@ -66,7 +67,8 @@ PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const Da
   std::map<std::string, const ImageEntry*> seen;
   for (const Export& e : data.exports) {
     if (!options.use_images && e.format == ExportFormat::kImageTaggerLines)
-      report.error({e.path, 0}, "", -1, "the line format records no image sizes: give --images DIR");
+      report.error({e.path, 0}, "", -1,
+                   "the line format records no image sizes: give --images DIR");
     for (const ImageEntry& entry : e.images) {
       PreparedImage image;
       image.name = entry.name;
@@ -80,7 +82,8 @@ PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const Da
         const std::string key = options.use_images ? image.source : entry.name;
         auto [it, fresh] = seen.emplace(key, &entry);
         if (!fresh)
-          report.error(entry.where, entry.name, -1, "duplicate image name (first at " + it->second->where.str() + ")");
+          report.error(entry.where, entry.name, -1,
+                       "duplicate image name (first at " + it->second->where.str() + ")");
         else
           image.usable = options.use_images || entry.width > 0;
         image.width = entry.width;
@@ -127,11 +130,14 @@ void check_images_decode(PreparedDataset& data, const DatasetOptions& options, R
   progress.finish();
 }
 
-nlohmann::json validation_report_json(const PreparedDataset& data, const Report& report, bool strict) {
+nlohmann::json validation_report_json(const PreparedDataset& data, const Report& report,
+                                      bool strict) {
   nlohmann::json json = report.to_json(strict);
   for (const Export& e : data.exports)
-    json["exports"].push_back(
-        {{"path", e.path}, {"format", format_name(e.format)}, {"sha256", e.sha256}, {"images", e.images.size()}});
+    json["exports"].push_back({{"path", e.path},
+                               {"format", format_name(e.format)},
+                               {"sha256", e.sha256},
+                               {"images", e.images.size()}});
   return json;
 }
 

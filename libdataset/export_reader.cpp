@@ -13,15 +13,19 @@ namespace xyolo::dataset {
 
 const char* format_name(ExportFormat format) {
   switch (format) {
-    case ExportFormat::kImageTaggerLines: return "lines";
-    case ExportFormat::kImageTaggerYaml: return "yaml";
-    case ExportFormat::kDarknet: return "darknet";
+    case ExportFormat::kImageTaggerLines:
+      return "lines";
+    case ExportFormat::kImageTaggerYaml:
+      return "yaml";
+    case ExportFormat::kDarknet:
+      return "darknet";
   }
   return "?";
 }
 
 ExportFormat parse_format_name(const std::string& name) {
-  for (ExportFormat f : {ExportFormat::kImageTaggerLines, ExportFormat::kImageTaggerYaml, ExportFormat::kDarknet})
+  for (ExportFormat f :
+       {ExportFormat::kImageTaggerLines, ExportFormat::kImageTaggerYaml, ExportFormat::kDarknet})
     if (name == format_name(f)) return f;
   throw std::invalid_argument("unknown format '" + name + "' (expected lines, yaml or darknet)");
 }
@@ -30,7 +34,9 @@ ExportFormat detect_format(const std::string& path) {
   if (fs::is_directory(path)) {
     if (fs::exists(fs::path(path) / "obj.data") || fs::exists(fs::path(path) / "obj.names"))
       return ExportFormat::kDarknet;
-    throw InputError({path, 0}, "a folder without obj.data or obj.names: give an export file or a Darknet dataset");
+    throw InputError(
+        {path, 0},
+        "a folder without obj.data or obj.names: give an export file or a Darknet dataset");
   }
   std::ifstream in(path);
   if (!in) throw InputError({path, 0}, "cannot open file");
@@ -49,7 +55,8 @@ ExportFormat detect_format(const std::string& path) {
         return ExportFormat::kDarknet;
     }
     if (text.find(':') != std::string::npos) return ExportFormat::kImageTaggerYaml;
-    throw InputError({path, number}, "cannot tell the export's format from this line; use --format");
+    throw InputError({path, number},
+                     "cannot tell the export's format from this line; use --format");
   }
   throw InputError({path, 0}, "empty export file");
 }
@@ -58,9 +65,14 @@ Export read_export(const std::string& path, const ReadOptions& options) {
   const ExportFormat format = options.format ? *options.format : detect_format(path);
   Export result;
   switch (format) {
-    case ExportFormat::kImageTaggerLines: result = read_imagetagger_lines(path); break;
-    case ExportFormat::kImageTaggerYaml: result = read_imagetagger_yaml(path); break;
-    case ExportFormat::kDarknet: return read_darknet(path, options);
+    case ExportFormat::kImageTaggerLines:
+      result = read_imagetagger_lines(path);
+      break;
+    case ExportFormat::kImageTaggerYaml:
+      result = read_imagetagger_yaml(path);
+      break;
+    case ExportFormat::kDarknet:
+      return read_darknet(path, options);
   }
   for (ImageEntry& image : result.images) image.images_dir = options.images_dir;
   return result;

@@ -7,7 +7,9 @@
 namespace xyolo::dataset {
 namespace {
 
-int big_endian16(const unsigned char* p) { return (p[0] << 8) | p[1]; }
+int big_endian16(const unsigned char* p) {
+  return (p[0] << 8) | p[1];
+}
 long big_endian32(const unsigned char* p) {
   return (long(p[0]) << 24) | (long(p[1]) << 16) | (long(p[2]) << 8) | long(p[3]);
 }
@@ -75,9 +77,12 @@ std::vector<unsigned char> read_file_bytes(const std::string& path) {
 
 const char* canonical_extension(ImageKind kind) {
   switch (kind) {
-    case ImageKind::kJpeg: return ".jpg";
-    case ImageKind::kPng: return ".png";
-    default: return "";
+    case ImageKind::kJpeg:
+      return ".jpg";
+    case ImageKind::kPng:
+      return ".png";
+    default:
+      return "";
   }
 }
 

@@ -31,8 +31,8 @@ std::vector<Point> parse_vector(const std::string& text, const SourceLocation& w
   try {
     object = nlohmann::json::parse(normalise_vector_text(text));
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(where, "vector is not a JSON object like {\"x1\": 1, \"y1\": 2}: " +
-                                std::string(e.what()));
+    throw InputError(
+        where, "vector is not a JSON object like {\"x1\": 1, \"y1\": 2}: " + std::string(e.what()));
   }
   const auto problems = validate_against_schema(object, "imagetagger-vector.schema.json");
   if (!problems.empty()) {
@@ -73,8 +73,8 @@ void parse_flags(const std::string& flags, Annotation& annotation, const SourceL
     else if (c == 'c')
       annotation.concealed = true;
     else if (c != ' ' && c != '\t')
-      throw InputError(where, std::string("unknown flag '") + c +
-                                  "' (expected b = blurred, c = concealed)");
+      throw InputError(
+          where, std::string("unknown flag '") + c + "' (expected b = blurred, c = concealed)");
   }
 }
 

@@ -1,5 +1,6 @@
 // ImageTagger YAML exports. The YAML is turned into JSON and checked against
-// schemas/imagetagger-yaml.schema.json; a schema problem is reported at the YAML line it comes from.
+// schemas/imagetagger-yaml.schema.json; a schema problem is reported at the YAML line it comes
+// from.
 #include <algorithm>
 #include <cctype>
 #include <cstring>
@@ -25,7 +26,8 @@ nlohmann::json scalar_to_json(const YamlNode& node) {
     int integer = 0;
     if (parse_int(text, integer)) return integer;
     double number = 0;
-    if (parse_double(text, number) && !std::isalpha(static_cast<unsigned char>(text.back()))) return number;
+    if (parse_double(text, number) && !std::isalpha(static_cast<unsigned char>(text.back())))
+      return number;
   }
   return text;
 }
@@ -42,7 +44,8 @@ nlohmann::json to_json(const YamlNode& node) {
       for (const YamlNode& item : node.items) array.push_back(to_json(item));
       return array;
     }
-    default: return scalar_to_json(node);
+    default:
+      return scalar_to_json(node);
   }
 }
 
@@ -84,11 +87,13 @@ Annotation read_annotation(const YamlNode& node, const std::string& path) {
   annotation.type = node.find("type")->scalar;
   const YamlNode* vector = node.find("vector");
   const bool listed = vector && vector->kind == YamlNode::Kind::kSequence;
-  const bool not_in_image_marker = listed && vector->items.size() == 1 &&
-                                   vector->items[0].kind == YamlNode::Kind::kScalar;  // [notinimage]
+  const bool not_in_image_marker =
+      listed && vector->items.size() == 1 &&
+      vector->items[0].kind == YamlNode::Kind::kScalar;  // [notinimage]
   if (listed && !not_in_image_marker)
     for (const YamlNode& point : vector->items)
-      annotation.vector.push_back({std::stod(point.items[0].scalar), std::stod(point.items[1].scalar)});
+      annotation.vector.push_back(
+          {std::stod(point.items[0].scalar), std::stod(point.items[1].scalar)});
   const bool has_vector = !annotation.vector.empty();
   annotation.in_image = flag(node, "in_image", flag(node, "inimage", has_vector));
   if (!annotation.in_image) annotation.vector.clear();
@@ -110,7 +115,8 @@ std::string export_stem(const std::string& path) {
   std::string stem = std::filesystem::path(path).filename().string();
   for (const char* suffix : {".yaml", ".yml", ".export"}) {
     const size_t n = std::strlen(suffix);
-    if (stem.size() > n && stem.compare(stem.size() - n, n, suffix) == 0) stem.erase(stem.size() - n);
+    if (stem.size() > n && stem.compare(stem.size() - n, n, suffix) == 0)
+      stem.erase(stem.size() - n);
   }
   return stem;
 }
@@ -129,8 +135,9 @@ Export read_imagetagger_yaml(const std::string& path) {
     const auto deepest = std::max_element(problems.begin(), problems.end(), [](auto& a, auto& b) {
       return a.path.size() < b.path.size();
     });
-    throw InputError({path, line_of_path(&root, deepest->path)},
-                     "not an ImageTagger YAML export: at " + joined(deepest->path) + ": " + deepest->message);
+    throw InputError(
+        {path, line_of_path(&root, deepest->path)},
+        "not an ImageTagger YAML export: at " + joined(deepest->path) + ": " + deepest->message);
   }
   const YamlNode* labels = root.find("labels");
   const YamlNode* images = labels ? labels : root.find("images");
@@ -144,7 +151,8 @@ Export read_imagetagger_yaml(const std::string& path) {
     image.height = std::stoi(item.value.find("height")->scalar);
     image.imageset = imageset.empty() ? torso_imageset(image.name) : imageset;
     if (const YamlNode* annotations = item.value.find("annotations"))
-      for (const YamlNode& annotation : annotations->items) image.annotations.push_back(read_annotation(annotation, path));
+      for (const YamlNode& annotation : annotations->items)
+        image.annotations.push_back(read_annotation(annotation, path));
     result.images.push_back(std::move(image));
   }
   return result;

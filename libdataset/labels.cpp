@@ -9,14 +9,18 @@
 
 namespace xyolo::dataset {
 
-int ClassMap::goalpost_class() const { return class_of("goalpost"); }
+int ClassMap::goalpost_class() const {
+  return class_of("goalpost");
+}
 
 int ClassMap::class_of(const std::string& type) const {
   auto it = classes.find(to_lower(type));
   return it == classes.end() ? -1 : it->second;
 }
 
-bool ClassMap::is_dropped(const std::string& type) const { return dropped.count(to_lower(type)) > 0; }
+bool ClassMap::is_dropped(const std::string& type) const {
+  return dropped.count(to_lower(type)) > 0;
+}
 
 void ClassMap::add_aliases(const std::string& spec) {
   for (const std::string& item : split(spec, ',')) {
@@ -28,7 +32,8 @@ void ClassMap::add_aliases(const std::string& spec) {
     const std::string name = trim(item.substr(equals + 1));
     auto found = std::find(names.begin(), names.end(), name);
     if (found == names.end())
-      throw std::invalid_argument("class alias '" + item + "': no class '" + name + "' (classes: ball, goalpost)");
+      throw std::invalid_argument("class alias '" + item + "': no class '" + name +
+                                  "' (classes: ball, goalpost)");
     classes[type] = int(found - names.begin());
     dropped.erase(type);
   }
@@ -45,7 +50,8 @@ bool goalpost_foot_box(const std::vector<Point>& vector, int image_height, const
     throw std::invalid_argument("a goal post needs 4 points (or 2 for a box), got " +
                                 std::to_string(vector.size()));
   // Lowest first; stable so equal heights keep the export's order.
-  std::stable_sort(points.begin(), points.end(), [](const Point& a, const Point& b) { return a.y > b.y; });
+  std::stable_sort(points.begin(), points.end(),
+                   [](const Point& a, const Point& b) { return a.y > b.y; });
   const Point& lowest = points[0];
   const Point& second = points[1];
   if (lowest.y >= image_height - rule.hidden_foot_px) return false;
@@ -109,8 +115,9 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
         ++c.dropped_by_type[a.type];
       } else {
         ++c.unknown_types[a.type];
-        report.warning(a.where, image.name, int(i), "unknown annotation type '" + a.type +
-                                                        "' (dropped; map it with --class-map TYPE=CLASS)");
+        report.warning(a.where, image.name, int(i),
+                       "unknown annotation type '" + a.type +
+                           "' (dropped; map it with --class-map TYPE=CLASS)");
       }
       continue;
     }
@@ -125,13 +132,16 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
     const bool goalpost = cls == options.classes.goalpost_class();
     const size_t n = a.vector.size();
     if (goalpost && foot_rule ? (n != 2 && n != 4) : n < 2) {
-      error("a " + a.type + " needs " + (goalpost && foot_rule ? "4 points (or 2 for a box)" : "2 points") +
-            ", got " + std::to_string(n));
+      error("a " + a.type + " needs " +
+            (goalpost && foot_rule ? "4 points (or 2 for a box)" : "2 points") + ", got " +
+            std::to_string(n));
       continue;
     }
-    if (std::any_of(kept.begin(), kept.end(), [&](const Annotation* k) { return same_annotation(*k, a); })) {
+    if (std::any_of(kept.begin(), kept.end(),
+                    [&](const Annotation* k) { return same_annotation(*k, a); })) {
       ++c.duplicates;
-      report.warning(a.where, image.name, int(i), "duplicate of an earlier " + a.type + " annotation (dropped)");
+      report.warning(a.where, image.name, int(i),
+                     "duplicate of an earlier " + a.type + " annotation (dropped)");
       continue;
     }
     kept.push_back(&a);
@@ -148,7 +158,8 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
       // Darknet labels carry 6 decimals, so their corners may overshoot an edge by a rounding
       // error; that is taken as it is, not clipped.
       const double kRounding = 1e-3;
-      const bool beyond = p.x < -kRounding || p.x > W + kRounding || p.y < -kRounding || p.y > H + kRounding;
+      const bool beyond =
+          p.x < -kRounding || p.x > W + kRounding || p.y < -kRounding || p.y > H + kRounding;
       if (beyond) clipped = true, p = {std::clamp(p.x, 0.0, W), std::clamp(p.y, 0.0, H)};
     }
     if (outside) continue;
@@ -162,7 +173,8 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
         ++c.goalpost_foot_not_visible;
         continue;
       }
-      box = {std::max(box.x1, 0.0), std::max(box.y1, 0.0), std::min(box.x2, W), std::min(box.y2, H)};
+      box = {std::max(box.x1, 0.0), std::max(box.y1, 0.0), std::min(box.x2, W),
+             std::min(box.y2, H)};
     }
     if (box.x2 - box.x1 <= 0 || box.y2 - box.y1 <= 0) {
       error("zero-area box " + point_text({box.x1, box.y1}) + "-" + point_text({box.x2, box.y2}));
@@ -170,8 +182,8 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
     }
     if (a.blurred) ++c.blurred_kept;
     if (a.concealed) ++c.concealed_kept;
-    boxes.push_back({cls, (box.x1 + box.x2) / 2 / W, (box.y1 + box.y2) / 2 / H, (box.x2 - box.x1) / W,
-                     (box.y2 - box.y1) / H});
+    boxes.push_back({cls, (box.x1 + box.x2) / 2 / W, (box.y1 + box.y2) / 2 / H,
+                     (box.x2 - box.x1) / W, (box.y2 - box.y1) / H});
     ++c.boxes[options.classes.names[cls]];
   }
   if (boxes.empty()) ++c.negatives;

@@ -15,7 +15,9 @@ Progress::Progress(std::string label, size_t total, std::ostream* out)
       start_(std::chrono::steady_clock::now()),
       last_draw_(start_) {}
 
-Progress::~Progress() { finish(); }
+Progress::~Progress() {
+  finish();
+}
 
 double Progress::elapsed_seconds() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -46,11 +48,12 @@ void Progress::draw(bool final) {
   const double rate = elapsed > 0 ? double(done) / elapsed : 0;
   char line[256];
   if (final) {
-    std::snprintf(line, sizeof line, "%s: %zu/%zu in %.2f s, %.0f/s", label_.c_str(), done, total_, elapsed, rate);
+    std::snprintf(line, sizeof line, "%s: %zu/%zu in %.2f s, %.0f/s", label_.c_str(), done, total_,
+                  elapsed, rate);
   } else {
     const double left = rate > 0 ? double(total_ - std::min(done, total_)) / rate : 0;
-    std::snprintf(line, sizeof line, "%s: %zu/%zu (%.0f%%), %.0f/s, %.1f s left", label_.c_str(), done,
-                  total_, total_ ? 100.0 * double(done) / double(total_) : 100.0, rate, left);
+    std::snprintf(line, sizeof line, "%s: %zu/%zu (%.0f%%), %.0f/s, %.1f s left", label_.c_str(),
+                  done, total_, total_ ? 100.0 * double(done) / double(total_) : 100.0, rate, left);
   }
   if (terminal_)
     *out_ << "\r\033[K" << line << (final ? "\n" : "") << std::flush;

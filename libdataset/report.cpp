@@ -8,7 +8,8 @@
 namespace xyolo::dataset {
 
 std::string Problem::str() const {
-  std::string text = where.str() + ": " + (severity == Severity::kError ? "error" : "warning") + ": " + message;
+  std::string text =
+      where.str() + ": " + (severity == Severity::kError ? "error" : "warning") + ": " + message;
   if (!image.empty()) {
     text += " (image " + image;
     if (annotation >= 0) text += ", annotation " + std::to_string(annotation);
@@ -60,9 +61,9 @@ int Report::errors() const {
 
 int Report::warnings() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return int(problems_.size()) - int(std::count_if(problems_.begin(), problems_.end(), [](const Problem& p) {
-           return p.severity == Severity::kError;
-         }));
+  return int(problems_.size()) -
+         int(std::count_if(problems_.begin(), problems_.end(),
+                           [](const Problem& p) { return p.severity == Severity::kError; }));
 }
 
 std::vector<Problem> Report::problems() const {
@@ -91,33 +92,42 @@ nlohmann::json Report::to_json(bool strict) const {
     problems.push_back(item);
   }
   const Counts& c = counts_;
-  nlohmann::json counts_json = {
-      {"images", c.images},           {"negatives", c.negatives},
-      {"boxes", c.boxes},             {"annotations", c.annotations},
-      {"not_in_image", c.not_in_image}, {"blurred_kept", c.blurred_kept},
-      {"concealed_kept", c.concealed_kept}, {"dropped_by_type", c.dropped_by_type},
-      {"dropped_blurred", c.dropped_blurred}, {"dropped_concealed", c.dropped_concealed},
-      {"goalpost_foot_not_visible", c.goalpost_foot_not_visible},
-      {"unknown_types", c.unknown_types}, {"duplicates", c.duplicates},
-      {"clipped", c.clipped}};
-  return {{"version", 1},          {"ok", ok(strict)},         {"strict", strict},
-          {"errors", errors()},    {"warnings", warnings()},   {"problems", problems},
-          {"counts", counts_json}, {"exports", nlohmann::json::array()}};
+  nlohmann::json counts_json = {{"images", c.images},
+                                {"negatives", c.negatives},
+                                {"boxes", c.boxes},
+                                {"annotations", c.annotations},
+                                {"not_in_image", c.not_in_image},
+                                {"blurred_kept", c.blurred_kept},
+                                {"concealed_kept", c.concealed_kept},
+                                {"dropped_by_type", c.dropped_by_type},
+                                {"dropped_blurred", c.dropped_blurred},
+                                {"dropped_concealed", c.dropped_concealed},
+                                {"goalpost_foot_not_visible", c.goalpost_foot_not_visible},
+                                {"unknown_types", c.unknown_types},
+                                {"duplicates", c.duplicates},
+                                {"clipped", c.clipped}};
+  return {{"version", 1},           {"ok", ok(strict)},
+          {"strict", strict},       {"errors", errors()},
+          {"warnings", warnings()}, {"problems", problems},
+          {"counts", counts_json},  {"exports", nlohmann::json::array()}};
 }
 
 std::string Report::summary(bool strict, size_t max_problems) const {
   std::ostringstream out;
   const std::vector<Problem> all = problems();
   for (size_t i = 0; i < all.size() && i < max_problems; ++i) out << all[i].str() << "\n";
-  if (all.size() > max_problems) out << "... and " << all.size() - max_problems << " more problem(s) in the JSON report\n";
+  if (all.size() > max_problems)
+    out << "... and " << all.size() - max_problems << " more problem(s) in the JSON report\n";
   const Counts& c = counts_;
   out << c.images << " images, " << c.annotations << " annotations -> ";
   bool first = true;
-  for (const auto& [name, n] : c.boxes) out << (first ? "" : ", ") << n << " " << name, first = false;
+  for (const auto& [name, n] : c.boxes)
+    out << (first ? "" : ", ") << n << " " << name, first = false;
   if (first) out << "no boxes";
   out << "\n";
   if (c.images > 0)
-    out << "negatives (no box): " << c.negatives << " (" << (100 * c.negatives / c.images) << "%)\n";
+    out << "negatives (no box): " << c.negatives << " (" << (100 * c.negatives / c.images)
+        << "%)\n";
   out << "not in image: " << c.not_in_image << ", blurred kept: " << c.blurred_kept
       << ", concealed kept: " << c.concealed_kept << ", dropped blurred: " << c.dropped_blurred
       << ", dropped concealed: " << c.dropped_concealed << "\n";

@@ -26,7 +26,8 @@ std::vector<std::string> bare_path(const std::vector<std::string>& context) {
     if (part == "<root>") continue;
     if (part.size() >= 2 && part.front() == '[' && part.back() == ']') {
       std::string key = part.substr(1, part.size() - 2);
-      if (key.size() >= 2 && key.front() == '"' && key.back() == '"') key = key.substr(1, key.size() - 2);
+      if (key.size() >= 2 && key.front() == '"' && key.back() == '"')
+        key = key.substr(1, key.size() - 2);
       path.push_back(key);
     } else {
       path.push_back(part);
@@ -61,13 +62,19 @@ std::string_view schema_text(std::string_view schema_name) {
 std::vector<SchemaProblem> validate_against_schema(const nlohmann::json& document,
                                                    std::string_view schema_name) {
   const valijson::Schema& schema = parsed_schema(schema_name);
-  valijson::Validator validator;
+  // One validator per thread: it caches the std::regex of every pattern it has met, and building
+  // them dominated reading the line format (480 ms for robocup_ml's 5,106 lines without the cache).
+  thread_local valijson::Validator validator;
   valijson::ValidationResults results;
   valijson::adapters::NlohmannJsonAdapter target(document);
   std::vector<SchemaProblem> problems;
   if (validator.validate(schema, target, &results)) return problems;
   valijson::ValidationResults::Error error;
   while (results.popError(error)) problems.push_back({bare_path(error.context), error.description});
+  // Some constraints (propertyNames) fail without saying why.
+  if (problems.empty())
+    problems.push_back(
+        {{}, "does not match " + std::string(schema_name) + " (a key or value it does not allow)"});
   return problems;
 }
 

@@ -22,11 +22,13 @@ std::string first_two_fields(const std::string& name) {
 
 }  // namespace
 
-std::string group_of(const std::string& name, const std::string& imageset, const SplitOptions& options) {
+std::string group_of(const std::string& name, const std::string& imageset,
+                     const SplitOptions& options) {
   const std::string& by = options.group_by;
   if (by == "none") return name;
   if (by == "imageset") {
-    if (imageset.empty()) throw std::invalid_argument("--group-by imageset: the export names no imageset for " + name);
+    if (imageset.empty())
+      throw std::invalid_argument("--group-by imageset: the export names no imageset for " + name);
     return imageset;
   }
   if (by == "auto") return imageset.empty() ? first_two_fields(name) : imageset;
@@ -42,7 +44,8 @@ std::string group_of(const std::string& name, const std::string& imageset, const
       throw std::invalid_argument("--group-by " + by + " does not match image " + name);
     return match.size() > 1 ? match[1].str() : match[0].str();
   }
-  throw std::invalid_argument("--group-by " + by + ": expected auto, imageset, none or regex:PATTERN");
+  throw std::invalid_argument("--group-by " + by +
+                              ": expected auto, imageset, none or regex:PATTERN");
 }
 
 Split split_by_groups(const std::vector<std::string>& image_groups, const SplitOptions& options) {
@@ -65,7 +68,8 @@ Split split_by_groups(const std::vector<std::string>& image_groups, const SplitO
     const bool leaves_train = in_test.size() + 1 < order.size() || order.size() < 2;
     if (closer && leaves_train) in_test[name] = true, test_size += size;
   }
-  if (test_size == 0 && target > 0 && order.size() >= 2) {  // every group too big: take the smallest
+  if (test_size == 0 && target > 0 &&
+      order.size() >= 2) {  // every group too big: take the smallest
     auto smallest = std::min_element(order.begin(), order.end(), [&](auto& a, auto& b) {
       return members[a].size() < members[b].size();
     });
@@ -76,9 +80,10 @@ Split split_by_groups(const std::vector<std::string>& image_groups, const SplitO
     const bool test = in_test.count(name) > 0;
     split.groups.push_back({name, int(indices.size()), test});
     for (int i : indices) (test ? split.test : split.train).push_back(i);
-    if (double(indices.size()) > options.large_group_warning * double(image_groups.size()) && members.size() > 1)
-      split.warnings.push_back("group '" + name + "' holds " + std::to_string(indices.size()) + " of " +
-                               std::to_string(image_groups.size()) + " images (over " +
+    if (double(indices.size()) > options.large_group_warning * double(image_groups.size()) &&
+        members.size() > 1)
+      split.warnings.push_back("group '" + name + "' holds " + std::to_string(indices.size()) +
+                               " of " + std::to_string(image_groups.size()) + " images (over " +
                                std::to_string(int(options.large_group_warning * 100)) +
                                "%): the split cannot be balanced; consider --group-by");
   }

@@ -53,14 +53,17 @@ std::string DatasetStats::text() const {
   if (images) out << " (" << 100 * negatives / images << "%)";
   out << "\n";
   char line[160];
-  std::snprintf(line, sizeof line, "%-12s %6s %7s   box size sqrt(w*h) in px:", "class", "boxes", "images");
+  std::snprintf(line, sizeof line, "%-12s %6s %7s   box size sqrt(w*h) in px:", "class", "boxes",
+                "images");
   out << line << "\n" << std::string(28, ' ');
-  for (size_t b = 0; b < 7; ++b) std::snprintf(line, sizeof line, "%7s", size_bucket_name(b)), out << line;
+  for (size_t b = 0; b < 7; ++b)
+    std::snprintf(line, sizeof line, "%7s", size_bucket_name(b)), out << line;
   out << "\n";
   for (const ClassStats& c : classes) {
     std::snprintf(line, sizeof line, "%-12s %6d %7d  ", c.name.c_str(), c.boxes, c.images);
     out << line;
-    for (size_t b = 0; b < 7; ++b) std::snprintf(line, sizeof line, "%7d", c.size_histogram[b]), out << line;
+    for (size_t b = 0; b < 7; ++b)
+      std::snprintf(line, sizeof line, "%7d", c.size_histogram[b]), out << line;
     out << "\n";
   }
   return out.str();
@@ -68,29 +71,33 @@ std::string DatasetStats::text() const {
 
 cv::Mat stats_chart(const DatasetStats& stats) {
   const int panel = 256, bars_width = 320, caption = 24;
-  cv::Mat chart(int(stats.classes.size()) * (panel + caption), panel + bars_width, CV_8UC3, cv::Scalar(255, 255, 255));
+  cv::Mat chart(int(stats.classes.size()) * (panel + caption), panel + bars_width, CV_8UC3,
+                cv::Scalar(255, 255, 255));
   for (size_t k = 0; k < stats.classes.size(); ++k) {
     const ClassStats& c = stats.classes[k];
     const int top = int(k) * (panel + caption);
-    cv::putText(chart, c.name + ": " + std::to_string(c.boxes) + " boxes in " + std::to_string(c.images) +
-                           " images; box centres | sizes sqrt(w*h), px",
+    cv::putText(chart,
+                c.name + ": " + std::to_string(c.boxes) + " boxes in " + std::to_string(c.images) +
+                    " images; box centres | sizes sqrt(w*h), px",
                 {4, top + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     double max_count = 0;
     cv::minMaxLoc(c.heatmap, nullptr, &max_count);
     cv::Mat scaled, coloured;
     c.heatmap.convertTo(scaled, CV_8U, max_count > 0 ? 255.0 / max_count : 0);
     cv::applyColorMap(scaled, coloured, cv::COLORMAP_INFERNO);
-    cv::resize(coloured, chart(cv::Rect(0, top + caption, panel, panel)), {panel, panel}, 0, 0, cv::INTER_NEAREST);
-    const int most = std::max(1, *std::max_element(c.size_histogram.begin(), c.size_histogram.end()));
+    cv::resize(coloured, chart(cv::Rect(0, top + caption, panel, panel)), {panel, panel}, 0, 0,
+               cv::INTER_NEAREST);
+    const int most =
+        std::max(1, *std::max_element(c.size_histogram.begin(), c.size_histogram.end()));
     const int bar = (bars_width - 40) / 7;
     for (size_t b = 0; b < 7; ++b) {
       const int height = (panel - 40) * c.size_histogram[b] / most;
       const int x = panel + 20 + int(b) * bar, base = top + caption + panel - 24;
       cv::rectangle(chart, {x, base - height}, {x + bar - 6, base}, class_colour(int(k)), -1);
-      cv::putText(chart, DatasetStats::size_bucket_name(b), {x, base + 14}, cv::FONT_HERSHEY_SIMPLEX, 0.33,
-                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-      cv::putText(chart, std::to_string(c.size_histogram[b]), {x, base - height - 4}, cv::FONT_HERSHEY_SIMPLEX, 0.33,
-                  cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::putText(chart, DatasetStats::size_bucket_name(b), {x, base + 14},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+      cv::putText(chart, std::to_string(c.size_histogram[b]), {x, base - height - 4},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.33, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     }
   }
   return chart;

@@ -16,7 +16,9 @@ const YamlNode* YamlNode::find(const std::string& key) const {
 }
 
 bool YamlNode::is_null() const {
-  return kind == Kind::kScalar && !quoted && (scalar.empty() || scalar == "~" || scalar == "null" || scalar == "Null" || scalar == "NULL");
+  return kind == Kind::kScalar && !quoted &&
+         (scalar.empty() || scalar == "~" || scalar == "null" || scalar == "Null" ||
+          scalar == "NULL");
 }
 
 namespace {
@@ -25,7 +27,8 @@ class Parser {
  public:
   Parser(const std::string& text, const std::string& path) : path_(path) {
     yaml_parser_initialize(&parser_);
-    yaml_parser_set_input_string(&parser_, reinterpret_cast<const unsigned char*>(text.data()), text.size());
+    yaml_parser_set_input_string(&parser_, reinterpret_cast<const unsigned char*>(text.data()),
+                                 text.size());
   }
   ~Parser() {
     if (has_event_) yaml_event_delete(&event_);
@@ -36,7 +39,7 @@ class Parser {
     next();  // stream start
     next();
     if (event_.type == YAML_STREAM_END_EVENT) return YamlNode{};  // empty file
-    next();  // document start -> root
+    next();                                                       // document start -> root
     return node();
   }
 
@@ -46,12 +49,15 @@ class Parser {
     has_event_ = false;
     if (!yaml_parser_parse(&parser_, &event_))
       throw InputError({path_, int(parser_.problem_mark.line) + 1},
-                       std::string("YAML syntax: ") + (parser_.problem ? parser_.problem : "unreadable") +
+                       std::string("YAML syntax: ") +
+                           (parser_.problem ? parser_.problem : "unreadable") +
                            (parser_.context ? std::string(" ") + parser_.context : ""));
     has_event_ = true;
   }
 
-  static std::string text(const yaml_char_t* chars) { return chars ? reinterpret_cast<const char*>(chars) : ""; }
+  static std::string text(const yaml_char_t* chars) {
+    return chars ? reinterpret_cast<const char*>(chars) : "";
+  }
 
   // Builds the node that starts at the current event; leaves the event after it current.
   YamlNode node() {
@@ -62,14 +68,16 @@ class Parser {
       case YAML_ALIAS_EVENT: {
         auto found = anchors_.find(text(event_.data.alias.anchor));
         if (found == anchors_.end())
-          throw InputError({path_, result.line}, "YAML alias *" + text(event_.data.alias.anchor) + " has no anchor");
+          throw InputError({path_, result.line},
+                           "YAML alias *" + text(event_.data.alias.anchor) + " has no anchor");
         result = found->second;
         next();
         return result;
       }
       case YAML_SCALAR_EVENT:
         anchor = text(event_.data.scalar.anchor);
-        result.scalar.assign(reinterpret_cast<const char*>(event_.data.scalar.value), event_.data.scalar.length);
+        result.scalar.assign(reinterpret_cast<const char*>(event_.data.scalar.value),
+                             event_.data.scalar.length);
         result.quoted = event_.data.scalar.style == YAML_SINGLE_QUOTED_SCALAR_STYLE ||
                         event_.data.scalar.style == YAML_DOUBLE_QUOTED_SCALAR_STYLE;
         next();
@@ -88,7 +96,8 @@ class Parser {
         while (event_.type != YAML_MAPPING_END_EVENT) {
           const int key_line = int(event_.start_mark.line) + 1;
           YamlNode key = node();
-          if (key.kind != YamlNode::Kind::kScalar) throw InputError({path_, key_line}, "YAML map keys must be scalars");
+          if (key.kind != YamlNode::Kind::kScalar)
+            throw InputError({path_, key_line}, "YAML map keys must be scalars");
           YamlNode value = node();
           result.entries.push_back({std::move(key.scalar), key_line, std::move(value)});
         }
@@ -110,6 +119,8 @@ class Parser {
 
 }  // namespace
 
-YamlNode parse_yaml(const std::string& text, const std::string& path) { return Parser(text, path).document(); }
+YamlNode parse_yaml(const std::string& text, const std::string& path) {
+  return Parser(text, path).document();
+}
 
 }  // namespace xyolo::dataset

@@ -13,9 +13,9 @@ struct YamlNode {
   enum class Kind { kScalar, kSequence, kMap };
   Kind kind = Kind::kScalar;
   std::string scalar;
-  bool quoted = false;  // a quoted scalar is always a string ('True' is not a boolean)
-  int line = 0;         // 1-based
-  std::vector<YamlNode> items;                            // kSequence
+  bool quoted = false;          // a quoted scalar is always a string ('True' is not a boolean)
+  int line = 0;                 // 1-based
+  std::vector<YamlNode> items;  // kSequence
   struct Entry;
   std::vector<Entry> entries;  // kMap, in document order
 

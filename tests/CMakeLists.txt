@@ -34,6 +34,7 @@ xyolo_test(test_apps
   apps/test_convert.cpp
   apps/test_darknet_compat.cpp
   apps/test_main_job.cpp
+  apps/test_torso_labels.cpp
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset)
 add_dependencies(test_apps xyolo)

@@ -27,8 +27,8 @@ class ConvertFixture : public ::testing::Test {
   CommandResult convert(const std::string& export_text, const std::string& file = "export.txt",
                         const std::string& extra = "") {
     write_text(dir.path() / file, export_text);
-    return run_xyolo("convert '" + dir.str(file) + "' --images '" + dir.str("images") + "' -o '" + out() +
-                     "' --quiet " + extra);
+    return run_xyolo("convert '" + dir.str(file) + "' --images '" + dir.str("images") + "' -o '" +
+                     out() + "' --quiet " + extra);
   }
 
   std::string out() const { return dir.str("out/ds"); }
@@ -37,13 +37,16 @@ class ConvertFixture : public ::testing::Test {
   void expect_nothing_written() {
     EXPECT_FALSE(fs::exists(out()));
     if (fs::exists(dir.path() / "out"))
-      for (const auto& entry : fs::directory_iterator(dir.path() / "out")) ADD_FAILURE() << "left behind: " << entry.path();
+      for (const auto& entry : fs::directory_iterator(dir.path() / "out"))
+        ADD_FAILURE() << "left behind: " << entry.path();
   }
 
   void expect_failure(const CommandResult& r, const std::string& where, const std::string& words) {
     EXPECT_EQ(r.exit_code, 1) << r.output;
-    EXPECT_NE(r.output.find(where), std::string::npos) << "expected '" << where << "' in:\n" << r.output;
-    EXPECT_NE(r.output.find(words), std::string::npos) << "expected '" << words << "' in:\n" << r.output;
+    EXPECT_NE(r.output.find(where), std::string::npos) << "expected '" << where << "' in:\n"
+                                                       << r.output;
+    EXPECT_NE(r.output.find(words), std::string::npos) << "expected '" << words << "' in:\n"
+                                                       << r.output;
     expect_nothing_written();
   }
 
@@ -56,11 +59,13 @@ class ConvertFixture : public ::testing::Test {
 TEST_F(ConvertFixture, WritesBothDarknetLayouts) {
   const CommandResult r = convert(ball + "b.jpg|ball|not in image\n");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* file : {"obj.data", "obj.names", "train.txt", "test.txt", "dataset.json", "validation.json",
-                           "images/a.jpg", "images/a.txt", "labels/a.txt", "labels/b.txt", "images/b.txt"})
+  for (const char* file :
+       {"obj.data", "obj.names", "train.txt", "test.txt", "dataset.json", "validation.json",
+        "images/a.jpg", "images/a.txt", "labels/a.txt", "labels/b.txt", "images/b.txt"})
     EXPECT_TRUE(fs::exists(fs::path(out()) / file)) << file;
   EXPECT_EQ(read_text(fs::path(out()) / "labels/a.txt"), "0 0.234375 0.312500 0.156250 0.208333\n");
-  EXPECT_EQ(read_text(fs::path(out()) / "images/b.txt"), "") << "a negative has an empty label file";
+  EXPECT_EQ(read_text(fs::path(out()) / "images/b.txt"), "")
+      << "a negative has an empty label file";
   EXPECT_EQ(read_text(fs::path(out()) / "obj.names"), "ball\ngoalpost\n");
 }
 
@@ -69,13 +74,16 @@ TEST_F(ConvertFixture, MalformedLine) {
 }
 
 TEST_F(ConvertFixture, MalformedYaml) {
-  expect_failure(convert("images:\n  a.jpg: {width: 64, height: 48\n", "export.yaml"), dir.str("export.yaml") + ":",
-                 "YAML syntax");
+  expect_failure(convert("images:\n  a.jpg: {width: 64, height: 48\n", "export.yaml"),
+                 dir.str("export.yaml") + ":", "YAML syntax");
 }
 
 TEST_F(ConvertFixture, WrongNumberOfPoints) {
-  expect_failure(convert(ball + "b.jpg|goalpost|{\"x1\": 1, \"y1\": 2, \"x2\": 3, \"y2\": 4, \"x3\": 5, \"y3\": 6}|\n"),
-                 dir.str("export.txt") + ":2: error:", "needs 4 points");
+  expect_failure(
+      convert(
+          ball +
+          "b.jpg|goalpost|{\"x1\": 1, \"y1\": 2, \"x2\": 3, \"y2\": 4, \"x3\": 5, \"y3\": 6}|\n"),
+      dir.str("export.txt") + ":2: error:", "needs 4 points");
 }
 
 TEST_F(ConvertFixture, PointOutsideTheImage) {
@@ -87,7 +95,8 @@ TEST_F(ConvertFixture, ClippedPointIsAWarningUnlessStrict) {
   const std::string text = "a.jpg|ball|{\"x1\": 10, \"y1\": 10, \"x2\": 64.5, \"y2\": 20}|\n";
   EXPECT_EQ(convert(text).exit_code, 0);
   fs::remove_all(out());
-  expect_failure(convert(text, "export.txt", "--strict"), dir.str("export.txt") + ":1: warning:", "clipped");
+  expect_failure(convert(text, "export.txt", "--strict"),
+                 dir.str("export.txt") + ":1: warning:", "clipped");
 }
 
 TEST_F(ConvertFixture, ZeroAreaBox) {
@@ -96,16 +105,19 @@ TEST_F(ConvertFixture, ZeroAreaBox) {
 }
 
 TEST_F(ConvertFixture, DuplicateAnnotationFailsStrict) {
-  expect_failure(convert(ball + ball, "export.txt", "--strict"), dir.str("export.txt") + ":2: warning:", "duplicate");
+  expect_failure(convert(ball + ball, "export.txt", "--strict"),
+                 dir.str("export.txt") + ":2: warning:", "duplicate");
 }
 
 TEST_F(ConvertFixture, UnknownTypeFailsStrict) {
-  expect_failure(convert(ball + "a.jpg|referee|{\"x1\": 1, \"y1\": 1, \"x2\": 5, \"y2\": 5}|\n", "export.txt", "--strict"),
+  expect_failure(convert(ball + "a.jpg|referee|{\"x1\": 1, \"y1\": 1, \"x2\": 5, \"y2\": 5}|\n",
+                         "export.txt", "--strict"),
                  dir.str("export.txt") + ":2: warning:", "unknown annotation type 'referee'");
 }
 
 TEST_F(ConvertFixture, ImageMissingOnDisk) {
-  expect_failure(convert(ball + "c.jpg|ball|not in image\n"), dir.str("export.txt") + ":2: error:", "image missing on disk");
+  expect_failure(convert(ball + "c.jpg|ball|not in image\n"),
+                 dir.str("export.txt") + ":2: error:", "image missing on disk");
 }
 
 TEST_F(ConvertFixture, TruncatedImage) {
@@ -126,32 +138,38 @@ TEST_F(ConvertFixture, CorruptImageDataFailsAtDecode) {
   ASSERT_NE(scan, std::string::npos);
   for (size_t i = 2; i < 6; ++i) bytes[scan + i] = '\xFF';
   write_text(dir.path() / "images/a.jpg", bytes);
-  const CommandResult r = run_xyolo("validate '" + (write_text(dir.path() / "e.txt", ball), dir.str("e.txt")) +
-                                    "' --images '" + dir.str("images") + "' --quiet");
+  const CommandResult r =
+      run_xyolo("validate '" + (write_text(dir.path() / "e.txt", ball), dir.str("e.txt")) +
+                "' --images '" + dir.str("images") + "' --quiet");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find(dir.str("e.txt") + ":1: error: image " + dir.str("images/a.jpg") + " cannot be decoded"),
+  EXPECT_NE(r.output.find(dir.str("e.txt") + ":1: error: image " + dir.str("images/a.jpg") +
+                          " cannot be decoded"),
             std::string::npos)
       << r.output;
 }
 
 TEST_F(ConvertFixture, ImageSizeDiffersFromTheExport) {
-  expect_failure(convert("images:\n  a.jpg:\n    width: 100\n    height: 100\n    annotations: []\n", "export.yaml"),
-                 dir.str("export.yaml") + ":2: error:", "is 64x48 but the export says 100x100");
+  expect_failure(
+      convert("images:\n  a.jpg:\n    width: 100\n    height: 100\n    annotations: []\n",
+              "export.yaml"),
+      dir.str("export.yaml") + ":2: error:", "is 64x48 but the export says 100x100");
 }
 
 TEST_F(ConvertFixture, ImageNamesThatEscapeTheFolderAreRejected) {
-  expect_failure(convert(ball + "../images/a.jpg|ball|not in image\n"), dir.str("export.txt") + ":2: error:",
-                 "'..' in the image name");
-  expect_failure(convert(ball + "/etc/hostname|ball|not in image\n"), dir.str("export.txt") + ":2: error:",
-                 "absolute image path");
+  expect_failure(convert(ball + "../images/a.jpg|ball|not in image\n"),
+                 dir.str("export.txt") + ":2: error:", "'..' in the image name");
+  expect_failure(convert(ball + "/etc/hostname|ball|not in image\n"),
+                 dir.str("export.txt") + ":2: error:", "absolute image path");
 }
 
 TEST_F(ConvertFixture, DuplicateImageNamesAcrossExports) {
   write_text(dir.path() / "one.txt", ball);
   write_text(dir.path() / "two.txt", ball);
-  const CommandResult r = run_xyolo("convert '" + dir.str("one.txt") + "' '" + dir.str("two.txt") + "' --images '" +
-                                    dir.str("images") + "' -o '" + out() + "' --quiet");
-  expect_failure(r, dir.str("two.txt") + ":1: error:", "duplicate image name (first at " + dir.str("one.txt") + ":1)");
+  const CommandResult r =
+      run_xyolo("convert '" + dir.str("one.txt") + "' '" + dir.str("two.txt") + "' --images '" +
+                dir.str("images") + "' -o '" + out() + "' --quiet");
+  expect_failure(r, dir.str("two.txt") + ":1: error:",
+                 "duplicate image name (first at " + dir.str("one.txt") + ":1)");
 }
 
 TEST_F(ConvertFixture, ExistingOutputIsNotTouched) {
@@ -170,4 +188,29 @@ TEST(XyoloCommand, HelpListsEverySubcommandAndBadFlagsExit2) {
     EXPECT_NE(help.output.find(command), std::string::npos) << command;
   EXPECT_EQ(run_xyolo("convert --no-such-flag").exit_code, 2);
   EXPECT_EQ(run_xyolo("").exit_code, 2);
+}
+
+TEST_F(ConvertFixture, MergesExportsEachWithItsOwnImagesAndWritesAbsolutePaths) {
+  fs::create_directories(dir.path() / "second");
+  fs::copy_file(dir.path() / "images/a.jpg", dir.path() / "second/c.jpg");
+  write_text(dir.path() / "one.txt", ball);
+  write_text(dir.path() / "two.yaml",
+             "images:\n  c.jpg:\n    width: 64\n    height: 48\n    annotations:\n"
+             "    - {type: goalpost, in_image: true, vector: [[10,5],[20,30],[12,5],[18,30]]}\n");
+  const CommandResult r =
+      run_xyolo("convert '" + dir.str("one.txt") + "' '" + dir.str("two.yaml") + "' --images '" +
+                dir.str("images") + "' --images '" + dir.str("second") + "' -o '" + out() +
+                "' --absolute-paths --test-fraction 0 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string train = read_text(fs::path(out()) / "train.txt");
+  EXPECT_EQ(train, out() + "/images/a.jpg\n" + out() + "/images/c.jpg\n");
+  EXPECT_NE(read_text(fs::path(out()) / "obj.data").find("train = " + out() + "/train.txt"),
+            std::string::npos);
+  // Foot (20,30),(18,30): side 2, centre 19, bottom 30 -> x 18..20, y 28..30.
+  EXPECT_EQ(read_text(fs::path(out()) / "labels/c.txt"), "1 0.296875 0.604167 0.031250 0.041667\n");
+  const CommandResult mismatch =
+      run_xyolo("convert '" + dir.str("one.txt") + "' '" + dir.str("two.yaml") +
+                "' --images a --images b --images c -o '" + out() + "x'");
+  EXPECT_EQ(mismatch.exit_code, 1);
+  EXPECT_NE(mismatch.output.find("one per export"), std::string::npos) << mismatch.output;
 }

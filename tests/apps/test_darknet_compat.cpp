@@ -43,12 +43,13 @@ std::map<std::string, std::vector<std::string>> label_lines(const PreparedDatase
 TEST(DarknetCompat, RobocupMlTrainsInDebiansDarknetAndReadsBack) {
   XYOLO_REQUIRE_SHARED_DATA(export_path, "robocup_ml.imagetagger.txt");
   XYOLO_REQUIRE_SHARED_DATA(images, "robocup_ml/images");
-  if (!fs::exists(kDarknet)) GTEST_SKIP() << "Debian's darknet is not installed (scripts/setup.sh installs it)";
+  if (!fs::exists(kDarknet))
+    GTEST_SKIP() << "Debian's darknet is not installed (scripts/setup.sh installs it)";
   TempDir dir{"xyolo-darknet"};
   // A parent path with both words the original Darknet rewrites when it looks for labels.
   const fs::path out = dir.path() / "raw" / "images" / "ds";
-  const CommandResult converted = run_xyolo("convert '" + export_path + "' --images '" + images + "' -o '" +
-                                            out.string() + "' --resize 256x256 --quiet");
+  const CommandResult converted = run_xyolo("convert '" + export_path + "' --images '" + images +
+                                            "' -o '" + out.string() + "' --resize 256x256 --quiet");
   ASSERT_EQ(converted.exit_code, 0) << converted.output;
 
   // Every listed path resolves inside the dataset; label files are our own files, not links.
@@ -58,7 +59,8 @@ TEST(DarknetCompat, RobocupMlTrainsInDebiansDarknetAndReadsBack) {
     for (std::string line; std::getline(lines, line);) {
       const fs::path image = fs::canonical(out / line);
       EXPECT_EQ(image.string().rfind(root.string() + "/", 0), 0u) << line << " -> " << image;
-      for (const fs::path label : {out / alexeyab_label_path(line), out / pjreddie_label_path(line)}) {
+      for (const fs::path label :
+           {out / alexeyab_label_path(line), out / pjreddie_label_path(line)}) {
         EXPECT_TRUE(fs::is_regular_file(fs::symlink_status(label))) << label;
         EXPECT_EQ(fs::canonical(label).string().rfind(root.string() + "/", 0), 0u) << label;
       }
@@ -66,23 +68,28 @@ TEST(DarknetCompat, RobocupMlTrainsInDebiansDarknetAndReadsBack) {
   }
 
   write_text(dir.path() / "quick.cfg", quick_cfg());
-  const CommandResult trained = run_shell("cd '" + out.string() + "' && timeout 600 " + kDarknet +
-                                          " detector train obj.data '" + dir.str("quick.cfg") + "' < /dev/null");
+  const CommandResult trained =
+      run_shell("cd '" + out.string() + "' && timeout 600 " + kDarknet +
+                " detector train obj.data '" + dir.str("quick.cfg") + "' < /dev/null");
   EXPECT_EQ(trained.output.find("Couldn't open file"), std::string::npos) << trained.output;
   const std::regex iteration(R"(^\s*(\d+): ([-+0-9.naifNAIF]+), ([-+0-9.naifNAIF]+) avg)");
   int finite_iterations = 0;
   std::istringstream lines(trained.output);
   for (std::string line; std::getline(lines, line);) {
     std::smatch m;
-    if (std::regex_search(line, m, iteration) && std::isfinite(std::stod(m[2].str()))) ++finite_iterations;
+    if (std::regex_search(line, m, iteration) && std::isfinite(std::stod(m[2].str())))
+      ++finite_iterations;
   }
-  EXPECT_GE(finite_iterations, 3) << trained.output.substr(trained.output.size() > 3000 ? trained.output.size() - 3000 : 0);
+  EXPECT_GE(finite_iterations, 3) << trained.output.substr(
+      trained.output.size() > 3000 ? trained.output.size() - 3000 : 0);
 
   // Read back with our own Darknet reader: the same boxes, line for line.
   DatasetOptions options;
   Report original_report, read_back_report;
-  const PreparedDataset original = prepare_dataset({{export_path, images}}, options, original_report);
-  const PreparedDataset read_back = prepare_dataset({{out.string(), ""}}, options, read_back_report);
+  const PreparedDataset original =
+      prepare_dataset({{export_path, images}}, options, original_report);
+  const PreparedDataset read_back =
+      prepare_dataset({{out.string(), ""}}, options, read_back_report);
   EXPECT_TRUE(read_back_report.ok(true)) << read_back_report.summary(true);
   EXPECT_EQ(read_back.images.size(), original.images.size());
   const auto expected = label_lines(original);

@@ -26,7 +26,8 @@ void make_dataset(const TempDir& dir) {
   write_text(dir.path() / "obj.names", "ball\nrobot\ngoal post\n");
   write_text(dir.path() / "train.txt", "images/one.jpg\n");
   write_text(dir.path() / "test.txt", "images/two.png\n");
-  write_text(dir.path() / "obj.data", "classes = 3\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\n");
+  write_text(dir.path() / "obj.data",
+             "classes = 3\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\n");
 }
 
 std::string error_of(const std::string& path) {
@@ -65,7 +66,8 @@ TEST(DarknetReader, BoxesAsTheyAreOrAsFeet) {
   ASSERT_TRUE(report.ok(true)) << report.summary(true);
   ASSERT_EQ(data.images[0].boxes.size(), 2u);
   EXPECT_EQ(format_label_line(data.images[0].boxes[0]), "0 0.500000 0.500000 0.200000 0.400000");
-  EXPECT_EQ(format_label_line(data.images[0].boxes[1]), "1 0.100000 0.600000 0.040000 0.500000") << "as it is";
+  EXPECT_EQ(format_label_line(data.images[0].boxes[1]), "1 0.100000 0.600000 0.040000 0.500000")
+      << "as it is";
   EXPECT_EQ(report.counts().dropped_by_type.at("robot"), 1);
 
   // The whole post x 8..12, y 17.5..42.5 becomes its foot: a 4 px square standing on y = 42.5.
@@ -86,20 +88,26 @@ TEST(DarknetReader, MalformedDatasetsNameFileAndLine) {
   TempDir dir;
   make_dataset(dir);
   write_text(dir.path() / "images/one.txt", "0 0.5 0.5 0.2 0.4\n0 0.5 zero 0.2 0.4\n");
-  EXPECT_EQ(error_of(dir.str()), dir.str("images/one.txt") + ":2: expected 'CLASS CX CY W H', got '0 0.5 zero 0.2 0.4'");
+  EXPECT_EQ(error_of(dir.str()),
+            dir.str("images/one.txt") + ":2: expected 'CLASS CX CY W H', got '0 0.5 zero 0.2 0.4'");
   write_text(dir.path() / "images/one.txt", "7 0.5 0.5 0.2 0.4\n");
-  EXPECT_EQ(error_of(dir.str()), dir.str("images/one.txt") + ":1: class 7 outside 0..2 of obj.names");
+  EXPECT_EQ(error_of(dir.str()),
+            dir.str("images/one.txt") + ":1: class 7 outside 0..2 of obj.names");
   make_dataset(dir);
   fs::remove(dir.path() / "labels/two.txt");
   EXPECT_NE(error_of(dir.str()).find("no label file: looked for"), std::string::npos);
   make_dataset(dir);
   write_text(dir.path() / "obj.data", "classes = 3\nnames = obj.names\nvalid = test.txt\n");
-  EXPECT_NE(error_of(dir.str()).find(dir.str("obj.data") + ": "), std::string::npos) << error_of(dir.str());
-  EXPECT_NE(error_of(dir.str()).find("train"), std::string::npos) << "the schema names the missing key";
+  EXPECT_NE(error_of(dir.str()).find(dir.str("obj.data") + ": "), std::string::npos)
+      << error_of(dir.str());
+  EXPECT_NE(error_of(dir.str()).find("train"), std::string::npos)
+      << "the schema names the missing key";
   write_text(dir.path() / "obj.data", "classes = two\ntrain = train.txt\nnames = obj.names\n");
-  EXPECT_EQ(error_of(dir.str()).rfind(dir.str("obj.data") + ":1: classes: ", 0), 0u) << error_of(dir.str());
+  EXPECT_EQ(error_of(dir.str()).rfind(dir.str("obj.data") + ":1: classes: ", 0), 0u)
+      << error_of(dir.str());
   write_text(dir.path() / "obj.data", "classes = 2\ntrain = train.txt\nnames = obj.names\n");
-  EXPECT_EQ(error_of(dir.str()), dir.str("obj.data") + ":1: classes = 2 but " + dir.str("obj.names") + " has 3 names");
+  EXPECT_EQ(error_of(dir.str()),
+            dir.str("obj.data") + ":1: classes = 2 but " + dir.str("obj.names") + " has 3 names");
   write_text(dir.path() / "obj.data", "classes 3\n");
   EXPECT_EQ(error_of(dir.str()), dir.str("obj.data") + ":1: expected KEY = VALUE, got 'classes 3'");
 }
@@ -111,12 +119,15 @@ TEST(DarknetReader, RobocupMlFeetMatchTheImageTaggerExport) {
   XYOLO_REQUIRE_SHARED_DATA(lines, "robocup_ml.imagetagger.txt");
   DatasetOptions options;
   Report from_lines_report, from_darknet_report;
-  const PreparedDataset from_lines = prepare_dataset({{lines, folder + "/images"}}, options, from_lines_report);
+  const PreparedDataset from_lines =
+      prepare_dataset({{lines, folder + "/images"}}, options, from_lines_report);
   options.labels.goalpost_boxes = GoalpostBoxes::kFoot;
-  const PreparedDataset from_darknet = prepare_dataset({{folder, ""}}, options, from_darknet_report);
+  const PreparedDataset from_darknet =
+      prepare_dataset({{folder, ""}}, options, from_darknet_report);
   ASSERT_EQ(from_darknet.images.size(), 573u);
   std::map<std::string, const PreparedImage*> by_name;
-  for (const auto& image : from_lines.images) by_name[fs::path(image.name).filename().string()] = &image;
+  for (const auto& image : from_lines.images)
+    by_name[fs::path(image.name).filename().string()] = &image;
   int compared = 0;
   for (const auto& image : from_darknet.images) {
     const PreparedImage* other = by_name.at(fs::path(image.name).filename().string());
@@ -133,5 +144,6 @@ TEST(DarknetReader, RobocupMlFeetMatchTheImageTaggerExport) {
     }
   }
   EXPECT_EQ(compared, 1276);
-  EXPECT_EQ(from_darknet_report.counts().boxes.at("goalpost"), from_lines_report.counts().boxes.at("goalpost"));
+  EXPECT_EQ(from_darknet_report.counts().boxes.at("goalpost"),
+            from_lines_report.counts().boxes.at("goalpost"));
 }

@@ -28,12 +28,13 @@ std::string error_of(const TempDir& dir, const std::string& text) {
 
 TEST(ImageTaggerLines, ParsesBoxesPolygonsFlagsAndNotInImage) {
   TempDir dir;
-  const Export e = parse(dir,
-                         "a.jpg|ball|{\"x1\": 10, \"y1\": 20, \"x2\": 30, \"y2\": 40}|b\n"
-                         "a.jpg|goalpost|{'x1': 1,'y1': 2,'x2': 3,'y2': 4,'x3': 5,'y3': 6,'x4': 7,'y4': 8,}|bc\n"
-                         "\n"
-                         "b.jpg|ball|not in image\n"
-                         "c.jpg|robot|{}|\r\n");
+  const Export e =
+      parse(dir,
+            "a.jpg|ball|{\"x1\": 10, \"y1\": 20, \"x2\": 30, \"y2\": 40}|b\n"
+            "a.jpg|goalpost|{'x1': 1,'y1': 2,'x2': 3,'y2': 4,'x3': 5,'y3': 6,'x4': 7,'y4': 8,}|bc\n"
+            "\n"
+            "b.jpg|ball|not in image\n"
+            "c.jpg|robot|{}|\r\n");
   ASSERT_EQ(e.images.size(), 3u);
   EXPECT_EQ(e.format, ExportFormat::kImageTaggerLines);
   const auto& a = e.images[0];
@@ -59,14 +60,19 @@ TEST(ImageTaggerLines, MalformedLinesNameFileAndLine) {
   TempDir dir;
   const std::string file = dir.str("export.txt");
   const std::string good = "a.jpg|ball|{\"x1\": 1, \"y1\": 2, \"x2\": 3, \"y2\": 4}|\n";
-  EXPECT_EQ(error_of(dir, good + "a.jpg|ball\n"),
-            file + ":2: expected IMAGE|TYPE|VECTOR|FLAGS or IMAGE|TYPE|not in image, got 2 field(s)");
-  EXPECT_NE(error_of(dir, good + good + "a.jpg|ball|{\"x1\": 1, \"y1\": |\n").find(file + ":3: vector is not a JSON object"),
+  EXPECT_EQ(
+      error_of(dir, good + "a.jpg|ball\n"),
+      file + ":2: expected IMAGE|TYPE|VECTOR|FLAGS or IMAGE|TYPE|not in image, got 2 field(s)");
+  EXPECT_NE(error_of(dir, good + good + "a.jpg|ball|{\"x1\": 1, \"y1\": |\n")
+                .find(file + ":3: vector is not a JSON object"),
             std::string::npos);
-  EXPECT_NE(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"z1\": 2}|\n").find(file + ":1: vector"), std::string::npos)
+  EXPECT_NE(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"z1\": 2}|\n").find(file + ":1: vector"),
+            std::string::npos)
       << error_of(dir, "a.jpg|ball|{\"x1\": 1, \"z1\": 2}|\n");
-  EXPECT_NE(error_of(dir, "a.jpg|ball|{\"x1\": \"one\", \"y1\": 2}|\n").find(file + ":1: vector"), std::string::npos);
-  EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"y1\": 2, \"x2\": 3}|\n"), file + ":1: vector has x2 without y2");
+  EXPECT_NE(error_of(dir, "a.jpg|ball|{\"x1\": \"one\", \"y1\": 2}|\n").find(file + ":1: vector"),
+            std::string::npos);
+  EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"y1\": 2, \"x2\": 3}|\n"),
+            file + ":1: vector has x2 without y2");
   EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"y1\": 2, \"x3\": 3, \"y3\": 3}|\n"),
             file + ":1: vector skips point 2 (has x3)");
   EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"y1\": 2}|bz\n"),

@@ -52,7 +52,8 @@ TEST(ImageTaggerYaml, ReadsTorsoMergedShapeWithAnchors) {
   EXPECT_EQ(image.height, 480);
   EXPECT_EQ(image.imageset, "1028") << "TORSO-21 names are <imagesetId>-<name>";
   ASSERT_EQ(image.annotations.size(), 3u);
-  EXPECT_EQ(image.annotations[0].vector, (std::vector<Point>{{116, 257}, {128, 255}, {97, 0}, {85, 0}}));
+  EXPECT_EQ(image.annotations[0].vector,
+            (std::vector<Point>{{116, 257}, {128, 255}, {97, 0}, {85, 0}}));
   EXPECT_EQ(image.annotations[0].where.line, 4);
   EXPECT_TRUE(image.annotations[1].blurred);
   EXPECT_FALSE(image.annotations[2].in_image);
@@ -76,7 +77,8 @@ labels:
       vector:
       - [1220, 157]
       - [1250, 190]
-)", "imageset-1067.export.yaml");
+)",
+                         "imageset-1067.export.yaml");
   ASSERT_EQ(e.images.size(), 1u);
   EXPECT_EQ(e.images[0].imageset, "imageset-1067") << "one per-imageset export is one imageset";
   EXPECT_TRUE(e.images[0].annotations[0].concealed);
@@ -111,13 +113,23 @@ TEST(ImageTaggerYaml, SchemaProblemsNameTheYamlLine) {
   TempDir dir;
   const std::string file = dir.str("export.yaml");
   std::string message = error_of(dir, "images:\n  a.png:\n    width: 10\n    height: wide\n");
-  EXPECT_EQ(message.rfind(file + ":4: not an ImageTagger YAML export: at images.a.png.height", 0), 0u) << message;
-  message = error_of(dir, "images:\n  a.png:\n    width: 10\n    height: 10\n    annotations:\n"
-                          "    - {type: ball, vector: [[1,2,3]]}\n");
-  EXPECT_EQ(message.rfind(file + ":6: not an ImageTagger YAML export: at images.a.png.annotations.0.vector", 0), 0u)
+  EXPECT_EQ(message.rfind(file + ":4: not an ImageTagger YAML export: at images.a.png.height", 0),
+            0u)
+      << message;
+  message = error_of(dir,
+                     "images:\n  a.png:\n    width: 10\n    height: 10\n    annotations:\n"
+                     "    - {type: ball, vector: [[1,2,3]]}\n");
+  EXPECT_EQ(
+      message.rfind(
+          file + ":6: not an ImageTagger YAML export: at images.a.png.annotations.0.vector", 0),
+      0u)
       << message;
   message = error_of(dir, "images:\n  a.png:\n    height: 10\n");
-  EXPECT_EQ(message.rfind(file + ":2: not an ImageTagger YAML export: at images.a.png: Missing required property 'width'", 0), 0u) << message;
+  EXPECT_EQ(message.rfind(file + ":2: not an ImageTagger YAML export: at images.a.png: Missing "
+                                 "required property 'width'",
+                          0),
+            0u)
+      << message;
   message = error_of(dir, "pictures: {}\n");
   EXPECT_EQ(message.rfind(file + ":1: not an ImageTagger YAML export", 0), 0u) << message;
   message = error_of(dir, "images:\n  a.png: {width: 1\n");

@@ -16,7 +16,8 @@ ImageEntry image_with(std::vector<Annotation> annotations, int width = 620, int 
   image.width = width;
   image.height = height;
   image.annotations = std::move(annotations);
-  for (size_t i = 0; i < image.annotations.size(); ++i) image.annotations[i].where = {"export.yaml", int(i) + 1};
+  for (size_t i = 0; i < image.annotations.size(); ++i)
+    image.annotations[i].where = {"export.yaml", int(i) + 1};
   return image;
 }
 
@@ -27,7 +28,8 @@ Annotation annotation(const std::string& type, std::vector<Point> vector) {
   return a;
 }
 
-std::vector<std::string> lines_of(const ImageEntry& image, Report& report, const LabelOptions& options = {}) {
+std::vector<std::string> lines_of(const ImageEntry& image, Report& report,
+                                  const LabelOptions& options = {}) {
   std::vector<std::string> lines;
   for (const LabelBox& box : convert_annotations(image, false, options, report))
     lines.push_back(format_label_line(box));
@@ -38,7 +40,8 @@ std::vector<std::string> lines_of(const ImageEntry& image, Report& report, const
 
 TEST(GoalpostFoot, WorkedExampleFromTheIssue) {
   Report report;
-  const auto lines = lines_of(image_with({annotation("goalpost", {{116, 257}, {128, 255}, {97, 0}, {85, 0}})}), report);
+  const auto lines = lines_of(
+      image_with({annotation("goalpost", {{116, 257}, {128, 255}, {97, 0}, {85, 0}})}), report);
   EXPECT_EQ(lines, std::vector<std::string>{"1 0.196774 0.522917 0.019355 0.025000"});
   EXPECT_EQ(report.errors(), 0);
 }
@@ -57,7 +60,8 @@ TEST(GoalpostFoot, EveryPointOrderGivesTheSameBox) {
     EXPECT_DOUBLE_EQ(box.y1, 390);
     EXPECT_DOUBLE_EQ(box.y2, 400);
     ++orders;
-  } while (std::next_permutation(points.begin(), points.end(), [](auto& a, auto& b) { return a.x < b.x; }));
+  } while (std::next_permutation(points.begin(), points.end(),
+                                 [](auto& a, auto& b) { return a.x < b.x; }));
   EXPECT_EQ(orders, 24);
 }
 
@@ -112,10 +116,11 @@ TEST(Labels, CountsDropsNegativesAndFlags) {
   Annotation absent;
   absent.type = "ball";
   absent.in_image = false;
-  const auto lines = lines_of(image_with({blurred, concealed, absent, annotation("robot", {{1, 1}, {5, 5}}),
-                                          annotation("L-Intersection", {{3, 3}}),
-                                          annotation("goalpost", {{1, 479.5}, {9, 470}, {1, 9}, {9, 9}})}),
-                              report);
+  const auto lines =
+      lines_of(image_with({blurred, concealed, absent, annotation("robot", {{1, 1}, {5, 5}}),
+                           annotation("L-Intersection", {{3, 3}}),
+                           annotation("goalpost", {{1, 479.5}, {9, 470}, {1, 9}, {9, 9}})}),
+               report);
   EXPECT_EQ(lines.size(), 2u);
   const Counts& c = report.counts();
   EXPECT_EQ(c.annotations, 6);
@@ -141,25 +146,31 @@ TEST(Labels, CountsDropsNegativesAndFlags) {
 
 TEST(Labels, ReportsBadAnnotations) {
   Report report;
-  lines_of(image_with({annotation("ball", {{10, 10}}),                                  // 1: one point
-                       annotation("goalpost", {{1, 1}, {2, 2}, {3, 3}}),                 // 2: three points
-                       annotation("ball", {{600, 10}, {622, 20}}),                       // 3: 2 px out
-                       annotation("ball", {{600, 10}, {620.5, 20}}),                     // 4: clipped
-                       annotation("ball", {{50, 10}, {50, 20}}),                         // 5: zero area
-                       annotation("ball", {{600, 10}, {620.5, 20}}),                     // 6: duplicate of 4
-                       annotation("referee", {{1, 1}, {2, 2}}),                          // 7: unknown
-                       annotation("ball", {{-0.5, 0}, {10, 10}})}),                      // 8: clipped
+  lines_of(image_with({annotation("ball", {{10, 10}}),                    // 1: one point
+                       annotation("goalpost", {{1, 1}, {2, 2}, {3, 3}}),  // 2: three points
+                       annotation("ball", {{600, 10}, {622, 20}}),        // 3: 2 px out
+                       annotation("ball", {{600, 10}, {620.5, 20}}),      // 4: clipped
+                       annotation("ball", {{50, 10}, {50, 20}}),          // 5: zero area
+                       annotation("ball", {{600, 10}, {620.5, 20}}),      // 6: duplicate of 4
+                       annotation("referee", {{1, 1}, {2, 2}}),           // 7: unknown
+                       annotation("ball", {{-0.5, 0}, {10, 10}})}),       // 8: clipped
            report);
   const auto problems = report.problems();
   ASSERT_EQ(problems.size(), 8u);
-  EXPECT_EQ(problems[0].str(), "export.yaml:1: error: a ball needs 2 points, got 1 (image img.png, annotation 0)");
+  EXPECT_EQ(problems[0].str(),
+            "export.yaml:1: error: a ball needs 2 points, got 1 (image img.png, annotation 0)");
   EXPECT_EQ(problems[1].str(),
-            "export.yaml:2: error: a goalpost needs 4 points (or 2 for a box), got 3 (image img.png, annotation 1)");
-  EXPECT_EQ(problems[2].str(), "export.yaml:3: error: point (622, 20) outside the 620x480 image (image img.png, annotation 2)");
+            "export.yaml:2: error: a goalpost needs 4 points (or 2 for a box), got 3 (image "
+            "img.png, annotation 1)");
+  EXPECT_EQ(problems[2].str(),
+            "export.yaml:3: error: point (622, 20) outside the 620x480 image (image img.png, "
+            "annotation 2)");
   EXPECT_EQ(problems[3].severity, Severity::kWarning);
-  EXPECT_EQ(problems[4].str(), "export.yaml:5: error: zero-area box (50, 10)-(50, 20) (image img.png, annotation 4)");
+  EXPECT_EQ(problems[4].str(),
+            "export.yaml:5: error: zero-area box (50, 10)-(50, 20) (image img.png, annotation 4)");
   EXPECT_EQ(problems[5].str(),
-            "export.yaml:6: warning: duplicate of an earlier ball annotation (dropped) (image img.png, annotation 5)");
+            "export.yaml:6: warning: duplicate of an earlier ball annotation (dropped) (image "
+            "img.png, annotation 5)");
   EXPECT_EQ(problems[6].severity, Severity::kWarning);
   EXPECT_NE(problems[6].message.find("unknown annotation type 'referee'"), std::string::npos);
   EXPECT_EQ(problems[7].severity, Severity::kWarning);

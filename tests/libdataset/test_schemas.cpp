@@ -11,7 +11,8 @@ using namespace xyolo::dataset;
 using namespace xyolo::testing;
 
 TEST(Schemas, EverySchemaFileIsEmbeddedAndParses) {
-  for (const auto& entry : std::filesystem::directory_iterator(std::filesystem::path(source_dir()) / "schemas")) {
+  for (const auto& entry :
+       std::filesystem::directory_iterator(std::filesystem::path(source_dir()) / "schemas")) {
     if (entry.path().extension() != ".json") continue;
     const std::string name = entry.path().filename().string();
     EXPECT_EQ(schema_text(name), read_text(entry.path())) << name << " is stale in the build";
@@ -42,6 +43,7 @@ TEST(Schemas, WhatConvertWritesMatchesItsSchemas) {
   EXPECT_EQ(dataset["train"]["images"].get<int>() + dataset["test"]["images"].get<int>(), 2);
   // And a broken one is caught: the schemas are not empty promises.
   nlohmann::json broken = validation;
-  broken["problems"].push_back({{"severity", "fatal"}, {"file", "x"}, {"line", 1}, {"message", "m"}});
+  broken["problems"].push_back(
+      {{"severity", "fatal"}, {"file", "x"}, {"line", 1}, {"message", "m"}});
   EXPECT_FALSE(validate_against_schema(broken, "validation-report.schema.json").empty());
 }

@@ -46,7 +46,8 @@ TEST(SplitGroups, SeededWholeGroupsNearTheFraction) {
   std::set<std::string> train_groups, test_groups;
   for (int i : a.train) train_groups.insert(groups[i]);
   for (int i : a.test) test_groups.insert(groups[i]);
-  for (const auto& g : test_groups) EXPECT_EQ(train_groups.count(g), 0u) << g << " is on both sides";
+  for (const auto& g : test_groups)
+    EXPECT_EQ(train_groups.count(g), 0u) << g << " is on both sides";
   EXPECT_NEAR(double(a.test.size()) / groups.size(), 0.1, 0.03);
   options.seed = 8;
   EXPECT_NE(split_by_groups(groups, options).test, a.test) << "another seed, another split";

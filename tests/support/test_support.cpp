@@ -2,12 +2,12 @@
 
 #include <unistd.h>
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <sys/wait.h>
 
 namespace fs = std::filesystem;
 
@@ -20,7 +20,8 @@ std::string shared_data(const std::string& relative) {
 
 TempDir::TempDir(const std::string& tag) {
   std::random_device device;
-  path_ = fs::temp_directory_path() / (tag + "-" + std::to_string(getpid()) + "-" + std::to_string(device()));
+  path_ = fs::temp_directory_path() /
+          (tag + "-" + std::to_string(getpid()) + "-" + std::to_string(device()));
   fs::create_directories(path_);
 }
 
@@ -47,7 +48,8 @@ CommandResult run_shell(const std::string& command) {
   if (!pipe) return {-1, "popen failed"};
   std::array<char, 4096> buffer;
   size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0)
+    result.output.append(buffer.data(), n);
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
@@ -59,6 +61,8 @@ CommandResult run_xyolo(const std::string& arguments, const std::string& working
   return run_shell(command);
 }
 
-std::string source_dir() { return XYOLO_SOURCE_DIR; }
+std::string source_dir() {
+  return XYOLO_SOURCE_DIR;
+}
 
 }  // namespace xyolo::testing

@@ -1,4 +1,5 @@
-// Helpers shared by the tests: where the real data is, temporary folders, running the xyolo command.
+// Helpers shared by the tests: where the real data is, temporary folders, running the xyolo
+// command.
 #pragma once
 
 #include <filesystem>
@@ -12,10 +13,10 @@ namespace xyolo::testing {
 std::string shared_data(const std::string& relative);
 
 // Skips the current test with a clear message when ../shared/data/<relative> is absent.
-#define XYOLO_REQUIRE_SHARED_DATA(var, relative)                                             \
-  const std::string var = ::xyolo::testing::shared_data(relative);                           \
-  if (var.empty())                                                                           \
-  GTEST_SKIP() << "real data ../shared/data/" << (relative)                                  \
+#define XYOLO_REQUIRE_SHARED_DATA(var, relative)                   \
+  const std::string var = ::xyolo::testing::shared_data(relative); \
+  if (var.empty())                                                 \
+  GTEST_SKIP() << "real data ../shared/data/" << (relative)        \
                << " is absent (a user's clone has no ../shared): test skipped"
 
 // A fresh empty folder under the system temp dir, removed when the object goes.

@@ -28,8 +28,8 @@ struct Annotation {
 
 // One image of an export with its annotations.
 struct ImageEntry {
-  std::string name;        // as the export names it, relative to the image folder
-  int width = 0;           // 0 when the export does not record it (line format)
+  std::string name;  // as the export names it, relative to the image folder
+  int width = 0;     // 0 when the export does not record it (line format)
   int height = 0;
   std::string imageset;    // the imageset where the export knows it, else empty
   std::string images_dir;  // the folder `name` is relative to ("" when images are not used)

@@ -31,10 +31,10 @@ struct DatasetOptions {
   ReadOptions read;  // format and Darknet class ids; images_dir comes from each ExportInput
   LabelOptions labels;
   SplitOptions split;
-  bool strict = false;             // warnings fail too
-  bool use_images = true;          // false (--no-images): labels only, sizes from the export
-  bool decode_images = false;      // decode every image to prove it readable (validate)
-  int threads = 0;                 // 0: all cores
+  bool strict = false;               // warnings fail too
+  bool use_images = true;            // false (--no-images): labels only, sizes from the export
+  bool decode_images = false;        // decode every image to prove it readable (validate)
+  int threads = 0;                   // 0: all cores
   std::ostream* progress = nullptr;  // progress lines (nullptr: silent)
 };
 
@@ -45,7 +45,7 @@ struct PreparedImage {
   ImageKind kind = ImageKind::kUnknown;
   int width = 0;
   int height = 0;
-  std::string group;   // split group
+  std::string group;     // split group
   SourceLocation where;  // where the export names the image
   std::vector<LabelBox> boxes;
   bool usable = false;  // false when a problem was reported for the image itself
@@ -61,8 +61,8 @@ struct PreparedDataset {
 // duplicates), image files (present, JPEG or PNG, not truncated, the size the export says) and
 // annotations, and converts them. Every problem goes into `report`; malformed export files throw
 // InputError. Nothing is written.
-PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs, const DatasetOptions& options,
-                                Report& report);
+PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs,
+                                const DatasetOptions& options, Report& report);
 
 // Decodes every usable image, reporting those that cannot be decoded. Used by validate; the
 // writer decodes as it writes.
@@ -72,7 +72,8 @@ enum class ImageMode { kHardlink, kSymlink, kCopy };
 
 struct WriteOptions {
   std::optional<std::pair<int, int>> resize;  // stretch every image to width x height
-  bool absolute_paths = false;  // lists hold absolute paths instead of paths relative to the dataset
+  bool absolute_paths =
+      false;  // lists hold absolute paths instead of paths relative to the dataset
   ImageMode image_mode = ImageMode::kHardlink;  // hardlink falls back to a copy across file systems
   bool overwrite = false;
   int jpeg_quality = 95;
@@ -96,7 +97,8 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
                                    Report& report);
 
 // The validation report of schemas/validation-report.schema.json for these exports.
-nlohmann::json validation_report_json(const PreparedDataset& data, const Report& report, bool strict);
+nlohmann::json validation_report_json(const PreparedDataset& data, const Report& report,
+                                      bool strict);
 
 // Writes `text` to `path` through a temporary file and a rename.
 void write_file_atomically(const std::string& path, const std::string& text);

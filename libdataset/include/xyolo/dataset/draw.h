@@ -14,7 +14,8 @@ namespace xyolo::dataset {
 cv::Scalar class_colour(int cls);
 
 // Draws normalised boxes onto a BGR image with their class names (`names` may be empty).
-void draw_boxes(cv::Mat& image, const std::vector<LabelBox>& boxes, const std::vector<std::string>& names);
+void draw_boxes(cv::Mat& image, const std::vector<LabelBox>& boxes,
+                const std::vector<std::string>& names);
 
 // Tiles images (each scaled to cell size) into rows of `columns`, with an optional caption under
 // each; grey where a row is short.

@@ -1,5 +1,5 @@
-// From ImageTagger annotations to Darknet boxes: ball = the enclosing box of its vector, goal post =
-// a box on the bottom of the post (its foot), as the xYOLO paper detects it.
+// From ImageTagger annotations to Darknet boxes: ball = the enclosing box of its vector, goal post
+// = a box on the bottom of the post (its foot), as the xYOLO paper detects it.
 #pragma once
 
 #include <map>
@@ -15,16 +15,14 @@ namespace xyolo::dataset {
 // Which annotation types become which classes. Type names are compared case-insensitively.
 struct ClassMap {
   std::vector<std::string> names = {"ball", "goalpost"};
-  // type -> class index; defaults: ball -> 0; goalpost, goal post, left_goalpost, right_goalpost -> 1.
-  std::map<std::string, int> classes = {{"ball", 0},
-                                        {"goalpost", 1},
-                                        {"goal post", 1},
-                                        {"left_goalpost", 1},
-                                        {"right_goalpost", 1}};
+  // type -> class index; defaults: ball -> 0; goalpost, goal post, left_goalpost, right_goalpost
+  // -> 1.
+  std::map<std::string, int> classes = {
+      {"ball", 0}, {"goalpost", 1}, {"goal post", 1}, {"left_goalpost", 1}, {"right_goalpost", 1}};
   // Types known and dropped (counted, no warning).
-  std::set<std::string> dropped = {"robot",          "obstacle",       "human",          "parking",
-                                   "l-intersection", "t-intersection", "x-intersection", "field edge",
-                                   "crossbar",       "top_bar",        "penalty mark",   "center point"};
+  std::set<std::string> dropped = {
+      "robot",          "obstacle",   "human",    "parking", "l-intersection", "t-intersection",
+      "x-intersection", "field edge", "crossbar", "top_bar", "penalty mark",   "center point"};
   // The class of the goal post foot rule, -1 for none.
   int goalpost_class() const;
   // Adds "TYPE=CLASS" aliases, e.g. "goal=goalpost,Ball=ball". Throws std::invalid_argument.
@@ -39,7 +37,8 @@ struct ClassMap {
 // their mean x, its bottom edge at the lowest point's y, and its height the side, capped at the
 // post's height (max y - min y). A post whose lowest point lies at y >= height - hidden_foot_px
 // shows no foot and is dropped. Worked example (TORSO-21 1028-img00691.png, 620x480):
-// [[116,257],[128,255],[97,0],[85,0]] -> x 116..128, y 245..257 -> "1 0.196774 0.522917 0.019355 0.025000".
+// [[116,257],[128,255],[97,0],[85,0]] -> x 116..128, y 245..257 -> "1 0.196774 0.522917 0.019355
+// 0.025000".
 struct FootRule {
   double side_scale = 1.0;
   double min_side_px = 2.0;

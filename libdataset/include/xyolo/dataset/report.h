@@ -26,23 +26,25 @@ struct Problem {
 
 struct Counts {
   int images = 0;
-  int negatives = 0;                     // images kept with no box
-  std::map<std::string, int> boxes;      // class name -> boxes written
-  int annotations = 0;                   // annotations read
+  int negatives = 0;                 // images kept with no box
+  std::map<std::string, int> boxes;  // class name -> boxes written
+  int annotations = 0;               // annotations read
   int not_in_image = 0;
   int blurred_kept = 0;
   int concealed_kept = 0;
-  std::map<std::string, int> dropped_by_type;  // known types not converted (robot, L-Intersection, ...)
+  std::map<std::string, int>
+      dropped_by_type;  // known types not converted (robot, L-Intersection, ...)
   int dropped_blurred = 0;
   int dropped_concealed = 0;
-  int goalpost_foot_not_visible = 0;     // lowest point on the image's bottom edge
+  int goalpost_foot_not_visible = 0;  // lowest point on the image's bottom edge
   std::map<std::string, int> unknown_types;
   int duplicates = 0;
-  int clipped = 0;                       // annotations with points up to 1 px outside, clipped
+  int clipped = 0;  // annotations with points up to 1 px outside, clipped
   void add(const Counts& other);
 };
 
-// Collects problems from several threads. Errors stop a conversion; warnings stop it in strict mode.
+// Collects problems from several threads. Errors stop a conversion; warnings stop it in strict
+// mode.
 class Report {
  public:
   void add(Problem problem);
@@ -56,7 +58,8 @@ class Report {
   void add_counts(const Counts& counts);
   const Counts& counts() const { return counts_; }  // read once the work is done
 
-  // The JSON report of schemas/validation-report.schema.json (without "exports", added by the caller).
+  // The JSON report of schemas/validation-report.schema.json (without "exports", added by the
+  // caller).
   nlohmann::json to_json(bool strict) const;
   // The terminal summary: the first `max_problems` problems, then the counts.
   std::string summary(bool strict, size_t max_problems = 20) const;

@@ -32,7 +32,8 @@ struct Split {
 
 // The group an image belongs to under options.group_by. Throws std::invalid_argument for a bad
 // group_by or regex.
-std::string group_of(const std::string& image_name, const std::string& imageset, const SplitOptions& options);
+std::string group_of(const std::string& image_name, const std::string& imageset,
+                     const SplitOptions& options);
 
 // Splits whole groups: groups are shuffled with the seed (mt19937_64, so the same on every
 // platform) and taken into the test side while that brings its size closer to
