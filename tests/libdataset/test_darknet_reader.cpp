@@ -31,12 +31,7 @@ void make_dataset(const TempDir& dir) {
 }
 
 std::string error_of(const std::string& path) {
-  try {
-    read_darknet(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return message_of<InputError>([&] { read_darknet(path); });
 }
 
 }  // namespace

@@ -16,12 +16,7 @@ Export parse(const TempDir& dir, const std::string& text) {
 
 // The error a malformed export raises: its message, which starts with "FILE:LINE: ".
 std::string error_of(const TempDir& dir, const std::string& text) {
-  try {
-    parse(dir, text);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "no error";
+  return xyolo::testing::message_of<InputError>([&] { parse(dir, text); });
 }
 
 }  // namespace

@@ -45,4 +45,15 @@ CommandResult run_shell(const std::string& command);
 
 std::string source_dir();
 
+// The what() of the exception of type E that `action` throws, or "no error".
+template <typename E, typename Action>
+std::string message_of(Action action) {
+  try {
+    action();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 }  // namespace xyolo::testing
