@@ -11,6 +11,8 @@ endif()
 option(XYOLO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(XYOLO_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
 
+add_subdirectory(libinfer)
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 find_package(Threads REQUIRED)
 find_package(OpenCVModules REQUIRED)  # cmake/FindOpenCVModules.cmake: core, imgproc, imgcodecs

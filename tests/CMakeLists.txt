@@ -38,3 +38,20 @@ xyolo_test(test_apps
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset)
 add_dependencies(test_apps xyolo)
+
+# The runtime's tests. Golden tests link Debian's libdarknet.so (the `darknet` package) when present.
+add_library(xyolo_infer_test_support STATIC support/infer_support.cpp)
+target_link_libraries(xyolo_infer_test_support PUBLIC xyolo_infer xyolo_test_support)
+
+xyolo_test(test_infer
+  libinfer/test_cfg.cpp
+)
+target_link_libraries(test_infer PRIVATE xyolo_infer_test_support)
+
+xyolo_test(test_golden_darknet libinfer/test_golden_darknet.cpp)
+target_link_libraries(test_golden_darknet PRIVATE xyolo_infer_test_support ${CMAKE_DL_LIBS})
+find_path(DARKNET_INCLUDE_DIR darknet.h PATHS /usr/lib/darknet/include NO_DEFAULT_PATH)
+if(DARKNET_INCLUDE_DIR)
+  target_include_directories(test_golden_darknet PRIVATE ${DARKNET_INCLUDE_DIR})
+  target_compile_definitions(test_golden_darknet PRIVATE XYOLO_HAVE_DARKNET_H)
+endif()

@@ -1,0 +1,23 @@
+# libinfer: the embedded runtime. Nothing but the C++ standard library, so it builds alone on a
+# robot:  cmake -S libinfer -B build-pi && cmake --build build-pi
+cmake_minimum_required(VERSION 3.18)
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+  project(xyolo_infer LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  if(NOT CMAKE_BUILD_TYPE)
+    set(CMAKE_BUILD_TYPE Release)
+  endif()
+endif()
+
+add_library(xyolo_infer STATIC
+  error.cpp
+  cfg.cpp
+  weights.cpp
+  kernels.cpp
+  layers.cpp
+  network.cpp
+)
+target_include_directories(xyolo_infer PUBLIC include)
+target_compile_options(xyolo_infer PRIVATE -Wall -Wextra)
+set_target_properties(xyolo_infer PROPERTIES POSITION_INDEPENDENT_CODE ON)

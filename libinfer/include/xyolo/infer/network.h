@@ -1,0 +1,64 @@
+// A Darknet network built from its cfg: the [net] options, the layers in order, and the output
+// buffers of every layer, planned once.
+//
+//   Network net = Network::from_cfg_file("model.cfg");
+//   net.load_weights("model.weights");
+//   const float* out = net.forward(chw_input);  // 3 x height x width floats in [0, 1]
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "xyolo/infer/cfg.h"
+#include "xyolo/infer/layer.h"
+#include "xyolo/infer/weights.h"
+
+namespace xyolo::infer {
+
+// [net] with Darknet's defaults. Training keys are kept for the trainer.
+struct NetOptions {
+  int width = 0, height = 0, channels = 0;
+  bool letter_box = false;  // AlexeyAB's key: absent means stretch resize
+  int batch = 1, subdivisions = 1;
+  float learning_rate = .001f, momentum = .9f, decay = .0001f;
+  int burn_in = 0, max_batches = 0;
+  float power = 4;
+  std::string policy = "constant";
+  std::vector<int> steps;
+  std::vector<float> scales;
+  float angle = 0, saturation = 1, exposure = 1, hue = 0;
+  int flip = 1;
+};
+
+class Network {
+ public:
+  static Network from_cfg(const Cfg& cfg);
+  static Network from_cfg_file(const std::string& path);
+
+  // Reads a .weights file; throws ModelError naming the cfg line where it runs short, or the cfg
+  // when bytes are left over.
+  void load_weights(const std::string& path);
+  // Writes the parameters with the header read (or a fresh 0.2.0 header), through a temporary file.
+  void save_weights(const std::string& path) const;
+
+  // Runs every layer on one image: 3 x height x width floats (RGB planes in [0, 1]).
+  void forward(const float* input);
+  const float* output(size_t layer) const { return outputs_[layer].data(); }
+
+  const NetOptions& options() const { return options_; }
+  Shape input_shape() const { return {options_.channels, options_.height, options_.width}; }
+  const std::vector<std::unique_ptr<Layer>>& layers() const { return layers_; }
+  std::vector<std::unique_ptr<Layer>>& layers() { return layers_; }
+  WeightsHeader& header() { return header_; }
+  const std::string& cfg_file() const { return cfg_file_; }
+
+ private:
+  NetOptions options_;
+  std::vector<std::unique_ptr<Layer>> layers_;
+  std::vector<std::vector<float>> outputs_;  // one buffer per layer, sized at planning
+  WeightsHeader header_;
+  std::string cfg_file_;
+};
+
+}  // namespace xyolo::infer

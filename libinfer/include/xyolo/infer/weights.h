@@ -1,0 +1,50 @@
+// Darknet's .weights: int32 major, minor, revision, then `seen` (uint64 when major*10+minor >= 2 and
+// both < 1000, else uint32), then per layer in cfg order its float32 parameters (convolutional:
+// biases[n], with batch-norm scales[n], rolling_mean[n], rolling_variance[n], then weights
+// [n][c][k][k]; XNOR layers store real-valued weights too). Little-endian.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+namespace xyolo::infer {
+
+struct WeightsHeader {
+  int32_t major = 0, minor = 2, revision = 0;
+  uint64_t seen = 0;  // images trained on
+  bool wide_seen() const { return major * 10 + minor >= 2 && major < 1000 && minor < 1000; }
+};
+
+class WeightsReader {
+ public:
+  explicit WeightsReader(const std::string& path);
+  ~WeightsReader();
+  const WeightsHeader& header() const { return header_; }
+  // Reads count floats for `what` of the layer at cfg_line; throws ModelError when the file ends.
+  void read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file, int cfg_line);
+  // Throws ModelError when bytes are left over (the cfg describes a smaller network).
+  void finish(const std::string& cfg_file);
+
+ private:
+  std::string path_;
+  FILE* file_ = nullptr;
+  WeightsHeader header_;
+  size_t floats_read_ = 0;
+};
+
+class WeightsWriter {
+ public:
+  // Writes to a temporary file; commit() renames it to `path`.
+  WeightsWriter(const std::string& path, const WeightsHeader& header);
+  ~WeightsWriter();
+  void write(const std::vector<float>& values);
+  void commit();
+
+ private:
+  std::string path_, temporary_;
+  FILE* file_ = nullptr;
+};
+
+}  // namespace xyolo::infer

@@ -1,0 +1,330 @@
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+
+#include "xyolo/infer/error.h"
+#include "xyolo/infer/kernels.h"
+#include "xyolo/infer/layer.h"
+#include "xyolo/infer/weights.h"
+
+namespace xyolo::infer {
+namespace {
+
+Activation parse_activation(const CfgSection& s) {
+  const std::string name = s.get_string("activation", "logistic");  // Darknet's default
+  if (name == "linear") return Activation::kLinear;
+  if (name == "leaky") return Activation::kLeaky;
+  if (name == "logistic") return Activation::kLogistic;
+  s.fail("activation=" + name + " is not supported (linear, leaky, logistic)");
+}
+
+const char* activation_name(Activation a) {
+  switch (a) {
+    case Activation::kLinear: return "linear";
+    case Activation::kLeaky: return "leaky";
+    default: return "logistic";
+  }
+}
+
+float logistic(float x) { return 1.f / (1.f + std::exp(-x)); }
+
+void expect_one_input(const Layer& layer, const std::vector<Shape>& inputs) {
+  if (inputs.size() != 1 || inputs[0].size() == 0)
+    throw ModelError(layer.cfg_file, layer.cfg_line, std::string("[") + layer.type() + "] has no input");
+}
+
+std::string shape_text(Shape s) { return std::to_string(s.w) + "x" + std::to_string(s.h) + "x" + std::to_string(s.c); }
+
+}  // namespace
+
+// ---- convolutional ----
+
+ConvolutionalLayer::ConvolutionalLayer(const CfgSection& s) {
+  filters = s.get_int("filters", 1);
+  size = s.get_int("size", 1);
+  stride = s.get_int("stride", 1);
+  padding = s.get_int("padding", 0);
+  if (s.get_int("pad", 0)) padding = size / 2;
+  batch_normalize = s.get_int("batch_normalize", 0) != 0;
+  xnor = s.get_int("xnor", 0) != 0;
+  activation = parse_activation(s);
+  if (s.get_int("groups", 1) != 1) s.fail("groups other than 1 are not supported");
+  if (s.get_int("binary", 0)) s.fail("binary=1 is not supported (Darknet ignores it on the CPU); use xnor=1");
+  if (s.get_int("flipped", 0)) s.fail("flipped=1 is not supported");
+  if (s.get_int("dilation", 1) != 1) s.fail("dilation is not supported");
+  if (filters < 1 || size < 1 || stride < 1 || padding < 0) s.fail("filters, size and stride must be positive");
+}
+
+void ConvolutionalLayer::plan(const std::vector<Shape>& inputs) {
+  expect_one_input(*this, inputs);
+  const Shape in = inputs[0];
+  out_shape = {filters, (in.h + 2 * padding - size) / stride + 1, (in.w + 2 * padding - size) / stride + 1};
+  if (out_shape.h < 1 || out_shape.w < 1)
+    throw ModelError(cfg_file, cfg_line, "[convolutional] " + std::to_string(size) + "x" + std::to_string(size) +
+                                             " does not fit its " + shape_text(in) + " input");
+  words = (in.c + 63) / 64;
+  biases.assign(filters, 0.f);
+  scales.assign(batch_normalize ? filters : 0, 1.f);
+  rolling_mean.assign(batch_normalize ? filters : 0, 0.f);
+  rolling_variance.assign(batch_normalize ? filters : 0, 1.f);
+  weights.assign(size_t(filters) * in.c * size * size, 0.f);
+  prepare();
+}
+
+size_t ConvolutionalLayer::parameter_count() const {
+  return biases.size() + scales.size() + rolling_mean.size() + rolling_variance.size() + weights.size();
+}
+
+void ConvolutionalLayer::load(WeightsReader& r) {
+  r.read(biases, filters, "biases", cfg_file, cfg_line);
+  if (batch_normalize) {
+    r.read(scales, filters, "batch-norm scales", cfg_file, cfg_line);
+    r.read(rolling_mean, filters, "rolling means", cfg_file, cfg_line);
+    r.read(rolling_variance, filters, "rolling variances", cfg_file, cfg_line);
+  }
+  r.read(weights, weights.size(), "weights", cfg_file, cfg_line);
+  prepare();
+}
+
+void ConvolutionalLayer::save(WeightsWriter& w) const {
+  w.write(biases);
+  if (batch_normalize) {
+    w.write(scales);
+    w.write(rolling_mean);
+    w.write(rolling_variance);
+  }
+  w.write(weights);
+}
+
+void ConvolutionalLayer::prepare() {
+  // Darknet: (conv - mean) / (sqrt(var) + .000001f) * scale + bias, else conv + bias.
+  fused_scale.assign(filters, 1.f);
+  fused_shift.assign(biases.begin(), biases.end());
+  const size_t per_filter = weights.size() / size_t(filters);
+  for (int f = 0; f < filters; ++f) {
+    if (batch_normalize) {
+      fused_scale[f] = scales[f] / (std::sqrt(rolling_variance[f]) + .000001f);
+      fused_shift[f] = biases[f] - rolling_mean[f] * fused_scale[f];
+    }
+    if (xnor) {  // binarize_weights: mean |w| over the filter
+      double total = 0;
+      for (size_t k = 0; k < per_filter; ++k) total += std::fabs(weights[f * per_filter + k]);
+      fused_scale[f] *= float(total / double(per_filter));
+    }
+  }
+  if (!xnor) return;
+  const int channels = int(per_filter / size_t(size * size));
+  sign_bits.assign(size_t(filters) * size * size * words, 0);
+  for (int f = 0; f < filters; ++f)
+    for (int c = 0; c < channels; ++c)
+      for (int t = 0; t < size * size; ++t)
+        if (weights[(size_t(f) * channels + c) * size * size + t] > 0)
+          sign_bits[(size_t(f) * size * size + t) * words + c / 64] |= uint64_t(1) << (c % 64);
+}
+
+void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out) const {
+  const Shape s = in_shapes[0];
+  if (xnor) {
+    std::vector<uint64_t> packed(size_t(s.h) * s.w * words);
+    kernels::pack_signs(in[0], s, words, packed.data());
+    kernels::xnor_conv2d(packed.data(), s, sign_bits.data(), filters, size, stride, padding, words, out, out_shape);
+  } else {
+    std::vector<float> columns;
+    kernels::conv2d(in[0], s, weights.data(), filters, size, stride, padding, out, out_shape, columns);
+  }
+  const size_t spatial = size_t(out_shape.h) * out_shape.w;
+  for (int f = 0; f < filters; ++f) {
+    float* plane = out + f * spatial;
+    const float a = fused_scale[f], b = fused_shift[f];
+    for (size_t p = 0; p < spatial; ++p) {
+      const float v = plane[p] * a + b;
+      plane[p] = activation == Activation::kLeaky ? (v > 0 ? v : .1f * v)
+                 : activation == Activation::kLogistic ? logistic(v) : v;
+    }
+  }
+}
+
+double ConvolutionalLayer::float_ops() const {
+  return xnor ? 0 : 2.0 * double(weights.size()) * out_shape.h * out_shape.w;
+}
+
+double ConvolutionalLayer::binary_ops() const {
+  return xnor ? 2.0 * double(weights.size()) * out_shape.h * out_shape.w : 0;
+}
+
+std::string ConvolutionalLayer::summary() const {
+  return std::string(xnor ? "xnor " : "conv ") + std::to_string(filters) + " " + std::to_string(size) + "x" +
+         std::to_string(size) + "/" + std::to_string(stride) + (batch_normalize ? " bn " : " ") +
+         activation_name(activation);
+}
+
+// ---- maxpool ----
+
+MaxpoolLayer::MaxpoolLayer(const CfgSection& s) {
+  stride = s.get_int("stride", 1);
+  size = s.get_int("size", stride);
+  padding = s.get_int("padding", size - 1);
+  if (size < 1 || stride < 1 || padding < 0) s.fail("size and stride must be positive");
+}
+
+void MaxpoolLayer::plan(const std::vector<Shape>& inputs) {
+  expect_one_input(*this, inputs);
+  const Shape in = inputs[0];
+  out_shape = {in.c, (in.h + padding - size) / stride + 1, (in.w + padding - size) / stride + 1};
+}
+
+void MaxpoolLayer::forward(const std::vector<const float*>& in, float* out) const {
+  const Shape s = in_shapes[0], o = out_shape;
+  const int offset = -padding / 2;
+  for (int c = 0; c < o.c; ++c)
+    for (int y = 0; y < o.h; ++y)
+      for (int x = 0; x < o.w; ++x) {
+        float best = -FLT_MAX;
+        for (int i = 0; i < size; ++i) {
+          const int iy = offset + y * stride + i;
+          if (iy < 0 || iy >= s.h) continue;
+          for (int j = 0; j < size; ++j) {
+            const int ix = offset + x * stride + j;
+            if (ix >= 0 && ix < s.w) best = std::max(best, in[0][(size_t(c) * s.h + iy) * s.w + ix]);
+          }
+        }
+        out[(size_t(c) * o.h + y) * o.w + x] = best;
+      }
+}
+
+std::string MaxpoolLayer::summary() const {
+  return "max " + std::to_string(size) + "x" + std::to_string(size) + "/" + std::to_string(stride);
+}
+
+// ---- upsample ----
+
+UpsampleLayer::UpsampleLayer(const CfgSection& s) {
+  stride = s.get_int("stride", 2);
+  scale = s.get_float("scale", 1);
+  if (stride < 1) s.fail("stride must be a positive integer (downsampling is not supported)");
+}
+
+void UpsampleLayer::plan(const std::vector<Shape>& inputs) {
+  expect_one_input(*this, inputs);
+  out_shape = {inputs[0].c, inputs[0].h * stride, inputs[0].w * stride};
+}
+
+void UpsampleLayer::forward(const std::vector<const float*>& in, float* out) const {
+  const Shape s = in_shapes[0], o = out_shape;
+  for (int c = 0; c < o.c; ++c)
+    for (int y = 0; y < o.h; ++y)
+      for (int x = 0; x < o.w; ++x)
+        out[(size_t(c) * o.h + y) * o.w + x] = scale * in[0][(size_t(c) * s.h + y / stride) * s.w + x / stride];
+}
+
+std::string UpsampleLayer::summary() const { return "upsample x" + std::to_string(stride); }
+
+// ---- route ----
+
+RouteLayer::RouteLayer(const CfgSection& s, int index) {
+  const std::vector<int> layers = s.get_ints("layers");
+  if (layers.empty()) s.fail("needs layers=");
+  for (int l : layers) {
+    const int source = l < 0 ? index + l : l;
+    if (source < 0 || source >= index)
+      s.fail("layer " + std::to_string(l) + " is not an earlier layer (this is layer " + std::to_string(index) + ")");
+    sources.push_back(source);
+  }
+}
+
+void RouteLayer::plan(const std::vector<Shape>& inputs) {
+  out_shape = {0, inputs[0].h, inputs[0].w};
+  for (const Shape& s : inputs) {
+    if (s.h != out_shape.h || s.w != out_shape.w)
+      throw ModelError(cfg_file, cfg_line, "[route] joins " + shape_text(inputs[0]) + " and " + shape_text(s) +
+                                               ": widths and heights must match");
+    out_shape.c += s.c;
+  }
+}
+
+void RouteLayer::forward(const std::vector<const float*>& in, float* out) const {
+  for (size_t k = 0; k < in.size(); ++k) {
+    std::memcpy(out, in[k], sizeof(float) * in_shapes[k].size());
+    out += in_shapes[k].size();
+  }
+}
+
+std::string RouteLayer::summary() const {
+  std::string text = "route";
+  for (int s : sources) text += " " + std::to_string(s);
+  return text;
+}
+
+// ---- yolo ----
+
+YoloLayer::YoloLayer(const CfgSection& s) {
+  classes = s.get_int("classes", 20);
+  total = s.get_int("num", 1);
+  mask = s.get_ints("mask");
+  anchors = s.get_floats("anchors");
+  jitter = s.get_float("jitter", .2f);
+  ignore_thresh = s.get_float("ignore_thresh", .5f);
+  truth_thresh = s.get_float("truth_thresh", 1);
+  random = s.get_int("random", 0);
+  s.ignore({"max"});
+  if (mask.empty())
+    for (int i = 0; i < total; ++i) mask.push_back(i);
+  if (anchors.size() != size_t(2 * total))
+    s.fail("anchors has " + std::to_string(anchors.size()) + " numbers, num=" + std::to_string(total) + " needs " +
+           std::to_string(2 * total));
+  for (int m : mask)
+    if (m < 0 || m >= total) s.fail("mask index " + std::to_string(m) + " outside 0.." + std::to_string(total - 1));
+  if (classes < 1) s.fail("classes must be at least 1");
+}
+
+void YoloLayer::plan(const std::vector<Shape>& inputs) {
+  expect_one_input(*this, inputs);
+  const int expected = int(mask.size()) * (classes + 5);
+  if (inputs[0].c != expected)
+    throw ModelError(cfg_file, cfg_line, "[yolo] with " + std::to_string(mask.size()) + " masks and " +
+                                             std::to_string(classes) + " classes needs filters=" +
+                                             std::to_string(expected) + " in the layer before, which has " +
+                                             std::to_string(inputs[0].c));
+  out_shape = inputs[0];
+}
+
+void YoloLayer::forward(const std::vector<const float*>& in, float* out) const {
+  const size_t spatial = size_t(out_shape.h) * out_shape.w;
+  std::memcpy(out, in[0], sizeof(float) * out_shape.size());
+  for (size_t n = 0; n < mask.size(); ++n) {
+    float* base = out + n * (classes + 5) * spatial;
+    for (int entry = 0; entry < classes + 5; ++entry) {
+      if (entry == 2 || entry == 3) continue;  // w, h stay raw
+      float* plane = base + entry * spatial;
+      for (size_t p = 0; p < spatial; ++p) plane[p] = logistic(plane[p]);
+    }
+  }
+}
+
+std::string YoloLayer::summary() const { return "yolo " + std::to_string(mask.size()) + " anchors"; }
+
+// ---- factory ----
+
+std::unique_ptr<Layer> make_layer(const CfgSection& s, int index) {
+  std::unique_ptr<Layer> layer;
+  if (s.type == "convolutional" || s.type == "conv")
+    layer = std::make_unique<ConvolutionalLayer>(s);
+  else if (s.type == "maxpool" || s.type == "max")
+    layer = std::make_unique<MaxpoolLayer>(s);
+  else if (s.type == "upsample")
+    layer = std::make_unique<UpsampleLayer>(s);
+  else if (s.type == "route")
+    layer = std::make_unique<RouteLayer>(s, index);
+  else if (s.type == "yolo")
+    layer = std::make_unique<YoloLayer>(s);
+  else
+    s.fail("unknown section (known: net, convolutional, maxpool, upsample, route, yolo)");
+  if (layer->sources.empty()) layer->sources = {index - 1};
+  layer->cfg_line = s.line;
+  layer->cfg_file = s.file;
+  s.check_all_used();
+  return layer;
+}
+
+}  // namespace xyolo::infer

@@ -1,0 +1,82 @@
+#include "xyolo/infer/network.h"
+
+#include "xyolo/infer/error.h"
+
+namespace xyolo::infer {
+namespace {
+
+NetOptions parse_net(const CfgSection& s) {
+  NetOptions o;
+  o.width = s.get_int("width", 0);
+  o.height = s.get_int("height", 0);
+  o.channels = s.get_int("channels", 0);
+  o.letter_box = s.get_int("letter_box", 0) != 0;
+  o.batch = s.get_int("batch", 1);
+  o.subdivisions = s.get_int("subdivisions", 1);
+  o.learning_rate = s.get_float("learning_rate", .001f);
+  o.momentum = s.get_float("momentum", .9f);
+  o.decay = s.get_float("decay", .0001f);
+  o.burn_in = s.get_int("burn_in", 0);
+  o.max_batches = s.get_int("max_batches", 0);
+  o.power = s.get_float("power", 4);
+  o.policy = s.get_string("policy", "constant");
+  o.steps = s.get_ints("steps");
+  o.scales = s.get_floats("scales");
+  o.angle = s.get_float("angle", 0);
+  o.saturation = s.get_float("saturation", 1);
+  o.exposure = s.get_float("exposure", 1);
+  o.hue = s.get_float("hue", 0);
+  o.flip = s.get_int("flip", 1);
+  if (o.width < 1 || o.height < 1 || o.channels < 1) s.fail("needs width, height and channels");
+  if (o.channels != 3) s.fail("channels=" + std::to_string(o.channels) + ": only 3-channel (RGB) input is supported");
+  if (o.policy == "steps" && o.steps.size() != o.scales.size())
+    s.fail("policy=steps needs as many scales as steps");
+  s.check_all_used();
+  return o;
+}
+
+}  // namespace
+
+Network Network::from_cfg(const Cfg& cfg) {
+  Network net;
+  net.cfg_file_ = cfg.file;
+  const CfgSection& first = cfg.sections.front();
+  if (first.type != "net" && first.type != "network") first.fail("the first section must be [net]");
+  net.options_ = parse_net(first);
+  for (size_t i = 1; i < cfg.sections.size(); ++i) {
+    std::unique_ptr<Layer> layer = make_layer(cfg.sections[i], int(i) - 1);
+    for (int source : layer->sources)
+      layer->in_shapes.push_back(source < 0 ? net.input_shape() : net.layers_[source]->out_shape);
+    layer->plan(layer->in_shapes);
+    net.layers_.push_back(std::move(layer));
+  }
+  if (net.layers_.empty()) first.fail("the cfg has no layers");
+  for (const auto& layer : net.layers_) net.outputs_.emplace_back(layer->out_shape.size());
+  return net;
+}
+
+Network Network::from_cfg_file(const std::string& path) { return from_cfg(read_cfg_file(path)); }
+
+void Network::load_weights(const std::string& path) {
+  WeightsReader reader(path);
+  header_ = reader.header();
+  for (auto& layer : layers_) layer->load(reader);
+  reader.finish(cfg_file_);
+}
+
+void Network::save_weights(const std::string& path) const {
+  WeightsWriter writer(path, header_);
+  for (const auto& layer : layers_) layer->save(writer);
+  writer.commit();
+}
+
+void Network::forward(const float* input) {
+  std::vector<const float*> inputs;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    inputs.clear();
+    for (int source : layers_[i]->sources) inputs.push_back(source < 0 ? input : outputs_[source].data());
+    layers_[i]->forward(inputs, outputs_[i].data());
+  }
+}
+
+}  // namespace xyolo::infer

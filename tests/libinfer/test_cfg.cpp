@@ -1,0 +1,98 @@
+#include <gtest/gtest.h>
+
+#include "infer_support.h"
+#include "test_support.h"
+#include "xyolo/infer/error.h"
+#include "xyolo/infer/network.h"
+
+using namespace xyolo::infer;
+using namespace xyolo::testing;
+
+namespace {
+
+std::string error_of(const std::string& cfg) {
+  return message_of<ModelError>([&] { Network::from_cfg(parse_cfg(cfg, "m.cfg")); });
+}
+
+const char* kNet = "[net]\nwidth=16\nheight=16\nchannels=3\n";
+
+}  // namespace
+
+TEST(Cfg, TheProjectsNetworkHasThePapersShapes) {
+  const Network net = Network::from_cfg(parse_cfg(xyolo_cfg_text(false), "xyolo.cfg"));
+  ASSERT_EQ(net.layers().size(), 24u);
+  EXPECT_EQ(net.input_shape(), (Shape{3, 256, 256}));
+  EXPECT_EQ(net.layers()[11]->out_shape, (Shape{64, 8, 8})) << "maxpool 2x2/1 keeps 8x8";
+  EXPECT_EQ(net.layers()[15]->out_shape, (Shape{21, 8, 8}));
+  EXPECT_EQ(net.layers()[17]->out_shape, (Shape{32, 8, 8})) << "route -4 -> layer 13";
+  EXPECT_EQ(net.layers()[20]->out_shape, (Shape{48, 16, 16})) << "route -1,8";
+  EXPECT_EQ(net.layers()[22]->out_shape, (Shape{21, 16, 16}));
+  int xnor = 0;
+  size_t parameters = 0;
+  double flops = 0, binary = 0;
+  for (const auto& l : net.layers()) {
+    if (auto* c = dynamic_cast<const ConvolutionalLayer*>(l.get())) xnor += c->xnor;
+    parameters += l->parameter_count();
+    flops += l->float_ops();
+    binary += l->binary_ops();
+  }
+  EXPECT_EQ(xnor, 4) << "layers m, n, o, p";
+  EXPECT_EQ(parameters, 138848u) << "Darknet wrote 20 + 4 x 138,848 bytes for this network";
+  EXPECT_NEAR((flops + binary) / 1e9, 0.039, 0.001) << "the paper's 0.039 BFLOPs count XNOR as FLOPs";
+  const auto* yolo = dynamic_cast<const YoloLayer*>(net.layers()[16].get());
+  ASSERT_NE(yolo, nullptr);
+  EXPECT_EQ(yolo->mask, (std::vector<int>{3, 4, 5}));
+  EXPECT_EQ(yolo->classes, 2);
+  EXPECT_FLOAT_EQ(yolo->jitter, .3f);
+}
+
+TEST(Cfg, BadCfgsNameTheLine) {
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=2\nsize=3\nfliters=4\n"),
+            "m.cfg:8: [convolutional] fliters=4: unknown key for [convolutional] (keys read here: filters, size)");
+  EXPECT_EQ(error_of(std::string(kNet) + "[dropout]\n"),
+            "m.cfg:5: [dropout] unknown section (known: net, convolutional, maxpool, upsample, route, yolo)");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=two\n"), "m.cfg:6: [convolutional] filters=two: expected an integer");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nactivation=relu\n"),
+            "m.cfg:5: [convolutional] activation=relu is not supported (linear, leaky, logistic)");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=20\n[yolo]\nclasses=2\nnum=3\nanchors=1,2,3,4,5,6\n"),
+            "m.cfg:7: [yolo] with 3 masks and 2 classes needs filters=21 in the layer before, which has 20");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\n[route]\nlayers=-3\n"),
+            "m.cfg:6: [route] layer -3 is not an earlier layer (this is layer 1)");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\n[maxpool]\nsize=2\nstride=2\n[route]\nlayers=-1,-2\n"),
+            "m.cfg:9: [route] joins 8x8x1 and 16x16x1: widths and heights must match");
+  EXPECT_EQ(error_of("[net]\nwidth=16\n"), "m.cfg:1: [net] needs width, height and channels");
+  EXPECT_EQ(error_of("width=16\n"), "m.cfg:1: key=value before the first [section]");
+  EXPECT_EQ(error_of("[net\n"), "m.cfg:1: section header without ']': [net");
+}
+
+TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {
+  TempDir dir;
+  write_text(dir.path() / "m.cfg", xyolo_cfg_text(false));
+  Network net = Network::from_cfg_file(dir.str("m.cfg"));
+  randomize(net, 3);
+  net.header().seen = 12;
+  net.save_weights(dir.str("a.weights"));
+  EXPECT_EQ(std::filesystem::file_size(dir.path() / "a.weights"), 20u + 4u * 138848u);
+  Network again = Network::from_cfg_file(dir.str("m.cfg"));
+  again.load_weights(dir.str("a.weights"));
+  EXPECT_EQ(again.header().seen, 12u);
+  again.save_weights(dir.str("b.weights"));
+  EXPECT_TRUE(read_text(dir.path() / "a.weights") == read_text(dir.path() / "b.weights"));
+
+  const std::string bytes = read_text(dir.path() / "a.weights");
+  write_text(dir.path() / "short.weights", bytes.substr(0, bytes.size() - 4));
+  const std::string short_error = message_of<ModelError>([&] { again.load_weights(dir.str("short.weights")); });
+  EXPECT_NE(short_error.find(dir.str("m.cfg") + ":"), std::string::npos) << short_error;
+  EXPECT_NE(short_error.find("ends after"), std::string::npos) << short_error;
+  write_text(dir.path() / "long.weights", bytes + std::string(8, '\0'));
+  EXPECT_EQ(message_of<ModelError>([&] { again.load_weights(dir.str("long.weights")); }),
+            dir.str("m.cfg") + ": weights file " + dir.str("long.weights") + " has 2 floats more than the cfg's 138848 (a cfg/weights mismatch)");
+  // An old header (minor 1) stores `seen` in 4 bytes.
+  std::string old = bytes;
+  old[4] = 1;
+  old.erase(16, 4);
+  write_text(dir.path() / "old.weights", old);
+  again.load_weights(dir.str("old.weights"));
+  EXPECT_EQ(again.header().minor, 1);
+  EXPECT_EQ(again.header().seen, 12u);
+}
