@@ -17,6 +17,8 @@ add_library(xyolo_infer STATIC
   kernels.cpp
   layers.cpp
   network.cpp
+  detector.cpp
+  evaluate.cpp
 )
 target_include_directories(xyolo_infer PUBLIC include)
 target_compile_options(xyolo_infer PRIVATE -Wall -Wextra)

@@ -45,6 +45,8 @@ target_link_libraries(xyolo_infer_test_support PUBLIC xyolo_infer xyolo_test_sup
 
 xyolo_test(test_infer
   libinfer/test_cfg.cpp
+  libinfer/test_detector.cpp
+  libinfer/test_evaluate.cpp
 )
 target_link_libraries(test_infer PRIVATE xyolo_infer_test_support)
 
