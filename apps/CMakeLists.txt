@@ -8,6 +8,11 @@ add_executable(xyolo
   convert.cpp
   show.cpp
   stats.cpp
+  model_files.cpp
+  info.cpp
+  detect.cpp
+  eval.cpp
+  bench.cpp
 )
-target_link_libraries(xyolo PRIVATE xyolo_dataset CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
+target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)

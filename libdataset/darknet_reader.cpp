@@ -188,8 +188,9 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
       result.images.push_back(read_darknet_image(base, name, {(base / name).string(), 0}, types));
     return result;
   }
-  for (const char* list_key : {"train", "valid", "test"}) {
+  for (const std::string& list_key : options.darknet_lists) {
     auto it = data.values.find(list_key);
+    if (it == data.values.end() && list_key == "valid") it = data.values.find("test");  // the older name
     if (it == data.values.end()) continue;
     const std::string list_path = resolve(base, it->second);
     int number = 0;
@@ -199,7 +200,6 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
       if (!trim(line).empty())
         result.images.push_back(read_darknet_image(base, trim(line), {list_path, number}, types));
     }
-    if (std::string(list_key) == "valid") break;  // "test" is an older name for the same list
   }
   return result;
 }

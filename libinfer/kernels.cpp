@@ -31,6 +31,8 @@ void im2col(const float* in, Shape s, int size, int stride, int padding, Shape o
 
 }  // namespace
 
+const char* active_kernel() { return "reference"; }
+
 void conv2d(const float* in, Shape s, const float* weights, int filters, int size, int stride, int padding,
             float* out, Shape o, std::vector<float>& columns) {
   const int k = s.c * size * size, spatial = o.h * o.w;

@@ -18,6 +18,9 @@ target_compile_definitions(xyolo_test_support PUBLIC
   XYOLO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   XYOLO_BINARY="$<TARGET_FILE:xyolo>")
 
+add_library(xyolo_infer_test_support STATIC support/infer_support.cpp)
+target_link_libraries(xyolo_infer_test_support PUBLIC xyolo_infer xyolo_test_support)
+
 xyolo_test(test_dataset
   libdataset/test_imagetagger_lines.cpp
   libdataset/test_imagetagger_yaml.cpp
@@ -35,13 +38,12 @@ xyolo_test(test_apps
   apps/test_darknet_compat.cpp
   apps/test_main_job.cpp
   apps/test_torso_labels.cpp
+  apps/test_runtime_commands.cpp
 )
-target_link_libraries(test_apps PRIVATE xyolo_dataset)
+target_link_libraries(test_apps PRIVATE xyolo_dataset xyolo_infer_test_support)
 add_dependencies(test_apps xyolo)
 
 # The runtime's tests. Golden tests link Debian's libdarknet.so (the `darknet` package) when present.
-add_library(xyolo_infer_test_support STATIC support/infer_support.cpp)
-target_link_libraries(xyolo_infer_test_support PUBLIC xyolo_infer xyolo_test_support)
 
 xyolo_test(test_infer
   libinfer/test_cfg.cpp

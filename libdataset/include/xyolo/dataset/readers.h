@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "xyolo/dataset/annotation.h"
 
@@ -16,6 +17,8 @@ struct ReadOptions {
   // Darknet datasets: class id -> annotation type ("0=ball,4=goalpost"); ids not named here take
   // their obj.names name.
   std::map<int, std::string> darknet_types;
+  // Darknet datasets: the obj.data lists to read ("test" is read where "valid" is absent).
+  std::vector<std::string> darknet_lists = {"train", "valid"};
 };
 
 // Line format by content (`A|B|C` lines), YAML by its top-level keys, Darknet by obj.data (a

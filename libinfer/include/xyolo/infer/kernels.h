@@ -8,6 +8,9 @@
 
 namespace xyolo::infer::kernels {
 
+// The kernel path the layers run: "reference", "avx2", "avx512" or "neon".
+const char* active_kernel();
+
 // out[f][y][x] = sum_{c,i,j} w[f][c][i][j] * in[c][y*stride - padding + i][x*stride - padding + j],
 // zero outside the input. `columns` is scratch space (im2col), resized as needed.
 void conv2d(const float* in, Shape in_shape, const float* weights, int filters, int size, int stride,

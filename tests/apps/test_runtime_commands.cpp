@@ -1,0 +1,95 @@
+// info, detect, eval and bench on a model folder (random weights) and a converted synthetic dataset.
+#include <filesystem>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "infer_support.h"
+#include "test_support.h"
+#include "xyolo/dataset/readers.h"
+
+namespace fs = std::filesystem;
+using namespace xyolo::testing;
+
+namespace {
+
+// model.cfg, model.weights (random, sane batch-norm statistics) and model.json in dir/model.
+void write_model(const TempDir& dir) {
+  write_text(dir.path() / "model/model.cfg", xyolo_cfg_text(false));
+  auto net = xyolo::infer::Network::from_cfg_file(dir.str("model/model.cfg"));
+  randomize(net, 21);
+  net.save_weights(dir.str("model/model.weights"));
+  const nlohmann::json manifest = {{"version", 1},
+                                   {"cfg", "model.cfg"},
+                                   {"weights", "model.weights"},
+                                   {"weights_sha256", xyolo::dataset::sha256_file(dir.str("model/model.weights"))},
+                                   {"classes", {"ball", "goalpost"}},
+                                   {"input", {{"width", 256}, {"height", 256}}},
+                                   {"thresholds", {{"confidence", .25}, {"nms", .45}}}};
+  write_text(dir.path() / "model/model.json", manifest.dump(2));
+}
+
+}  // namespace
+
+TEST(RuntimeCommands, InfoDetectEvalBench) {
+  TempDir dir{"xyolo-runtime"};
+  write_model(dir);
+  CommandResult r = run_xyolo("info '" + dir.str("model") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("parameters: 138848 (555412 bytes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("xnor 128 3x3/1"), std::string::npos) << r.output;
+
+  ASSERT_EQ(run_xyolo("synth -n 12 --size 320x240 -o '" + dir.str("synth") + "' --quiet").exit_code, 0);
+  ASSERT_EQ(run_xyolo("convert '" + dir.str("synth/annotations.yaml") + "' --images '" + dir.str("synth/images") +
+                      "' -o '" + dir.str("ds") + "' --test-fraction 0.5 --quiet")
+                .exit_code,
+            0);
+  const std::string image = dir.str("synth/images/9000-synth_00000.jpg");
+  r = run_xyolo("detect '" + dir.str("model") + "' '" + image + "' --json --thresh 0 --nms 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto line = nlohmann::json::parse(r.output.substr(0, r.output.find('\n')));
+  EXPECT_EQ(line["image"], image);
+  EXPECT_EQ(line["width"], 320);
+  EXPECT_EQ(line["height"], 240);
+  EXPECT_EQ(line["detections"].size(), size_t(2 * 3 * (8 * 8 + 16 * 16)))
+      << "thresh 0, nms 1: every anchor of every cell, one entry per class";
+  EXPECT_EQ(line["detections"][0]["box"].size(), 4u);
+  r = run_xyolo("detect --cfg '" + dir.str("model/model.cfg") + "' --weights '" + dir.str("model/model.weights") + "' '" +
+                image + "' -o '" + dir.str("drawn") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir.path() / "drawn/9000-synth_00000.png"));
+
+  r = run_xyolo("eval '" + dir.str("model") + "' '" + dir.str("ds") + "' --json --quiet --threads 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto eval = nlohmann::json::parse(r.output);
+  EXPECT_GE(eval["map50"].get<double>(), 0);
+  EXPECT_LT(eval["map50"].get<double>(), .2) << "random weights detect next to nothing";
+  EXPECT_EQ(eval["per_class"].size(), 2u);
+  EXPECT_EQ(eval["per_class"][0]["name"], "ball");
+
+  r = run_xyolo("bench '" + dir.str("model") + "' --json --runs 5 --warmup 1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto bench = nlohmann::json::parse(r.output);
+  EXPECT_GT(bench["ms_per_frame"].get<double>(), 0);
+  EXPECT_EQ(bench["threads"], 1);
+  EXPECT_TRUE(bench["kernel"] == "reference" || bench["kernel"] == "avx2" || bench["kernel"] == "avx512");
+}
+
+TEST(RuntimeCommands, BadModelsAreOneLineErrors) {
+  TempDir dir{"xyolo-runtime"};
+  write_model(dir);
+  write_text(dir.path() / "model/model.weights", "xx");
+  CommandResult r = run_xyolo("info '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("sha256"), std::string::npos) << r.output;
+  write_text(dir.path() / "model/model.json", "{\"version\": 1}");
+  r = run_xyolo("bench '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("not a model manifest"), std::string::npos) << r.output;
+  fs::remove(dir.path() / "model/model.json");
+  r = run_xyolo("bench '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("weights header cut short"), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+}
