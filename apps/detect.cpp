@@ -35,7 +35,10 @@ static int run_detect(const DetectOptions& o) {
     cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
     const auto detections = detector.detect(rgb.data, rgb.cols, rgb.rows, thresholds);
     if (o.runtime.json) {
-      nlohmann::json line = {{"image", path}, {"width", bgr.cols}, {"height", bgr.rows}, {"detections", nlohmann::json::array()}};
+      nlohmann::json line = {{"image", path},
+                             {"width", bgr.cols},
+                             {"height", bgr.rows},
+                             {"detections", nlohmann::json::array()}};
       for (const auto& d : detections)
         line["detections"].push_back({{"class", d.cls},
                                       {"name", names[d.cls]},
@@ -45,16 +48,18 @@ static int run_detect(const DetectOptions& o) {
     } else {
       std::cout << path << ": " << detections.size() << " detection(s)\n";
       for (const auto& d : detections)
-        std::printf("  %-10s %5.1f%%  %7.1f %7.1f %7.1f %7.1f\n", names[d.cls].c_str(), 100 * d.confidence, d.box.x1,
-                    d.box.y1, d.box.x2, d.box.y2);
+        std::printf("  %-10s %5.1f%%  %7.1f %7.1f %7.1f %7.1f\n", names[d.cls].c_str(),
+                    100 * d.confidence, d.box.x1, d.box.y1, d.box.x2, d.box.y2);
     }
     if (!o.out.empty()) {
       std::vector<dataset::LabelBox> boxes;
       for (const auto& d : detections)
-        boxes.push_back({d.cls, (d.box.x1 + d.box.x2) / 2 / bgr.cols, (d.box.y1 + d.box.y2) / 2 / bgr.rows,
-                         (d.box.x2 - d.box.x1) / bgr.cols, (d.box.y2 - d.box.y1) / bgr.rows});
+        boxes.push_back({d.cls, (d.box.x1 + d.box.x2) / 2 / bgr.cols,
+                         (d.box.y1 + d.box.y2) / 2 / bgr.rows, (d.box.x2 - d.box.x1) / bgr.cols,
+                         (d.box.y2 - d.box.y1) / bgr.rows});
       dataset::draw_boxes(bgr, boxes, names);
-      dataset::write_image_atomically((fs::path(o.out) / fs::path(path).filename()).replace_extension(".png").string(), bgr);
+      dataset::write_image_atomically(
+          (fs::path(o.out) / fs::path(path).filename()).replace_extension(".png").string(), bgr);
     }
   }
   return 0;
@@ -64,7 +69,9 @@ void add_detect(CLI::App& app, Run& run) {
   auto o = std::make_shared<DetectOptions>();
   CLI::App* c = app.add_subcommand("detect", "detect balls and goal posts in images");
   add_model_options(*c, o->model, false);
-  c->add_option("model_and_images", o->images, "MODEL then IMAGES... (with --cfg/--weights: IMAGES...)")->required();
+  c->add_option("model_and_images", o->images,
+                "MODEL then IMAGES... (with --cfg/--weights: IMAGES...)")
+      ->required();
   c->add_option("-o,--out", o->out, "draw the detections into this folder");
   add_runtime_options(*c, o->runtime);
   c->callback([o, &run] {

@@ -13,7 +13,9 @@ namespace fs = std::filesystem;
 namespace xyolo::apps {
 
 void add_model_options(CLI::App& c, ModelOptions& o, bool positional) {
-  if (positional) c.add_option("model", o.model, "model folder (model.cfg, model.weights, model.json) or a model.json");
+  if (positional)
+    c.add_option("model", o.model,
+                 "model folder (model.cfg, model.weights, model.json) or a model.json");
   c.add_option("--cfg", o.cfg, "a Darknet cfg (with --weights, instead of MODEL)");
   c.add_option("--weights", o.weights, "a Darknet .weights file (with --cfg)");
   c.add_option("--names", o.names, "class names, one per line (with --cfg/--weights)");
@@ -43,8 +45,8 @@ ModelFiles from_manifest(const fs::path& manifest) {
   if (!problems.empty()) {
     std::string at;
     for (const auto& p : problems.front().path) at += (at.empty() ? "" : ".") + p;
-    throw std::runtime_error(manifest.string() + ": not a model manifest: " + (at.empty() ? "" : "at " + at + ": ") +
-                             problems.front().message);
+    throw std::runtime_error(manifest.string() + ": not a model manifest: " +
+                             (at.empty() ? "" : "at " + at + ": ") + problems.front().message);
   }
   ModelFiles files;
   const fs::path base = manifest.parent_path();
@@ -52,13 +54,15 @@ ModelFiles from_manifest(const fs::path& manifest) {
   files.weights = (base / json["weights"].get<std::string>()).string();
   files.names = json["classes"].get<std::vector<std::string>>();
   if (json.contains("thresholds")) {
-    files.thresholds.confidence = json["thresholds"].value("confidence", files.thresholds.confidence);
+    files.thresholds.confidence =
+        json["thresholds"].value("confidence", files.thresholds.confidence);
     files.thresholds.nms = json["thresholds"].value("nms", files.thresholds.nms);
   }
   const std::string sha = dataset::sha256_file(files.weights);
   if (sha != json["weights_sha256"].get<std::string>())
-    throw std::runtime_error(files.weights + ": sha256 " + sha + " differs from " + manifest.string() +
-                             "'s weights_sha256: the weights are not the ones this manifest describes");
+    throw std::runtime_error(
+        files.weights + ": sha256 " + sha + " differs from " + manifest.string() +
+        "'s weights_sha256: the weights are not the ones this manifest describes");
   return files;
 }
 

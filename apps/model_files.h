@@ -16,7 +16,8 @@ struct ModelOptions {
   std::string cfg, weights, names;
 };
 
-void add_model_options(CLI::App& command, ModelOptions& options, bool model_required_positional = true);
+void add_model_options(CLI::App& command, ModelOptions& options,
+                       bool model_required_positional = true);
 
 struct ModelFiles {
   std::string cfg, weights;

@@ -15,6 +15,7 @@ add_library(xyolo_infer STATIC
   cfg.cpp
   weights.cpp
   kernels.cpp
+  direct_conv.cpp
   layers.cpp
   network.cpp
   detector.cpp

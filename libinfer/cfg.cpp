@@ -24,9 +24,13 @@ const CfgOption* CfgSection::find(const std::string& key) const {
   return nullptr;
 }
 
-bool CfgSection::has(const std::string& key) const { return find(key) != nullptr; }
+bool CfgSection::has(const std::string& key) const {
+  return find(key) != nullptr;
+}
 
-void CfgSection::fail(const std::string& message) const { throw ModelError(file, line, "[" + type + "] " + message); }
+void CfgSection::fail(const std::string& message) const {
+  throw ModelError(file, line, "[" + type + "] " + message);
+}
 
 void CfgSection::fail(const CfgOption& o, const std::string& message) const {
   throw ModelError(file, o.line, "[" + type + "] " + o.key + "=" + o.value + ": " + message);
@@ -90,7 +94,8 @@ void CfgSection::check_all_used() const {
     std::string known;
     for (const CfgOption& k : options)
       if (k.used) known += (known.empty() ? "" : ", ") + k.key;
-    fail(o, "unknown key for [" + type + "] (keys read here: " + (known.empty() ? "none" : known) + ")");
+    fail(o, "unknown key for [" + type + "] (keys read here: " + (known.empty() ? "none" : known) +
+                ")");
   }
 }
 
@@ -113,8 +118,10 @@ Cfg parse_cfg(const std::string& text, const std::string& file) {
       continue;
     }
     const size_t equals = line.find('=');
-    if (equals == std::string::npos) throw ModelError(file, number, "expected key=value, got '" + line + "'");
-    if (cfg.sections.empty()) throw ModelError(file, number, "key=value before the first [section]");
+    if (equals == std::string::npos)
+      throw ModelError(file, number, "expected key=value, got '" + line + "'");
+    if (cfg.sections.empty())
+      throw ModelError(file, number, "key=value before the first [section]");
     // Darknet strips all whitespace from option lines; so do we.
     std::string key, value;
     for (char c : line.substr(0, equals))
@@ -122,7 +129,10 @@ Cfg parse_cfg(const std::string& text, const std::string& file) {
     for (char c : line.substr(equals + 1))
       if (c != ' ' && c != '\t') value += c;
     for (const CfgOption& o : cfg.sections.back().options)
-      if (o.key == key) throw ModelError(file, number, "key '" + key + "' repeated (first on line " + std::to_string(o.line) + ")");
+      if (o.key == key)
+        throw ModelError(
+            file, number,
+            "key '" + key + "' repeated (first on line " + std::to_string(o.line) + ")");
     cfg.sections.back().options.push_back({key, value, number});
   }
   if (cfg.sections.empty()) throw ModelError(file, 0, "no [sections]: not a Darknet cfg");

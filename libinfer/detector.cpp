@@ -10,7 +10,8 @@ namespace xyolo::infer {
 float iou(const Box& a, const Box& b) {
   const float area_a = (a.x2 - a.x1) * (a.y2 - a.y1), area_b = (b.x2 - b.x1) * (b.y2 - b.y1);
   if (!(area_a > 0) || !(area_b > 0)) return 0;
-  const float w = std::min(a.x2, b.x2) - std::max(a.x1, b.x1), h = std::min(a.y2, b.y2) - std::max(a.y1, b.y1);
+  const float w = std::min(a.x2, b.x2) - std::max(a.x1, b.x1),
+              h = std::min(a.y2, b.y2) - std::max(a.y1, b.y1);
   if (w <= 0 || h <= 0) return 0;
   const float inter = w * h;
   return inter / (area_a + area_b - inter);
@@ -42,22 +43,27 @@ void decode_yolo(const YoloLayer& l, const float* out, int net_w, int net_h, flo
 }
 
 void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms) {
-  // do_nms_sort first drops candidates with zero objectness; ours all have objectness > threshold.
+  // Darknet's do_nms_sort visits every candidate; those with probability 0 for a class cannot
+  // suppress or be suppressed in it, so only the others are sorted and compared.
   std::vector<Candidate*> order;
-  for (Candidate& c : candidates) order.push_back(&c);
   for (int k = 0; k < classes; ++k) {
-    std::stable_sort(order.begin(), order.end(),
-                     [k](const Candidate* a, const Candidate* b) { return a->probabilities[k] > b->probabilities[k]; });
+    order.clear();
+    for (Candidate& c : candidates)
+      if (c.probabilities[k] > 0) order.push_back(&c);
+    std::stable_sort(order.begin(), order.end(), [k](const Candidate* a, const Candidate* b) {
+      return a->probabilities[k] > b->probabilities[k];
+    });
     for (size_t i = 0; i < order.size(); ++i) {
       if (order[i]->probabilities[k] == 0) continue;
       for (size_t j = i + 1; j < order.size(); ++j)
-        if (iou(order[i]->box, order[j]->box) > nms) order[j]->probabilities[k] = 0;
+        if (order[j]->probabilities[k] > 0 && iou(order[i]->box, order[j]->box) > nms)
+          order[j]->probabilities[k] = 0;
     }
   }
 }
 
-std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold, int width,
-                                     int height, int net_w, int net_h, bool letterbox) {
+std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
+                                     int width, int height, int net_w, int net_h, bool letterbox) {
   // Letterbox: the image was scaled by s into the middle of the network input (correct_yolo_boxes).
   float sx = 1, sy = 1, ox = 0, oy = 0;
   if (letterbox) {
@@ -72,23 +78,30 @@ std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, f
       Detection d;
       d.cls = int(k);
       d.confidence = c.probabilities[k];
-      d.box = {(c.box.x1 - ox) * sx * width, (c.box.y1 - oy) * sy * height, (c.box.x2 - ox) * sx * width,
-               (c.box.y2 - oy) * sy * height};
+      d.box = {(c.box.x1 - ox) * sx * width, (c.box.y1 - oy) * sy * height,
+               (c.box.x2 - ox) * sx * width, (c.box.y2 - oy) * sy * height};
       detections.push_back(d);
     }
   return detections;
 }
 
-void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net_h, bool letterbox, float* input) {
+void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net_h, bool letterbox,
+                   float* input) {
   int new_w = net_w, new_h = net_h;
   if (letterbox) {
     const float s = std::min(float(net_w) / width, float(net_h) / height);
     new_w = int(width * s), new_h = int(height * s);
     std::fill(input, input + size_t(3) * net_w * net_h, .5f);
   }
+  const size_t plane = size_t(net_w) * net_h;
+  if (new_w == width && new_h == height &&
+      !letterbox) {  // network-sized: a conversion, no resampling
+    for (size_t p = 0; p < plane; ++p)
+      for (int c = 0; c < 3; ++c) input[c * plane + p] = rgb[p * 3 + c] * (1.f / 255.f);
+    return;
+  }
   const int dx = (net_w - new_w) / 2, dy = (net_h - new_h) / 2;
   const float scale_x = float(width) / new_w, scale_y = float(height) / new_h;
-  const size_t plane = size_t(net_w) * net_h;
   for (int y = 0; y < new_h; ++y) {
     const float fy = std::clamp((y + .5f) * scale_y - .5f, 0.f, float(height - 1));
     const int y0 = int(fy), y1 = std::min(y0 + 1, height - 1);
@@ -98,9 +111,13 @@ void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net
       const int x0 = int(fx), x1 = std::min(x0 + 1, width - 1);
       const float wx = fx - x0;
       for (int c = 0; c < 3; ++c) {
-        const auto at = [&](int yy, int xx) { return float(rgb[(size_t(yy) * width + xx) * 3 + c]); };
-        const float top = at(y0, x0) * (1 - wx) + at(y0, x1) * wx, bottom = at(y1, x0) * (1 - wx) + at(y1, x1) * wx;
-        input[c * plane + size_t(y + dy) * net_w + (x + dx)] = (top * (1 - wy) + bottom * wy) / 255.f;
+        const auto at = [&](int yy, int xx) {
+          return float(rgb[(size_t(yy) * width + xx) * 3 + c]);
+        };
+        const float top = at(y0, x0) * (1 - wx) + at(y0, x1) * wx,
+                    bottom = at(y1, x0) * (1 - wx) + at(y1, x1) * wx;
+        input[c * plane + size_t(y + dy) * net_w + (x + dx)] =
+            (top * (1 - wy) + bottom * wy) / 255.f;
       }
     }
   }
@@ -113,7 +130,8 @@ Detector::Detector(const std::string& cfg_path, const std::string& weights_path)
 
 Detector::Detector(Network network) : network_(std::move(network)) {
   input_.resize(network_.input_shape().size());
-  if (classes() == 0) throw ModelError(network_.cfg_file(), 0, "the network has no [yolo] layer: nothing to detect");
+  if (classes() == 0)
+    throw ModelError(network_.cfg_file(), 0, "the network has no [yolo] layer: nothing to detect");
 }
 
 int Detector::classes() const {
@@ -122,13 +140,15 @@ int Detector::classes() const {
   return 0;
 }
 
-std::vector<Detection> Detector::detect(const uint8_t* rgb, int width, int height, const Thresholds& t) {
+std::vector<Detection> Detector::detect(const uint8_t* rgb, int width, int height,
+                                        const Thresholds& t) {
   const NetOptions& o = network_.options();
   prepare_input(rgb, width, height, o.width, o.height, o.letter_box, input_.data());
   return detect_input(input_.data(), width, height, t);
 }
 
-std::vector<Detection> Detector::detect_input(const float* input, int width, int height, const Thresholds& t) {
+std::vector<Detection> Detector::detect_input(const float* input, int width, int height,
+                                              const Thresholds& t) {
   const NetOptions& o = network_.options();
   network_.forward(input);
   candidates_.clear();

@@ -11,7 +11,8 @@ struct Ranked {
   int truth;  // global truth index, -1 when unmatched
 };
 
-double average_precision(const std::vector<double>& precision, const std::vector<double>& recall, int points) {
+double average_precision(const std::vector<double>& precision, const std::vector<double>& recall,
+                         int points) {
   if (precision.empty()) return 0;
   double ap = 0;
   if (points == 0) {
@@ -35,8 +36,8 @@ double average_precision(const std::vector<double>& precision, const std::vector
 
 }  // namespace
 
-Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vector<std::string>& names,
-                    const EvaluationOptions& options) {
+Evaluation evaluate(const std::vector<ImageEvaluation>& images,
+                    const std::vector<std::string>& names, const EvaluationOptions& options) {
   const int classes = int(names.size());
   Evaluation result;
   result.per_class.resize(classes);
@@ -59,7 +60,8 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vecto
       }
       ranked.push_back({d.confidence, d.cls, truth});
       if (d.confidence > options.thresh) {
-        const bool taken = std::find(image_matches.begin(), image_matches.end(), truth) != image_matches.end();
+        const bool taken =
+            std::find(image_matches.begin(), image_matches.end(), truth) != image_matches.end();
         if (truth >= 0 && !taken) {
           ++result.tp, ++result.per_class[d.cls].tp;
           iou_sum += best;
@@ -71,7 +73,8 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vecto
     }
     truth_base += int(image.truths.size());
   }
-  std::stable_sort(ranked.begin(), ranked.end(), [](const Ranked& a, const Ranked& b) { return a.confidence > b.confidence; });
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const Ranked& a, const Ranked& b) { return a.confidence > b.confidence; });
   std::vector<bool> taken(size_t(truth_base), false);
   for (int k = 0; k < classes; ++k) {
     std::vector<double> precision, recall;
@@ -84,7 +87,8 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vecto
           ++fp;
       }
       precision.push_back(tp + fp > 0 ? double(tp) / (tp + fp) : 0);
-      recall.push_back(result.per_class[k].truths > 0 ? double(tp) / result.per_class[k].truths : 0);
+      recall.push_back(result.per_class[k].truths > 0 ? double(tp) / result.per_class[k].truths
+                                                      : 0);
     }
     result.per_class[k].ap = average_precision(precision, recall, options.points);
     result.map += result.per_class[k].ap / std::max(classes, 1);
@@ -92,7 +96,9 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vecto
   result.fn = total_truths - result.tp;
   result.precision = result.tp + result.fp > 0 ? double(result.tp) / (result.tp + result.fp) : 0;
   result.recall = total_truths > 0 ? double(result.tp) / total_truths : 0;
-  result.f1 = result.precision + result.recall > 0 ? 2 * result.precision * result.recall / (result.precision + result.recall) : 0;
+  result.f1 = result.precision + result.recall > 0
+                  ? 2 * result.precision * result.recall / (result.precision + result.recall)
+                  : 0;
   result.average_iou = result.tp + result.fp > 0 ? iou_sum / (result.tp + result.fp) : 0;
   return result;
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "direct_conv.h"
 #include "xyolo/infer/error.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/infer/layer.h"
@@ -21,20 +22,28 @@ Activation parse_activation(const CfgSection& s) {
 
 const char* activation_name(Activation a) {
   switch (a) {
-    case Activation::kLinear: return "linear";
-    case Activation::kLeaky: return "leaky";
-    default: return "logistic";
+    case Activation::kLinear:
+      return "linear";
+    case Activation::kLeaky:
+      return "leaky";
+    default:
+      return "logistic";
   }
 }
 
-float logistic(float x) { return 1.f / (1.f + std::exp(-x)); }
+float logistic(float x) {
+  return 1.f / (1.f + std::exp(-x));
+}
 
 void expect_one_input(const Layer& layer, const std::vector<Shape>& inputs) {
   if (inputs.size() != 1 || inputs[0].size() == 0)
-    throw ModelError(layer.cfg_file, layer.cfg_line, std::string("[") + layer.type() + "] has no input");
+    throw ModelError(layer.cfg_file, layer.cfg_line,
+                     std::string("[") + layer.type() + "] has no input");
 }
 
-std::string shape_text(Shape s) { return std::to_string(s.w) + "x" + std::to_string(s.h) + "x" + std::to_string(s.c); }
+std::string shape_text(Shape s) {
+  return std::to_string(s.w) + "x" + std::to_string(s.h) + "x" + std::to_string(s.c);
+}
 
 }  // namespace
 
@@ -50,19 +59,23 @@ ConvolutionalLayer::ConvolutionalLayer(const CfgSection& s) {
   xnor = s.get_int("xnor", 0) != 0;
   activation = parse_activation(s);
   if (s.get_int("groups", 1) != 1) s.fail("groups other than 1 are not supported");
-  if (s.get_int("binary", 0)) s.fail("binary=1 is not supported (Darknet ignores it on the CPU); use xnor=1");
+  if (s.get_int("binary", 0))
+    s.fail("binary=1 is not supported (Darknet ignores it on the CPU); use xnor=1");
   if (s.get_int("flipped", 0)) s.fail("flipped=1 is not supported");
   if (s.get_int("dilation", 1) != 1) s.fail("dilation is not supported");
-  if (filters < 1 || size < 1 || stride < 1 || padding < 0) s.fail("filters, size and stride must be positive");
+  if (filters < 1 || size < 1 || stride < 1 || padding < 0)
+    s.fail("filters, size and stride must be positive");
 }
 
 void ConvolutionalLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
   const Shape in = inputs[0];
-  out_shape = {filters, (in.h + 2 * padding - size) / stride + 1, (in.w + 2 * padding - size) / stride + 1};
+  out_shape = {filters, (in.h + 2 * padding - size) / stride + 1,
+               (in.w + 2 * padding - size) / stride + 1};
   if (out_shape.h < 1 || out_shape.w < 1)
-    throw ModelError(cfg_file, cfg_line, "[convolutional] " + std::to_string(size) + "x" + std::to_string(size) +
-                                             " does not fit its " + shape_text(in) + " input");
+    throw ModelError(cfg_file, cfg_line,
+                     "[convolutional] " + std::to_string(size) + "x" + std::to_string(size) +
+                         " does not fit its " + shape_text(in) + " input");
   words = (in.c + 63) / 64;
   biases.assign(filters, 0.f);
   scales.assign(batch_normalize ? filters : 0, 1.f);
@@ -73,7 +86,8 @@ void ConvolutionalLayer::plan(const std::vector<Shape>& inputs) {
 }
 
 size_t ConvolutionalLayer::parameter_count() const {
-  return biases.size() + scales.size() + rolling_mean.size() + rolling_variance.size() + weights.size();
+  return biases.size() + scales.size() + rolling_mean.size() + rolling_variance.size() +
+         weights.size();
 }
 
 void ConvolutionalLayer::load(WeightsReader& r) {
@@ -128,10 +142,17 @@ void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out
   if (xnor) {
     std::vector<uint64_t> packed(size_t(s.h) * s.w * words);
     kernels::pack_signs(in[0], s, words, packed.data());
-    kernels::xnor_conv2d(packed.data(), s, sign_bits.data(), filters, size, stride, padding, words, out, out_shape);
+    kernels::xnor_conv2d(packed.data(), s, sign_bits.data(), filters, size, stride, padding, words,
+                         out, out_shape);
+  } else if (stride == 1 && (size == 1 || size == 3) && activation != Activation::kLogistic &&
+             kernels::fast_kernels()) {
+    kernels::conv2d_stride1_fused(in[0], s, weights.data(), filters, size, padding,
+                                  fused_scale.data(), fused_shift.data(), activation, out,
+                                  out_shape, scratch_);
+    return;
   } else {
-    std::vector<float> columns;
-    kernels::conv2d(in[0], s, weights.data(), filters, size, stride, padding, out, out_shape, columns);
+    kernels::conv2d(in[0], s, weights.data(), filters, size, stride, padding, out, out_shape,
+                    scratch_);
   }
   const size_t spatial = size_t(out_shape.h) * out_shape.w;
   for (int f = 0; f < filters; ++f) {
@@ -139,8 +160,9 @@ void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out
     const float a = fused_scale[f], b = fused_shift[f];
     for (size_t p = 0; p < spatial; ++p) {
       const float v = plane[p] * a + b;
-      plane[p] = activation == Activation::kLeaky ? (v > 0 ? v : .1f * v)
-                 : activation == Activation::kLogistic ? logistic(v) : v;
+      plane[p] = activation == Activation::kLeaky      ? (v > 0 ? v : .1f * v)
+                 : activation == Activation::kLogistic ? logistic(v)
+                                                       : v;
     }
   }
 }
@@ -154,9 +176,9 @@ double ConvolutionalLayer::binary_ops() const {
 }
 
 std::string ConvolutionalLayer::summary() const {
-  return std::string(xnor ? "xnor " : "conv ") + std::to_string(filters) + " " + std::to_string(size) + "x" +
-         std::to_string(size) + "/" + std::to_string(stride) + (batch_normalize ? " bn " : " ") +
-         activation_name(activation);
+  return std::string(xnor ? "xnor " : "conv ") + std::to_string(filters) + " " +
+         std::to_string(size) + "x" + std::to_string(size) + "/" + std::to_string(stride) +
+         (batch_normalize ? " bn " : " ") + activation_name(activation);
 }
 
 // ---- maxpool ----
@@ -176,6 +198,19 @@ void MaxpoolLayer::plan(const std::vector<Shape>& inputs) {
 
 void MaxpoolLayer::forward(const std::vector<const float*>& in, float* out) const {
   const Shape s = in_shapes[0], o = out_shape;
+  if (size == 2 && stride == 2 && s.h == 2 * o.h &&
+      s.w == 2 * o.w) {  // every window inside: no checks
+    for (int c = 0; c < o.c; ++c)
+      for (int y = 0; y < o.h; ++y) {
+        const float* top = in[0] + (size_t(c) * s.h + 2 * y) * s.w;
+        const float* bottom = top + s.w;
+        float* dst = out + (size_t(c) * o.h + y) * o.w;
+        for (int x = 0; x < o.w; ++x)
+          dst[x] = std::max(std::max(top[2 * x], top[2 * x + 1]),
+                            std::max(bottom[2 * x], bottom[2 * x + 1]));
+      }
+    return;
+  }
   const int offset = -padding / 2;
   for (int c = 0; c < o.c; ++c)
     for (int y = 0; y < o.h; ++y)
@@ -186,7 +221,8 @@ void MaxpoolLayer::forward(const std::vector<const float*>& in, float* out) cons
           if (iy < 0 || iy >= s.h) continue;
           for (int j = 0; j < size; ++j) {
             const int ix = offset + x * stride + j;
-            if (ix >= 0 && ix < s.w) best = std::max(best, in[0][(size_t(c) * s.h + iy) * s.w + ix]);
+            if (ix >= 0 && ix < s.w)
+              best = std::max(best, in[0][(size_t(c) * s.h + iy) * s.w + ix]);
           }
         }
         out[(size_t(c) * o.h + y) * o.w + x] = best;
@@ -215,10 +251,13 @@ void UpsampleLayer::forward(const std::vector<const float*>& in, float* out) con
   for (int c = 0; c < o.c; ++c)
     for (int y = 0; y < o.h; ++y)
       for (int x = 0; x < o.w; ++x)
-        out[(size_t(c) * o.h + y) * o.w + x] = scale * in[0][(size_t(c) * s.h + y / stride) * s.w + x / stride];
+        out[(size_t(c) * o.h + y) * o.w + x] =
+            scale * in[0][(size_t(c) * s.h + y / stride) * s.w + x / stride];
 }
 
-std::string UpsampleLayer::summary() const { return "upsample x" + std::to_string(stride); }
+std::string UpsampleLayer::summary() const {
+  return "upsample x" + std::to_string(stride);
+}
 
 // ---- route ----
 
@@ -228,7 +267,8 @@ RouteLayer::RouteLayer(const CfgSection& s, int index) {
   for (int l : layers) {
     const int source = l < 0 ? index + l : l;
     if (source < 0 || source >= index)
-      s.fail("layer " + std::to_string(l) + " is not an earlier layer (this is layer " + std::to_string(index) + ")");
+      s.fail("layer " + std::to_string(l) + " is not an earlier layer (this is layer " +
+             std::to_string(index) + ")");
     sources.push_back(source);
   }
 }
@@ -237,8 +277,9 @@ void RouteLayer::plan(const std::vector<Shape>& inputs) {
   out_shape = {0, inputs[0].h, inputs[0].w};
   for (const Shape& s : inputs) {
     if (s.h != out_shape.h || s.w != out_shape.w)
-      throw ModelError(cfg_file, cfg_line, "[route] joins " + shape_text(inputs[0]) + " and " + shape_text(s) +
-                                               ": widths and heights must match");
+      throw ModelError(cfg_file, cfg_line,
+                       "[route] joins " + shape_text(inputs[0]) + " and " + shape_text(s) +
+                           ": widths and heights must match");
     out_shape.c += s.c;
   }
 }
@@ -271,10 +312,11 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   if (mask.empty())
     for (int i = 0; i < total; ++i) mask.push_back(i);
   if (anchors.size() != size_t(2 * total))
-    s.fail("anchors has " + std::to_string(anchors.size()) + " numbers, num=" + std::to_string(total) + " needs " +
-           std::to_string(2 * total));
+    s.fail("anchors has " + std::to_string(anchors.size()) +
+           " numbers, num=" + std::to_string(total) + " needs " + std::to_string(2 * total));
   for (int m : mask)
-    if (m < 0 || m >= total) s.fail("mask index " + std::to_string(m) + " outside 0.." + std::to_string(total - 1));
+    if (m < 0 || m >= total)
+      s.fail("mask index " + std::to_string(m) + " outside 0.." + std::to_string(total - 1));
   if (classes < 1) s.fail("classes must be at least 1");
 }
 
@@ -282,10 +324,11 @@ void YoloLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
   const int expected = int(mask.size()) * (classes + 5);
   if (inputs[0].c != expected)
-    throw ModelError(cfg_file, cfg_line, "[yolo] with " + std::to_string(mask.size()) + " masks and " +
-                                             std::to_string(classes) + " classes needs filters=" +
-                                             std::to_string(expected) + " in the layer before, which has " +
-                                             std::to_string(inputs[0].c));
+    throw ModelError(cfg_file, cfg_line,
+                     "[yolo] with " + std::to_string(mask.size()) + " masks and " +
+                         std::to_string(classes) +
+                         " classes needs filters=" + std::to_string(expected) +
+                         " in the layer before, which has " + std::to_string(inputs[0].c));
   out_shape = inputs[0];
 }
 
@@ -302,7 +345,9 @@ void YoloLayer::forward(const std::vector<const float*>& in, float* out) const {
   }
 }
 
-std::string YoloLayer::summary() const { return "yolo " + std::to_string(mask.size()) + " anchors"; }
+std::string YoloLayer::summary() const {
+  return "yolo " + std::to_string(mask.size()) + " anchors";
+}
 
 // ---- factory ----
 

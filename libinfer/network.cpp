@@ -1,5 +1,7 @@
 #include "xyolo/infer/network.h"
 
+#include <chrono>
+
 #include "xyolo/infer/error.h"
 
 namespace xyolo::infer {
@@ -28,7 +30,8 @@ NetOptions parse_net(const CfgSection& s) {
   o.hue = s.get_float("hue", 0);
   o.flip = s.get_int("flip", 1);
   if (o.width < 1 || o.height < 1 || o.channels < 1) s.fail("needs width, height and channels");
-  if (o.channels != 3) s.fail("channels=" + std::to_string(o.channels) + ": only 3-channel (RGB) input is supported");
+  if (o.channels != 3)
+    s.fail("channels=" + std::to_string(o.channels) + ": only 3-channel (RGB) input is supported");
   if (o.policy == "steps" && o.steps.size() != o.scales.size())
     s.fail("policy=steps needs as many scales as steps");
   s.check_all_used();
@@ -55,7 +58,9 @@ Network Network::from_cfg(const Cfg& cfg) {
   return net;
 }
 
-Network Network::from_cfg_file(const std::string& path) { return from_cfg(read_cfg_file(path)); }
+Network Network::from_cfg_file(const std::string& path) {
+  return from_cfg(read_cfg_file(path));
+}
 
 void Network::load_weights(const std::string& path) {
   WeightsReader reader(path);
@@ -74,8 +79,22 @@ void Network::forward(const float* input) {
   std::vector<const float*> inputs;
   for (size_t i = 0; i < layers_.size(); ++i) {
     inputs.clear();
-    for (int source : layers_[i]->sources) inputs.push_back(source < 0 ? input : outputs_[source].data());
+    for (int source : layers_[i]->sources)
+      inputs.push_back(source < 0 ? input : outputs_[source].data());
     layers_[i]->forward(inputs, outputs_[i].data());
+  }
+}
+
+void Network::forward_timed(const float* input, std::vector<double>& seconds) {
+  seconds.resize(layers_.size(), 0.0);
+  std::vector<const float*> inputs;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    inputs.clear();
+    for (int source : layers_[i]->sources)
+      inputs.push_back(source < 0 ? input : outputs_[source].data());
+    const auto start = std::chrono::steady_clock::now();
+    layers_[i]->forward(inputs, outputs_[i].data());
+    seconds[i] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   }
 }
 

@@ -8,16 +8,20 @@
 
 namespace xyolo::infer {
 
-WeightsReader::WeightsReader(const std::string& path) : path_(path), file_(std::fopen(path.c_str(), "rb")) {
+WeightsReader::WeightsReader(const std::string& path)
+    : path_(path), file_(std::fopen(path.c_str(), "rb")) {
   if (!file_) throw ModelError(path, 0, "cannot open weights");
   int32_t version[3];
-  if (std::fread(version, sizeof(int32_t), 3, file_) != 3) throw ModelError(path, 0, "weights header cut short");
+  if (std::fread(version, sizeof(int32_t), 3, file_) != 3)
+    throw ModelError(path, 0, "weights header cut short");
   header_.major = version[0], header_.minor = version[1], header_.revision = version[2];
   if (header_.wide_seen()) {
-    if (std::fread(&header_.seen, sizeof(uint64_t), 1, file_) != 1) throw ModelError(path, 0, "weights header cut short");
+    if (std::fread(&header_.seen, sizeof(uint64_t), 1, file_) != 1)
+      throw ModelError(path, 0, "weights header cut short");
   } else {
     uint32_t seen = 0;
-    if (std::fread(&seen, sizeof(uint32_t), 1, file_) != 1) throw ModelError(path, 0, "weights header cut short");
+    if (std::fread(&seen, sizeof(uint32_t), 1, file_) != 1)
+      throw ModelError(path, 0, "weights header cut short");
     header_.seen = seen;
   }
 }
@@ -26,15 +30,17 @@ WeightsReader::~WeightsReader() {
   if (file_) std::fclose(file_);
 }
 
-void WeightsReader::read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file,
-                         int cfg_line) {
+void WeightsReader::read(std::vector<float>& into, size_t count, const char* what,
+                         const std::string& cfg_file, int cfg_line) {
   into.resize(count);
   const size_t got = std::fread(into.data(), sizeof(float), count, file_);
   floats_read_ += got;
   if (got != count)
-    throw ModelError(cfg_file, cfg_line, "weights file " + path_ + " ends after " + std::to_string(floats_read_) +
-                                             " floats, in the " + what + " of this layer (the cfg needs more: "
-                                             "a cfg/weights mismatch)");
+    throw ModelError(cfg_file, cfg_line,
+                     "weights file " + path_ + " ends after " + std::to_string(floats_read_) +
+                         " floats, in the " + what +
+                         " of this layer (the cfg needs more: "
+                         "a cfg/weights mismatch)");
 }
 
 void WeightsReader::finish(const std::string& cfg_file) {
@@ -42,9 +48,10 @@ void WeightsReader::finish(const std::string& cfg_file) {
   float ignored;
   while (std::fread(&ignored, sizeof(float), 1, file_) == 1) ++extra;
   if (extra > 0)
-    throw ModelError(cfg_file, 0, "weights file " + path_ + " has " + std::to_string(extra) +
-                                      " floats more than the cfg's " + std::to_string(floats_read_) +
-                                      " (a cfg/weights mismatch)");
+    throw ModelError(cfg_file, 0,
+                     "weights file " + path_ + " has " + std::to_string(extra) +
+                         " floats more than the cfg's " + std::to_string(floats_read_) +
+                         " (a cfg/weights mismatch)");
 }
 
 WeightsWriter::WeightsWriter(const std::string& path, const WeightsHeader& header)

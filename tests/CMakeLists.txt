@@ -49,6 +49,7 @@ xyolo_test(test_infer
   libinfer/test_cfg.cpp
   libinfer/test_detector.cpp
   libinfer/test_evaluate.cpp
+  libinfer/test_kernels.cpp
 )
 target_link_libraries(test_infer PRIVATE xyolo_infer_test_support)
 

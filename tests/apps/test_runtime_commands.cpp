@@ -1,4 +1,5 @@
-// info, detect, eval and bench on a model folder (random weights) and a converted synthetic dataset.
+// info, detect, eval and bench on a model folder (random weights) and a converted synthetic
+// dataset.
 #include <filesystem>
 #include <sstream>
 
@@ -20,13 +21,14 @@ void write_model(const TempDir& dir) {
   auto net = xyolo::infer::Network::from_cfg_file(dir.str("model/model.cfg"));
   randomize(net, 21);
   net.save_weights(dir.str("model/model.weights"));
-  const nlohmann::json manifest = {{"version", 1},
-                                   {"cfg", "model.cfg"},
-                                   {"weights", "model.weights"},
-                                   {"weights_sha256", xyolo::dataset::sha256_file(dir.str("model/model.weights"))},
-                                   {"classes", {"ball", "goalpost"}},
-                                   {"input", {{"width", 256}, {"height", 256}}},
-                                   {"thresholds", {{"confidence", .25}, {"nms", .45}}}};
+  const nlohmann::json manifest = {
+      {"version", 1},
+      {"cfg", "model.cfg"},
+      {"weights", "model.weights"},
+      {"weights_sha256", xyolo::dataset::sha256_file(dir.str("model/model.weights"))},
+      {"classes", {"ball", "goalpost"}},
+      {"input", {{"width", 256}, {"height", 256}}},
+      {"thresholds", {{"confidence", .25}, {"nms", .45}}}};
   write_text(dir.path() / "model/model.json", manifest.dump(2));
 }
 
@@ -40,9 +42,11 @@ TEST(RuntimeCommands, InfoDetectEvalBench) {
   EXPECT_NE(r.output.find("parameters: 138848 (555412 bytes"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("xnor 128 3x3/1"), std::string::npos) << r.output;
 
-  ASSERT_EQ(run_xyolo("synth -n 12 --size 320x240 -o '" + dir.str("synth") + "' --quiet").exit_code, 0);
-  ASSERT_EQ(run_xyolo("convert '" + dir.str("synth/annotations.yaml") + "' --images '" + dir.str("synth/images") +
-                      "' -o '" + dir.str("ds") + "' --test-fraction 0.5 --quiet")
+  ASSERT_EQ(run_xyolo("synth -n 12 --size 320x240 -o '" + dir.str("synth") + "' --quiet").exit_code,
+            0);
+  ASSERT_EQ(run_xyolo("convert '" + dir.str("synth/annotations.yaml") + "' --images '" +
+                      dir.str("synth/images") + "' -o '" + dir.str("ds") +
+                      "' --test-fraction 0.5 --quiet")
                 .exit_code,
             0);
   const std::string image = dir.str("synth/images/9000-synth_00000.jpg");
@@ -55,12 +59,13 @@ TEST(RuntimeCommands, InfoDetectEvalBench) {
   EXPECT_EQ(line["detections"].size(), size_t(2 * 3 * (8 * 8 + 16 * 16)))
       << "thresh 0, nms 1: every anchor of every cell, one entry per class";
   EXPECT_EQ(line["detections"][0]["box"].size(), 4u);
-  r = run_xyolo("detect --cfg '" + dir.str("model/model.cfg") + "' --weights '" + dir.str("model/model.weights") + "' '" +
-                image + "' -o '" + dir.str("drawn") + "'");
+  r = run_xyolo("detect --cfg '" + dir.str("model/model.cfg") + "' --weights '" +
+                dir.str("model/model.weights") + "' '" + image + "' -o '" + dir.str("drawn") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_TRUE(fs::exists(dir.path() / "drawn/9000-synth_00000.png"));
 
-  r = run_xyolo("eval '" + dir.str("model") + "' '" + dir.str("ds") + "' --json --quiet --threads 2");
+  r = run_xyolo("eval '" + dir.str("model") + "' '" + dir.str("ds") +
+                "' --json --quiet --threads 2");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto eval = nlohmann::json::parse(r.output);
   EXPECT_GE(eval["map50"].get<double>(), 0);
@@ -73,7 +78,8 @@ TEST(RuntimeCommands, InfoDetectEvalBench) {
   const auto bench = nlohmann::json::parse(r.output);
   EXPECT_GT(bench["ms_per_frame"].get<double>(), 0);
   EXPECT_EQ(bench["threads"], 1);
-  EXPECT_TRUE(bench["kernel"] == "reference" || bench["kernel"] == "avx2" || bench["kernel"] == "avx512");
+  EXPECT_TRUE(bench["kernel"] == "reference" || bench["kernel"] == "avx2" ||
+              bench["kernel"] == "avx512");
 }
 
 TEST(RuntimeCommands, BadModelsAreOneLineErrors) {

@@ -38,7 +38,8 @@ TEST(Cfg, TheProjectsNetworkHasThePapersShapes) {
   }
   EXPECT_EQ(xnor, 4) << "layers m, n, o, p";
   EXPECT_EQ(parameters, 138848u) << "Darknet wrote 20 + 4 x 138,848 bytes for this network";
-  EXPECT_NEAR((flops + binary) / 1e9, 0.039, 0.001) << "the paper's 0.039 BFLOPs count XNOR as FLOPs";
+  EXPECT_NEAR((flops + binary) / 1e9, 0.039, 0.001)
+      << "the paper's 0.039 BFLOPs count XNOR as FLOPs";
   const auto* yolo = dynamic_cast<const YoloLayer*>(net.layers()[16].get());
   ASSERT_NE(yolo, nullptr);
   EXPECT_EQ(yolo->mask, (std::vector<int>{3, 4, 5}));
@@ -48,17 +49,24 @@ TEST(Cfg, TheProjectsNetworkHasThePapersShapes) {
 
 TEST(Cfg, BadCfgsNameTheLine) {
   EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=2\nsize=3\nfliters=4\n"),
-            "m.cfg:8: [convolutional] fliters=4: unknown key for [convolutional] (keys read here: filters, size)");
+            "m.cfg:8: [convolutional] fliters=4: unknown key for [convolutional] (keys read here: "
+            "filters, size)");
   EXPECT_EQ(error_of(std::string(kNet) + "[dropout]\n"),
-            "m.cfg:5: [dropout] unknown section (known: net, convolutional, maxpool, upsample, route, yolo)");
-  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=two\n"), "m.cfg:6: [convolutional] filters=two: expected an integer");
+            "m.cfg:5: [dropout] unknown section (known: net, convolutional, maxpool, upsample, "
+            "route, yolo)");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=two\n"),
+            "m.cfg:6: [convolutional] filters=two: expected an integer");
   EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nactivation=relu\n"),
             "m.cfg:5: [convolutional] activation=relu is not supported (linear, leaky, logistic)");
-  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=20\n[yolo]\nclasses=2\nnum=3\nanchors=1,2,3,4,5,6\n"),
-            "m.cfg:7: [yolo] with 3 masks and 2 classes needs filters=21 in the layer before, which has 20");
+  EXPECT_EQ(
+      error_of(std::string(kNet) +
+               "[convolutional]\nfilters=20\n[yolo]\nclasses=2\nnum=3\nanchors=1,2,3,4,5,6\n"),
+      "m.cfg:7: [yolo] with 3 masks and 2 classes needs filters=21 in the layer before, which has "
+      "20");
   EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\n[route]\nlayers=-3\n"),
             "m.cfg:6: [route] layer -3 is not an earlier layer (this is layer 1)");
-  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\n[maxpool]\nsize=2\nstride=2\n[route]\nlayers=-1,-2\n"),
+  EXPECT_EQ(error_of(std::string(kNet) +
+                     "[convolutional]\n[maxpool]\nsize=2\nstride=2\n[route]\nlayers=-1,-2\n"),
             "m.cfg:9: [route] joins 8x8x1 and 16x16x1: widths and heights must match");
   EXPECT_EQ(error_of("[net]\nwidth=16\n"), "m.cfg:1: [net] needs width, height and channels");
   EXPECT_EQ(error_of("width=16\n"), "m.cfg:1: key=value before the first [section]");
@@ -81,12 +89,14 @@ TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {
 
   const std::string bytes = read_text(dir.path() / "a.weights");
   write_text(dir.path() / "short.weights", bytes.substr(0, bytes.size() - 4));
-  const std::string short_error = message_of<ModelError>([&] { again.load_weights(dir.str("short.weights")); });
+  const std::string short_error =
+      message_of<ModelError>([&] { again.load_weights(dir.str("short.weights")); });
   EXPECT_NE(short_error.find(dir.str("m.cfg") + ":"), std::string::npos) << short_error;
   EXPECT_NE(short_error.find("ends after"), std::string::npos) << short_error;
   write_text(dir.path() / "long.weights", bytes + std::string(8, '\0'));
   EXPECT_EQ(message_of<ModelError>([&] { again.load_weights(dir.str("long.weights")); }),
-            dir.str("m.cfg") + ": weights file " + dir.str("long.weights") + " has 2 floats more than the cfg's 138848 (a cfg/weights mismatch)");
+            dir.str("m.cfg") + ": weights file " + dir.str("long.weights") +
+                " has 2 floats more than the cfg's 138848 (a cfg/weights mismatch)");
   // An old header (minor 1) stores `seen` in 4 bytes.
   std::string old = bytes;
   old[4] = 1;

@@ -16,7 +16,9 @@ YoloLayer small_layer() {
   return l;
 }
 
-float logit(float p) { return std::log(p / (1 - p)); }
+float logit(float p) {
+  return std::log(p / (1 - p));
+}
 
 }  // namespace
 
@@ -39,7 +41,8 @@ TEST(Decode, DarknetsBoxFormulaAndThreshold) {
   decode_yolo(l, out.data(), 32, 32, .25f, candidates);
   ASSERT_EQ(candidates.size(), 1u);
   const Candidate& c = candidates[0];
-  const float cx = (1 + .25f) / 2, cy = (0 + .75f) / 2, w = std::exp(.5f) * 8 / 32, h = std::exp(.5f) * 16 / 32;
+  const float cx = (1 + .25f) / 2, cy = (0 + .75f) / 2, w = std::exp(.5f) * 8 / 32,
+              h = std::exp(.5f) * 16 / 32;
   EXPECT_NEAR(c.box.x1, cx - w / 2, 1e-6);
   EXPECT_NEAR(c.box.y2, cy + h / 2, 1e-6);
   EXPECT_NEAR(c.probabilities[1], .9f * .8f, 1e-6);

@@ -10,7 +10,9 @@ namespace {
 const std::vector<std::string> kNames = {"ball", "goalpost"};
 const Box kA{10, 10, 20, 20}, kB{12, 10, 22, 20};  // IoU(A, B) = 80/120 = 0.667
 
-Detection det(int cls, float confidence, Box box) { return {cls, confidence, box}; }
+Detection det(int cls, float confidence, Box box) {
+  return {cls, confidence, box};
+}
 
 }  // namespace
 
@@ -40,7 +42,8 @@ TEST(Evaluate, ATruthMatchedTwiceHasNoFallback) {
   // Two truths A and B; both detections are closest to A. The second is FP although it overlaps B
   // by 0.667: recall .5, precisions 1 then .5 -> AP = .5.
   const Box near_a{10, 10, 20, 20.5f};  // IoU with A 0.95, with B 0.63
-  const Evaluation e = evaluate({{{det(0, .9f, kA), det(0, .8f, near_a)}, {{0, kA}, {0, kB}}}}, kNames);
+  const Evaluation e =
+      evaluate({{{det(0, .9f, kA), det(0, .8f, near_a)}, {{0, kA}, {0, kB}}}}, kNames);
   EXPECT_DOUBLE_EQ(e.per_class[0].ap, .5);
   EXPECT_EQ(e.tp, 1);
   EXPECT_EQ(e.fp, 1);
@@ -80,9 +83,11 @@ TEST(Evaluate, WrongClassNoDetectionsNoTruthsDegenerateBoxes) {
 
 TEST(Evaluate, ElevenPointAndAllPointInterpolation) {
   // Ranks over 2 truths: TP (p 1, r .5), FP (p .5, r .5), TP (p 2/3, r 1).
-  // All-point: .5 * 1 + .5 * 2/3 = 5/6. 11-point: r 0...5 -> 1 (6 points), .6...1 -> 2/3 (5 points).
+  // All-point: .5 * 1 + .5 * 2/3 = 5/6. 11-point: r 0...5 -> 1 (6 points), .6...1 -> 2/3 (5
+  // points).
   const Box c{50, 50, 60, 60}, far{100, 100, 110, 110};
-  const std::vector<ImageEvaluation> images = {{{det(0, .9f, kA), det(0, .8f, far), det(0, .7f, c)}, {{0, kA}, {0, c}}}};
+  const std::vector<ImageEvaluation> images = {
+      {{det(0, .9f, kA), det(0, .8f, far), det(0, .7f, c)}, {{0, kA}, {0, c}}}};
   EXPECT_NEAR(evaluate(images, kNames).per_class[0].ap, 5.0 / 6, 1e-12);
   EvaluationOptions voc;
   voc.points = 11;

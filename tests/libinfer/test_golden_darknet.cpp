@@ -27,16 +27,22 @@ struct Darknet {
   decltype(&::free_network) free_network;
 
   static const Darknet* get() {
-    static const Darknet* loaded = [] () -> const Darknet* {
+    static const Darknet* loaded = []() -> const Darknet* {
       void* so = dlopen("/usr/lib/darknet/libdarknet.so", RTLD_NOW);
       if (!so) return nullptr;
       static Darknet d;
-      d.parse_network_cfg = reinterpret_cast<decltype(d.parse_network_cfg)>(dlsym(so, "parse_network_cfg"));
+      d.parse_network_cfg =
+          reinterpret_cast<decltype(d.parse_network_cfg)>(dlsym(so, "parse_network_cfg"));
       d.load_weights = reinterpret_cast<decltype(d.load_weights)>(dlsym(so, "load_weights"));
-      d.set_batch_network = reinterpret_cast<decltype(d.set_batch_network)>(dlsym(so, "set_batch_network"));
-      d.network_predict = reinterpret_cast<decltype(d.network_predict)>(dlsym(so, "network_predict"));
+      d.set_batch_network =
+          reinterpret_cast<decltype(d.set_batch_network)>(dlsym(so, "set_batch_network"));
+      d.network_predict =
+          reinterpret_cast<decltype(d.network_predict)>(dlsym(so, "network_predict"));
       d.free_network = reinterpret_cast<decltype(d.free_network)>(dlsym(so, "free_network"));
-      return d.parse_network_cfg && d.load_weights && d.set_batch_network && d.network_predict && d.free_network ? &d : nullptr;
+      return d.parse_network_cfg && d.load_weights && d.set_batch_network && d.network_predict &&
+                     d.free_network
+                 ? &d
+                 : nullptr;
     }();
     return loaded;
   }
@@ -44,7 +50,9 @@ struct Darknet {
 
 void expect_same_as_darknet(bool float_variant) {
   const Darknet* dn = Darknet::get();
-  if (!dn) GTEST_SKIP() << "Debian's darknet (/usr/lib/darknet/libdarknet.so) is absent: golden test skipped";
+  if (!dn)
+    GTEST_SKIP()
+        << "Debian's darknet (/usr/lib/darknet/libdarknet.so) is absent: golden test skipped";
   TempDir dir{"xyolo-golden"};
   write_text(dir.path() / "model.cfg", xyolo_cfg_text(float_variant));
   Network ours = Network::from_cfg_file(dir.str("model.cfg"));
@@ -67,8 +75,8 @@ void expect_same_as_darknet(bool float_variant) {
     const auto& mine = *ours.layers()[i];
     ASSERT_EQ(size_t(l.outputs), mine.out_shape.size()) << "layer " << i;
     const Mismatch m = compare(ours.output(i), l.output, size_t(l.outputs), 1e-5, 1e-4);
-    EXPECT_LE(m.worst, 1.0) << "layer " << i << " (" << mine.summary() << "): at " << m.index << " ours " << m.ours
-                            << " darknet " << m.reference;
+    EXPECT_LE(m.worst, 1.0) << "layer " << i << " (" << mine.summary() << "): at " << m.index
+                            << " ours " << m.ours << " darknet " << m.reference;
     if (l.xnor) {
       ++xnor_layers;
       const float* in = mine.sources[0] < 0 ? image.data() : ours.output(size_t(mine.sources[0]));
@@ -83,8 +91,14 @@ void expect_same_as_darknet(bool float_variant) {
 
 }  // namespace
 
-TEST(GoldenDarknet, XyoloFloatEveryLayer) { expect_same_as_darknet(true); }
-TEST(GoldenDarknet, XyoloXnorEveryLayer) { expect_same_as_darknet(false); }
+TEST(GoldenDarknet, XyoloFloatEveryLayer) {
+  expect_same_as_darknet(true);
+}
+TEST(GoldenDarknet, XyoloXnorEveryLayer) {
+  expect_same_as_darknet(false);
+}
 #else
-TEST(GoldenDarknet, Skipped) { GTEST_SKIP() << "darknet.h of Debian's darknet is absent at build time: golden tests skipped"; }
+TEST(GoldenDarknet, Skipped) {
+  GTEST_SKIP() << "darknet.h of Debian's darknet is absent at build time: golden tests skipped";
+}
 #endif

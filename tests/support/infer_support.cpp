@@ -43,7 +43,8 @@ std::vector<float> random_image(infer::Shape shape, uint64_t seed) {
 Mismatch compare(const float* ours, const float* reference, size_t n, double abs, double rel) {
   Mismatch m;
   for (size_t i = 0; i < n; ++i) {
-    const double d = std::fabs(double(ours[i]) - reference[i]) / (abs + rel * std::fabs(reference[i]));
+    const double d =
+        std::fabs(double(ours[i]) - reference[i]) / (abs + rel * std::fabs(reference[i]));
     if (!(d <= m.worst)) m = {std::isnan(d) ? 1e30 : d, i, ours[i], reference[i]};
   }
   return m;

@@ -25,7 +25,7 @@ class CfgSection {
   int get_int(const std::string& key, int fallback) const;
   float get_float(const std::string& key, float fallback) const;
   std::string get_string(const std::string& key, const std::string& fallback) const;
-  std::vector<int> get_ints(const std::string& key) const;      // "1,2, 3"; empty when absent
+  std::vector<int> get_ints(const std::string& key) const;  // "1,2, 3"; empty when absent
   std::vector<float> get_floats(const std::string& key) const;
   bool has(const std::string& key) const;
   // Marks keys read by others (Darknet's training keys, for instance) as known without using them.

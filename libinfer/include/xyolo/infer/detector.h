@@ -2,7 +2,8 @@
 //
 //   xyolo::infer::Detector detector("model.cfg", "model.weights");
 //   for (const auto& d : detector.detect(rgb, width, height))  // 8-bit RGB, row-major
-//     printf("%d %.2f %.0f %.0f %.0f %.0f\n", d.cls, d.confidence, d.box.x1, d.box.y1, d.box.x2, d.box.y2);
+//     printf("%d %.2f %.0f %.0f %.0f %.0f\n", d.cls, d.confidence, d.box.x1, d.box.y1, d.box.x2,
+//     d.box.y2);
 #pragma once
 
 #include <cstdint>
@@ -41,8 +42,8 @@ struct Candidate {
 
 // Darknet's get_yolo_detections for one [yolo] layer output: x = (i + sx) / lw,
 // w = exp(tw) * anchor_w / net_w, candidates with objectness > threshold.
-void decode_yolo(const YoloLayer& layer, const float* output, int net_width, int net_height, float threshold,
-                 std::vector<Candidate>& candidates);
+void decode_yolo(const YoloLayer& layer, const float* output, int net_width, int net_height,
+                 float threshold, std::vector<Candidate>& candidates);
 
 // Darknet's do_nms_sort: per class, by probability, zero the probability of boxes overlapping a
 // better one by more than `nms`.
@@ -50,22 +51,25 @@ void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms);
 
 // One detection per class entry above `threshold`, boxes scaled to an image of width x height
 // (the network saw it stretched, or letterboxed when `letterbox`).
-std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold, int width,
-                                     int height, int net_width, int net_height, bool letterbox);
+std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
+                                     int width, int height, int net_width, int net_height,
+                                     bool letterbox);
 
 // Resizes interleaved 8-bit RGB to the network input (3 planes of floats in [0, 1]): bilinear with
 // OpenCV's INTER_LINEAR pixel-centre convention (what training uses), stretched, or letterboxed on
 // grey 0.5 as Darknet's letterbox_image.
-void prepare_input(const uint8_t* rgb, int width, int height, int net_width, int net_height, bool letterbox,
-                   float* input);
+void prepare_input(const uint8_t* rgb, int width, int height, int net_width, int net_height,
+                   bool letterbox, float* input);
 
 class Detector {
  public:
   Detector(const std::string& cfg_path, const std::string& weights_path);
   explicit Detector(Network network);
-  std::vector<Detection> detect(const uint8_t* rgb, int width, int height, const Thresholds& thresholds = {});
+  std::vector<Detection> detect(const uint8_t* rgb, int width, int height,
+                                const Thresholds& thresholds = {});
   // Runs an already prepared network-sized input (3 x H x W floats).
-  std::vector<Detection> detect_input(const float* input, int width, int height, const Thresholds& thresholds);
+  std::vector<Detection> detect_input(const float* input, int width, int height,
+                                      const Thresholds& thresholds);
   Network& network() { return network_; }
   int classes() const;
 

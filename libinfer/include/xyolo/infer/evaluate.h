@@ -22,8 +22,8 @@ struct ImageEvaluation {
 
 struct EvaluationOptions {
   float iou_threshold = .5f;  // a match needs IoU strictly above this
-  int points = 0;             // 0: all-point interpolation (AlexeyAB's default); 11: VOC2007; 101: COCO
-  float thresh = .25f;        // confidence for precision, recall, F1 and average IoU
+  int points = 0;       // 0: all-point interpolation (AlexeyAB's default); 11: VOC2007; 101: COCO
+  float thresh = .25f;  // confidence for precision, recall, F1 and average IoU
 };
 
 struct ClassAp {
@@ -46,7 +46,7 @@ struct Evaluation {
 // envelope, or the mean of `points` interpolated precisions. At `thresh`, a detection is TP when
 // matched and no earlier detection of the same image (in detector order, any confidence) took that
 // truth. `names` gives the class count.
-Evaluation evaluate(const std::vector<ImageEvaluation>& images, const std::vector<std::string>& names,
-                    const EvaluationOptions& options = {});
+Evaluation evaluate(const std::vector<ImageEvaluation>& images,
+                    const std::vector<std::string>& names, const EvaluationOptions& options = {});
 
 }  // namespace xyolo::infer

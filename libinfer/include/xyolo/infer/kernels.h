@@ -8,13 +8,15 @@
 
 namespace xyolo::infer::kernels {
 
-// The kernel path the layers run: "reference", "avx2", "avx512" or "neon".
+// The kernel path the layers run: "avx512", "avx2", "neon" or "reference", chosen once from the
+// CPU (the environment variable XYOLO_KERNEL=reference|avx2|avx512|neon narrows the choice).
 const char* active_kernel();
+bool fast_kernels();  // false: every layer runs the reference kernels below
 
 // out[f][y][x] = sum_{c,i,j} w[f][c][i][j] * in[c][y*stride - padding + i][x*stride - padding + j],
 // zero outside the input. `columns` is scratch space (im2col), resized as needed.
-void conv2d(const float* in, Shape in_shape, const float* weights, int filters, int size, int stride,
-            int padding, float* out, Shape out_shape, std::vector<float>& columns);
+void conv2d(const float* in, Shape in_shape, const float* weights, int filters, int size,
+            int stride, int padding, float* out, Shape out_shape, std::vector<float>& columns);
 
 // Bit c of packed[(y*w + x)*words + c/64] is set where in[c][y][x] > 0 (Darknet's binarize_cpu).
 void pack_signs(const float* in, Shape shape, int words, uint64_t* packed);
@@ -22,7 +24,7 @@ void pack_signs(const float* in, Shape shape, int words, uint64_t* packed);
 // The XNOR convolution on packed signs: out[f][y][x] = sum over taps inside the input of
 // (C - 2 * popcount(in_bits ^ w_bits)), i.e. the dot product of the +-1 vectors; padded taps
 // contribute 0. weight_bits: [f][i][j][words].
-void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_bits, int filters, int size,
-                 int stride, int padding, int words, float* out, Shape out_shape);
+void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_bits, int filters,
+                 int size, int stride, int padding, int words, float* out, Shape out_shape);
 
 }  // namespace xyolo::infer::kernels

@@ -67,13 +67,18 @@ class ConvolutionalLayer : public Layer {
   bool batch_normalize = false, xnor = false;
   Activation activation = Activation::kLogistic;
   // Parameters as the .weights file stores them.
-  std::vector<float> biases, scales, rolling_mean, rolling_variance, weights;  // weights: [n][c][k][k]
+  std::vector<float> biases, scales, rolling_mean, rolling_variance,
+      weights;  // weights: [n][c][k][k]
 
-  // Derived at load: y = conv(x) * scale + shift per filter (batch-norm and, for XNOR, mean|w| folded in).
+  // Derived at load: y = conv(x) * scale + shift per filter (batch-norm and, for XNOR, mean|w|
+  // folded in).
   void prepare();
   std::vector<float> fused_scale, fused_shift;
   std::vector<uint64_t> sign_bits;  // XNOR: [n][k][k][words], bit set where w > 0
-  int words = 0;                              // 64-bit words per channel vector
+  int words = 0;                    // 64-bit words per channel vector
+
+ private:
+  mutable std::vector<float> scratch_;  // im2col columns or the padded input, reused across calls
 };
 
 // Darknet's [maxpool]: stride defaults to 1, size to stride, padding to size - 1; windows start at

@@ -44,6 +44,9 @@ class Network {
 
   // Runs every layer on one image: 3 x height x width floats (RGB planes in [0, 1]).
   void forward(const float* input);
+  // The same, adding each layer's wall time in seconds to seconds[layer] (for `xyolo bench
+  // --layers`).
+  void forward_timed(const float* input, std::vector<double>& seconds);
   const float* output(size_t layer) const { return outputs_[layer].data(); }
 
   const NetOptions& options() const { return options_; }

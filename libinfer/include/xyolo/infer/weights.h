@@ -1,5 +1,5 @@
-// Darknet's .weights: int32 major, minor, revision, then `seen` (uint64 when major*10+minor >= 2 and
-// both < 1000, else uint32), then per layer in cfg order its float32 parameters (convolutional:
+// Darknet's .weights: int32 major, minor, revision, then `seen` (uint64 when major*10+minor >= 2
+// and both < 1000, else uint32), then per layer in cfg order its float32 parameters (convolutional:
 // biases[n], with batch-norm scales[n], rolling_mean[n], rolling_variance[n], then weights
 // [n][c][k][k]; XNOR layers store real-valued weights too). Little-endian.
 #pragma once
@@ -23,7 +23,8 @@ class WeightsReader {
   ~WeightsReader();
   const WeightsHeader& header() const { return header_; }
   // Reads count floats for `what` of the layer at cfg_line; throws ModelError when the file ends.
-  void read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file, int cfg_line);
+  void read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file,
+            int cfg_line);
   // Throws ModelError when bytes are left over (the cfg describes a smaller network).
   void finish(const std::string& cfg_file);
 

@@ -1,0 +1,151 @@
+// The direct convolution keeps a block of F filters x B output pixels in registers over every tap
+// of every channel, reading each input value once per block instead of im2col's copy of the input
+// per tap. On xYOLO's first layer (3 -> 2 channels at 256x256) it takes 0.13 ms where im2col + the
+// reference GEMM took 1.9 ms (docs/benchmarks.md). The same source is compiled for AVX-512, AVX2 +
+// FMA and the build's default (NEON on ARM), chosen once at run time.
+#pragma GCC diagnostic ignored "-Wpsabi"  // Vec never crosses a non-inlined call
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+
+#include "direct_conv.h"
+#include "xyolo/infer/kernels.h"
+
+namespace xyolo::infer::kernels {
+namespace {
+
+constexpr int kBlock = 16;  // output pixels per register block: one 16-float vector
+typedef float Vec __attribute__((vector_size(kBlock * sizeof(float))));
+
+__attribute__((always_inline)) inline Vec load(const float* p) {
+  Vec v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// F filters x 16 pixels of accumulators stay in registers over all channels and taps.
+template <int F, int K>
+__attribute__((always_inline)) inline void conv_rows(const float* padded, int channels,
+                                                     int padded_h, int padded_w,
+                                                     const float* weights, const float* scale,
+                                                     const float* shift, Activation act, float* out,
+                                                     int out_h, int out_w, int f0) {
+  constexpr int taps = K * K;
+  const float* w = weights + size_t(f0) * channels * taps;
+  const size_t filter_stride = size_t(channels) * taps;
+  for (int y = 0; y < out_h; ++y) {
+    for (int x0 = 0; x0 < out_w; x0 += kBlock) {
+      Vec acc[F] = {};
+      for (int c = 0; c < channels; ++c) {
+        const float* plane = padded + (size_t(c) * padded_h + y) * padded_w + x0;
+        const float* wc = w + size_t(c) * taps;
+        for (int i = 0; i < K; ++i)
+          for (int j = 0; j < K; ++j) {
+            const Vec src = load(plane + i * padded_w + j);
+            for (int f = 0; f < F; ++f) acc[f] += wc[f * filter_stride + i * K + j] * src;
+          }
+      }
+      const int n = std::min(kBlock, out_w - x0);
+      for (int f = 0; f < F; ++f) {
+        float* dst = out + (size_t(f0 + f) * out_h + y) * out_w + x0;
+        Vec v = acc[f] * scale[f0 + f] + shift[f0 + f];
+        if (act == Activation::kLeaky) v = v > 0 ? v : .1f * v;
+        if (n == kBlock) {
+          std::memcpy(dst, &v, sizeof v);
+        } else {
+          float lanes[kBlock];
+          std::memcpy(lanes, &v, sizeof v);
+          std::memcpy(dst, lanes, sizeof(float) * n);
+        }
+      }
+    }
+  }
+}
+
+template <int K>
+__attribute__((always_inline)) inline void conv_all(const float* padded, int channels, int ph,
+                                                    int pw, const float* w, const float* scale,
+                                                    const float* shift, Activation act, float* out,
+                                                    int oh, int ow, int filters) {
+  int f = 0;
+  for (; f + 4 <= filters; f += 4)
+    conv_rows<4, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  for (; f + 2 <= filters; f += 2)
+    conv_rows<2, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  for (; f < filters; ++f)
+    conv_rows<1, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+}
+
+#define XYOLO_CONV_VARIANT(NAME, TARGET)                                                        \
+  TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size, \
+                   const float* scale, const float* shift, Activation act, float* out, int oh,  \
+                   int ow, int filters) {                                                       \
+    if (size == 3)                                                                              \
+      conv_all<3>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);        \
+    else                                                                                        \
+      conv_all<1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);        \
+  }
+
+#if defined(__x86_64__)
+XYOLO_CONV_VARIANT(conv_avx512, __attribute__((target("avx512f,avx512vl,fma"))))
+XYOLO_CONV_VARIANT(conv_avx2, __attribute__((target("avx2,fma"))))
+#endif
+XYOLO_CONV_VARIANT(conv_default, [[maybe_unused]])
+
+using Variant = void (*)(const float*, int, int, int, const float*, int, const float*, const float*,
+                         Activation, float*, int, int, int);
+
+struct Choice {
+  const char* name;
+  Variant conv;
+};
+
+Choice choose() {
+  const char* forced = std::getenv("XYOLO_KERNEL");
+  const std::string want = forced ? forced : "";
+#if defined(__x86_64__)
+  __builtin_cpu_init();
+  if ((want.empty() || want == "avx512") && __builtin_cpu_supports("avx512f"))
+    return {"avx512", conv_avx512};
+  if ((want.empty() || want == "avx2" || want == "avx512") && __builtin_cpu_supports("avx2") &&
+      __builtin_cpu_supports("fma"))
+    return {"avx2", conv_avx2};
+#endif
+#if defined(__ARM_NEON) || defined(__aarch64__)
+  if (want.empty() || want == "neon") return {"neon", conv_default};
+#endif
+  return {"reference", nullptr};
+}
+
+const Choice& chosen() {
+  static const Choice choice = choose();
+  return choice;
+}
+
+}  // namespace
+
+const char* active_kernel() {
+  return chosen().name;
+}
+
+bool fast_kernels() {
+  return chosen().conv != nullptr;
+}
+
+void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
+                          int padding, const float* scale, const float* shift, Activation act,
+                          float* out, Shape o, std::vector<float>& padded) {
+  // Zero-padded input, wide enough that the last register block reads inside the buffer.
+  const int ph = s.h + 2 * padding;
+  const int pw = ((o.w + kBlock - 1) / kBlock) * kBlock + size - 1;
+  padded.assign(size_t(s.c) * ph * pw, 0.f);
+  for (int c = 0; c < s.c; ++c)
+    for (int y = 0; y < s.h; ++y)
+      std::memcpy(&padded[(size_t(c) * ph + y + padding) * pw + padding],
+                  in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
+  chosen().conv(padded.data(), s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w,
+                filters);
+}
+
+}  // namespace xyolo::infer::kernels

@@ -1,0 +1,63 @@
+// Fast kernels against the portable reference over random shapes (ncnn's test_convolution habit).
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "../../libinfer/direct_conv.h"
+#include "infer_support.h"
+#include "xyolo/infer/kernels.h"
+
+using namespace xyolo::infer;
+using xyolo::testing::compare;
+
+TEST(Kernels, DirectConvMatchesReferenceOnRandomShapes) {
+  if (!kernels::fast_kernels())
+    GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1, 1);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int size = trial % 2 ? 3 : 1, padding = size == 3 ? int(rng() % 2) : 0;
+    const Shape in{1 + int(rng() % 70), size + int(rng() % 37), size + int(rng() % 41)};
+    const int filters = 1 + int(rng() % 9);
+    const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
+    std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters),
+        shift(filters);
+    for (auto* v : {&x, &w, &scale, &shift})
+      for (float& e : *v) e = u(rng);
+    const Activation act = trial % 3 ? Activation::kLeaky : Activation::kLinear;
+    std::vector<float> reference(out.size()), fast(out.size()), scratch;
+    kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
+                    scratch);
+    for (int f = 0; f < filters; ++f)
+      for (size_t p = 0; p < size_t(out.h) * out.w; ++p) {
+        float& v = reference[f * size_t(out.h) * out.w + p];
+        v = v * scale[f] + shift[f];
+        if (act == Activation::kLeaky && v < 0) v *= .1f;
+      }
+    kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
+                                  shift.data(), act, fast.data(), out, scratch);
+    const auto m = compare(fast.data(), reference.data(), out.size(), 1e-5, 1e-4);
+    EXPECT_LE(m.worst, 1.0) << kernels::active_kernel() << " c=" << in.c << " h=" << in.h
+                            << " w=" << in.w << " filters=" << filters << " size=" << size
+                            << " pad=" << padding << ": at " << m.index << " " << m.ours << " vs "
+                            << m.reference;
+  }
+}
+
+TEST(Kernels, XnorCountsSignAgreementsAndPadsWithZero) {
+  // 1 channel, 2x2 input (+,-,-,+), one 3x3 filter of all +: at (0,0) the 4 inside taps give
+  // +1 -1 -1 +1 = 0; the 5 padded taps give nothing (AlexeyAB's -1 padding would give -5).
+  const std::vector<float> x = {1, -1, -2, 3};
+  std::vector<uint64_t> packed(4);
+  kernels::pack_signs(x.data(), {1, 2, 2}, 1, packed.data());
+  const std::vector<uint64_t> weights(9, 1);
+  std::vector<float> out(4);
+  kernels::xnor_conv2d(packed.data(), {1, 2, 2}, weights.data(), 1, 3, 1, 1, 1, out.data(),
+                       {1, 2, 2});
+  EXPECT_EQ(out, (std::vector<float>{0, 0, 0, 0}));
+  const std::vector<float> zero = {0, 0, 0, 0};  // x > 0 ? 1 : -1, so 0 is -1
+  kernels::pack_signs(zero.data(), {1, 2, 2}, 1, packed.data());
+  kernels::xnor_conv2d(packed.data(), {1, 2, 2}, weights.data(), 1, 3, 1, 1, 1, out.data(),
+                       {1, 2, 2});
+  EXPECT_EQ(out, (std::vector<float>{-4, -4, -4, -4}));
+}
