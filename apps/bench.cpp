@@ -7,10 +7,13 @@
 #include <thread>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "command.h"
 #include "model_files.h"
 #include "runtime_options.h"
+#include "xyolo/dataset/synth.h"
 #include "xyolo/infer/kernels.h"
 
 namespace xyolo::apps {
@@ -21,7 +24,25 @@ struct BenchOptions {
   int runs = 200;
   int warmup = 20;
   bool layers = false;
+  std::string image;  // the frame to time; default: a synthetic field scene
 };
+
+// An 8-bit RGB frame at network size: the image given, else a synthetic scene (a random-noise
+// frame would make every anchor a candidate and time NMS instead of the network).
+static std::vector<uint8_t> bench_frame(const std::string& path, int w, int h) {
+  cv::Mat bgr;
+  if (!path.empty()) {
+    bgr = cv::imread(path, cv::IMREAD_COLOR);
+    if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
+  } else {
+    std::mt19937_64 rng(1);
+    bgr = dataset::FlatSceneRenderer(w, h).render(rng).image;
+  }
+  cv::Mat resized, rgb;
+  cv::resize(bgr, resized, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+  cv::cvtColor(resized, rgb, cv::COLOR_BGR2RGB);
+  return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
+}
 
 // Mean milliseconds per layer over the timed runs, as a table.
 static void print_layer_times(infer::Detector& detector, const BenchOptions& o) {
@@ -61,9 +82,7 @@ static int run_bench(const BenchOptions& o) {
     detectors.push_back(std::make_unique<infer::Detector>(files.cfg, files.weights));
   const int w = detectors[0]->network().options().width,
             h = detectors[0]->network().options().height;
-  std::vector<uint8_t> frame(size_t(w) * h * 3);
-  std::mt19937 rng(1);
-  for (auto& v : frame) v = uint8_t(rng());
+  const std::vector<uint8_t> frame = bench_frame(o.image, w, h);
   const infer::Thresholds t = o.runtime.thresholds(files);
   if (o.layers) print_layer_times(*detectors[0], o);
   std::vector<double> medians(detectors.size());
@@ -98,6 +117,8 @@ void add_bench(CLI::App& app, Run& run) {
   c->add_option("--runs", o->runs, "timed runs")->capture_default_str();
   c->add_option("--warmup", o->warmup, "untimed runs first")->capture_default_str();
   c->add_flag("--layers", o->layers, "also print the mean time of every layer");
+  c->add_option("--image", o->image,
+                "time this image (resized to the network size); default: a synthetic scene");
   add_runtime_options(*c, o->runtime);
   c->callback([o, &run] { run = [o] { return run_bench(*o); }; });
 }

@@ -5,3 +5,8 @@ get_filename_component(XYOLO_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data AB
 add_executable(bench_dataset bench_dataset.cpp)
 target_link_libraries(bench_dataset PRIVATE xyolo_dataset benchmark::benchmark)
 target_compile_definitions(bench_dataset PRIVATE XYOLO_SHARED_DATA="${XYOLO_SHARED_DATA}")
+
+if(TARGET OpenCV::dnn)
+  add_executable(bench_runtime bench_runtime.cpp)
+  target_link_libraries(bench_runtime PRIVATE xyolo_infer xyolo_dataset OpenCV::dnn ${CMAKE_DL_LIBS})
+endif()

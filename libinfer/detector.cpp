@@ -55,9 +55,13 @@ void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms) {
     });
     for (size_t i = 0; i < order.size(); ++i) {
       if (order[i]->probabilities[k] == 0) continue;
-      for (size_t j = i + 1; j < order.size(); ++j)
-        if (order[j]->probabilities[k] > 0 && iou(order[i]->box, order[j]->box) > nms)
-          order[j]->probabilities[k] = 0;
+      const Box& a = order[i]->box;
+      for (size_t j = i + 1; j < order.size(); ++j) {
+        const Box& b = order[j]->box;
+        // Most pairs are far apart: rejecting them by their extents first is much cheaper than IoU.
+        if (b.x1 >= a.x2 || a.x1 >= b.x2 || b.y1 >= a.y2 || a.y1 >= b.y2) continue;
+        if (order[j]->probabilities[k] > 0 && iou(a, b) > nms) order[j]->probabilities[k] = 0;
+      }
     }
   }
 }

@@ -15,17 +15,31 @@
 namespace xyolo::infer::kernels {
 namespace {
 
-constexpr int kBlock = 16;  // output pixels per register block: one 16-float vector
-typedef float Vec __attribute__((vector_size(kBlock * sizeof(float))));
+// Output pixels per register block: one 16-float vector, or 8 for maps 8 wide (xYOLO's last
+// layers), where 16 would leave half the lanes idle.
+constexpr int kBlock = 16;
+typedef float Vec16 __attribute__((vector_size(16 * sizeof(float))));
+typedef float Vec8 __attribute__((vector_size(8 * sizeof(float))));
+template <int B>
+struct VecFor;  // (an alias template would drop vector_size: GCC ignores it on dependent types)
+template <>
+struct VecFor<16> {
+  using type = Vec16;
+};
+template <>
+struct VecFor<8> {
+  using type = Vec8;
+};
 
-__attribute__((always_inline)) inline Vec load(const float* p) {
-  Vec v;
+template <typename V>
+__attribute__((always_inline)) inline V load(const float* p) {
+  V v;
   std::memcpy(&v, p, sizeof v);
   return v;
 }
 
-// F filters x 16 pixels of accumulators stay in registers over all channels and taps.
-template <int F, int K>
+// F filters x B pixels of accumulators stay in registers over all channels and taps.
+template <int F, int K, int B>
 __attribute__((always_inline)) inline void conv_rows(const float* padded, int channels,
                                                      int padded_h, int padded_w,
                                                      const float* weights, const float* scale,
@@ -35,26 +49,28 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   const float* w = weights + size_t(f0) * channels * taps;
   const size_t filter_stride = size_t(channels) * taps;
   for (int y = 0; y < out_h; ++y) {
-    for (int x0 = 0; x0 < out_w; x0 += kBlock) {
+    for (int x0 = 0; x0 < out_w; x0 += B) {
+      using Vec = typename VecFor<B>::type;
+      static_assert(sizeof(Vec) == B * sizeof(float));
       Vec acc[F] = {};
       for (int c = 0; c < channels; ++c) {
         const float* plane = padded + (size_t(c) * padded_h + y) * padded_w + x0;
         const float* wc = w + size_t(c) * taps;
         for (int i = 0; i < K; ++i)
           for (int j = 0; j < K; ++j) {
-            const Vec src = load(plane + i * padded_w + j);
+            const Vec src = load<Vec>(plane + i * padded_w + j);
             for (int f = 0; f < F; ++f) acc[f] += wc[f * filter_stride + i * K + j] * src;
           }
       }
-      const int n = std::min(kBlock, out_w - x0);
+      const int n = std::min(B, out_w - x0);
       for (int f = 0; f < F; ++f) {
         float* dst = out + (size_t(f0 + f) * out_h + y) * out_w + x0;
         Vec v = acc[f] * scale[f0 + f] + shift[f0 + f];
         if (act == Activation::kLeaky) v = v > 0 ? v : .1f * v;
-        if (n == kBlock) {
+        if (n == B) {
           std::memcpy(dst, &v, sizeof v);
         } else {
-          float lanes[kBlock];
+          float lanes[B];
           std::memcpy(lanes, &v, sizeof v);
           std::memcpy(dst, lanes, sizeof(float) * n);
         }
@@ -63,18 +79,29 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   }
 }
 
+template <int K, int B>
+__attribute__((always_inline)) inline void conv_filters(const float* padded, int channels, int ph,
+                                                        int pw, const float* w, const float* scale,
+                                                        const float* shift, Activation act,
+                                                        float* out, int oh, int ow, int filters) {
+  int f = 0;
+  for (; f + 4 <= filters; f += 4)
+    conv_rows<4, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  for (; f + 2 <= filters; f += 2)
+    conv_rows<2, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  for (; f < filters; ++f)
+    conv_rows<1, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+}
+
 template <int K>
 __attribute__((always_inline)) inline void conv_all(const float* padded, int channels, int ph,
                                                     int pw, const float* w, const float* scale,
                                                     const float* shift, Activation act, float* out,
                                                     int oh, int ow, int filters) {
-  int f = 0;
-  for (; f + 4 <= filters; f += 4)
-    conv_rows<4, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
-  for (; f + 2 <= filters; f += 2)
-    conv_rows<2, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
-  for (; f < filters; ++f)
-    conv_rows<1, K>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  if (ow <= 8)
+    conv_filters<K, 8>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);
+  else
+    conv_filters<K, kBlock>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);
 }
 
 #define XYOLO_CONV_VARIANT(NAME, TARGET)                                                        \
@@ -136,14 +163,22 @@ bool fast_kernels() {
 void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
                           int padding, const float* scale, const float* shift, Activation act,
                           float* out, Shape o, std::vector<float>& padded) {
-  // Zero-padded input, wide enough that the last register block reads inside the buffer.
+  // Zero-padded input, wide enough that the last register block reads inside the buffer. Only the
+  // border is zeroed: the interior is copied over on every call.
   const int ph = s.h + 2 * padding;
   const int pw = ((o.w + kBlock - 1) / kBlock) * kBlock + size - 1;
-  padded.assign(size_t(s.c) * ph * pw, 0.f);
-  for (int c = 0; c < s.c; ++c)
-    for (int y = 0; y < s.h; ++y)
-      std::memcpy(&padded[(size_t(c) * ph + y + padding) * pw + padding],
-                  in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
+  padded.resize(size_t(s.c) * ph * pw);
+  for (int c = 0; c < s.c; ++c) {
+    float* plane = padded.data() + size_t(c) * ph * pw;
+    std::fill(plane, plane + size_t(padding) * pw, 0.f);
+    std::fill(plane + size_t(padding + s.h) * pw, plane + size_t(ph) * pw, 0.f);
+    for (int y = 0; y < s.h; ++y) {
+      float* row = plane + size_t(y + padding) * pw;
+      std::fill(row, row + padding, 0.f);
+      std::memcpy(row + padding, in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
+      std::fill(row + padding + s.w, row + pw, 0.f);
+    }
+  }
   chosen().conv(padded.data(), s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w,
                 filters);
 }

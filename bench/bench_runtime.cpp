@@ -1,0 +1,109 @@
+// Runtime latency against the peers, all in one run on the same machine, single thread, batch 1,
+// one 256x256 frame: ours (frame -> final boxes, and the network alone), Debian's darknet
+// (network_predict, loaded with dlopen) and OpenCV DNN (float variant: it ignores xnor=1).
+// Usage: bench_runtime DIR [runs]  with DIR/{xnor,float}.cfg and DIR/{xnor,float}.weights
+// (bench/run_runtime_bench.sh makes them by training Debian's darknet briefly).
+#include <dlfcn.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/dnn.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "xyolo/dataset/synth.h"
+#include "xyolo/infer/detector.h"
+#include "xyolo/infer/kernels.h"
+
+namespace {
+
+double median_ms(const std::function<void()>& run, int runs) {
+  for (int i = 0; i < std::max(5, runs / 10); ++i) run();
+  std::vector<double> ms;
+  for (int i = 0; i < runs; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    run();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+                     .count());
+  }
+  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+  return ms[ms.size() / 2];
+}
+
+// The few libdarknet.so entry points needed, by their C signatures in darknet.h.
+struct Darknet {
+  void* (*parse_network_cfg)(char*);
+  void (*load_weights)(void*, char*);
+  void (*set_batch_network)(void*, int);
+  float* (*network_predict)(void*, float*);
+  static Darknet* load() {
+    void* so = dlopen("/usr/lib/darknet/libdarknet.so", RTLD_NOW);
+    if (!so) return nullptr;
+    static Darknet d;
+    d.parse_network_cfg = reinterpret_cast<void* (*)(char*)>(dlsym(so, "parse_network_cfg"));
+    d.load_weights = reinterpret_cast<void (*)(void*, char*)>(dlsym(so, "load_weights"));
+    d.set_batch_network = reinterpret_cast<void (*)(void*, int)>(dlsym(so, "set_batch_network"));
+    d.network_predict = reinterpret_cast<float* (*)(void*, float*)>(dlsym(so, "network_predict"));
+    return &d;
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: bench_runtime DIR [runs]\n");
+    return 2;
+  }
+  const std::string dir = argv[1];
+  const int runs = argc > 2 ? std::atoi(argv[2]) : 300;
+  cv::setNumThreads(1);
+  std::mt19937_64 rng(1);
+  cv::Mat bgr = xyolo::dataset::FlatSceneRenderer(256, 256).render(rng).image, rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  std::vector<float> input(3 * 256 * 256);
+  xyolo::infer::prepare_input(rgb.data, 256, 256, 256, 256, false, input.data());
+  Darknet* darknet = Darknet::load();
+  std::printf("kernel: %s; %d timed runs each; medians in ms\n",
+              xyolo::infer::kernels::active_kernel(), runs);
+  std::printf("%-6s %12s %12s %12s %12s %9s %9s\n", "cfg", "ours e2e", "ours net", "darknet",
+              "opencv", "dn/ours", "cv/ours");
+  for (const std::string variant : {"xnor", "float"}) {
+    std::string cfg = dir + "/" + variant + ".cfg", weights = dir + "/" + variant + ".weights";
+    xyolo::infer::Detector detector(cfg, weights);
+    const double ours = median_ms([&] { detector.detect(rgb.data, 256, 256); }, runs);
+    const double ours_net = median_ms([&] { detector.network().forward(input.data()); }, runs);
+    double dn = 0, cv_ms = 0;
+    if (darknet) {
+      void* net = darknet->parse_network_cfg(cfg.data());
+      darknet->load_weights(net, weights.data());
+      darknet->set_batch_network(net, 1);
+      std::vector<float> copy = input;
+      dn = median_ms([&] { darknet->network_predict(net, copy.data()); }, std::max(20, runs / 10));
+    }
+    if (variant == "float") {
+      cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
+      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+      const cv::Mat blob =
+          cv::dnn::blobFromImage(bgr, 1 / 255.0, cv::Size(256, 256), cv::Scalar(), true, false);
+      const auto outputs = net.getUnconnectedOutLayersNames();
+      std::vector<cv::Mat> out;
+      cv_ms = median_ms(
+          [&] {
+            net.setInput(blob);
+            net.forward(out, outputs);
+          },
+          runs);
+    }
+    std::printf("%-6s %12.3f %12.3f %12.3f %12.3f %9.1f %9.1f\n", variant.c_str(), ours, ours_net,
+                dn, cv_ms, dn > 0 ? dn / ours : 0, cv_ms > 0 ? cv_ms / ours : 0);
+  }
+  if (!darknet) std::printf("darknet: /usr/lib/darknet/libdarknet.so absent, not measured\n");
+  return 0;
+}
