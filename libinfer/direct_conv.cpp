@@ -38,59 +38,70 @@ __attribute__((always_inline)) inline V load(const float* p) {
   return v;
 }
 
-// F filters x B pixels of accumulators stay in registers over all channels and taps.
-template <int F, int K, int B>
+// F filters x X blocks of B pixels of accumulators stay in registers over all channels and taps.
+// F x X is at least 8, so 8 independent FMA chains hide the FMA latency (with F x X = 4, layer m of
+// the float variant ran at half the speed).
+template <int F, int K, int B, int X>
 __attribute__((always_inline)) inline void conv_rows(const float* padded, int channels,
                                                      int padded_h, int padded_w,
                                                      const float* weights, const float* scale,
                                                      const float* shift, Activation act, float* out,
                                                      int out_h, int out_w, int f0) {
+  using Vec = typename VecFor<B>::type;
+  static_assert(sizeof(Vec) == B * sizeof(float));
   constexpr int taps = K * K;
   const float* w = weights + size_t(f0) * channels * taps;
   const size_t filter_stride = size_t(channels) * taps;
   for (int y = 0; y < out_h; ++y) {
-    for (int x0 = 0; x0 < out_w; x0 += B) {
-      using Vec = typename VecFor<B>::type;
-      static_assert(sizeof(Vec) == B * sizeof(float));
-      Vec acc[F] = {};
+    for (int x0 = 0; x0 < out_w; x0 += B * X) {
+      Vec acc[F][X] = {};
       for (int c = 0; c < channels; ++c) {
         const float* plane = padded + (size_t(c) * padded_h + y) * padded_w + x0;
         const float* wc = w + size_t(c) * taps;
         for (int i = 0; i < K; ++i)
           for (int j = 0; j < K; ++j) {
-            const Vec src = load<Vec>(plane + i * padded_w + j);
-            for (int f = 0; f < F; ++f) acc[f] += wc[f * filter_stride + i * K + j] * src;
+            Vec src[X];
+            for (int x = 0; x < X; ++x) src[x] = load<Vec>(plane + i * padded_w + j + x * B);
+            for (int f = 0; f < F; ++f) {
+              const float weight = wc[f * filter_stride + i * K + j];
+              for (int x = 0; x < X; ++x) acc[f][x] += weight * src[x];
+            }
           }
       }
-      const int n = std::min(B, out_w - x0);
-      for (int f = 0; f < F; ++f) {
-        float* dst = out + (size_t(f0 + f) * out_h + y) * out_w + x0;
-        Vec v = acc[f] * scale[f0 + f] + shift[f0 + f];
-        if (act == Activation::kLeaky) v = v > 0 ? v : .1f * v;
-        if (n == B) {
-          std::memcpy(dst, &v, sizeof v);
-        } else {
-          float lanes[B];
-          std::memcpy(lanes, &v, sizeof v);
-          std::memcpy(dst, lanes, sizeof(float) * n);
+      for (int f = 0; f < F; ++f)
+        for (int x = 0; x < X; ++x) {
+          const int n = std::min(B, out_w - x0 - x * B);
+          if (n <= 0) break;
+          float* dst = out + (size_t(f0 + f) * out_h + y) * out_w + x0 + x * B;
+          Vec v = acc[f][x] * scale[f0 + f] + shift[f0 + f];
+          if (act == Activation::kLeaky) v = v > 0 ? v : .1f * v;
+          if (n == B) {
+            std::memcpy(dst, &v, sizeof v);
+          } else {
+            float lanes[B];
+            std::memcpy(lanes, &v, sizeof v);
+            std::memcpy(dst, lanes, sizeof(float) * n);
+          }
         }
-      }
     }
   }
 }
 
+// Blocks of 8, 4, 2, 1 filters; with fewer filters per block, more pixel blocks side by side.
 template <int K, int B>
 __attribute__((always_inline)) inline void conv_filters(const float* padded, int channels, int ph,
                                                         int pw, const float* w, const float* scale,
                                                         const float* shift, Activation act,
                                                         float* out, int oh, int ow, int filters) {
   int f = 0;
+  for (; f + 8 <= filters; f += 8)
+    conv_rows<8, K, B, 1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
   for (; f + 4 <= filters; f += 4)
-    conv_rows<4, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_rows<4, K, B, 2>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
   for (; f + 2 <= filters; f += 2)
-    conv_rows<2, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_rows<2, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
   for (; f < filters; ++f)
-    conv_rows<1, K, B>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_rows<1, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
 }
 
 template <int K>
@@ -166,7 +177,8 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   // Zero-padded input, wide enough that the last register block reads inside the buffer. Only the
   // border is zeroed: the interior is copied over on every call.
   const int ph = s.h + 2 * padding;
-  const int pw = ((o.w + kBlock - 1) / kBlock) * kBlock + size - 1;
+  constexpr int kWidest = 4 * kBlock;  // the widest pixel block conv_rows reads
+  const int pw = ((o.w + kWidest - 1) / kWidest) * kWidest + size - 1;
   padded.resize(size_t(s.c) * ph * pw);
   for (int c = 0; c < s.c; ++c) {
     float* plane = padded.data() + size_t(c) * ph * pw;
