@@ -99,9 +99,12 @@ void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net
   }
   const size_t plane = size_t(net_w) * net_h;
   if (new_w == width && new_h == height &&
-      !letterbox) {  // network-sized: a conversion, no resampling
-    for (size_t p = 0; p < plane; ++p)
-      for (int c = 0; c < 3; ++c) input[c * plane + p] = rgb[p * 3 + c] * (1.f / 255.f);
+      !letterbox) {                // network-sized: a conversion, no resampling
+    for (int c = 0; c < 3; ++c) {  // plane by plane: contiguous writes
+      float* dst = input + c * plane;
+      const uint8_t* src = rgb + c;
+      for (size_t p = 0; p < plane; ++p) dst[p] = src[3 * p] * (1.f / 255.f);
+    }
     return;
   }
   const int dx = (net_w - new_w) / 2, dy = (net_h - new_h) / 2;

@@ -65,40 +65,68 @@ void pack_signs(const float* in, Shape s, int words, uint64_t* packed) {
 
 namespace {
 
+// Every tap is read from a packed map padded with zero words, without branches; a padded tap then
+// adds C - 2 * popcount(w) instead of 0, which is subtracted again for border pixels. Against a
+// per-pixel list of valid taps this halved layer m's time.
+// K (taps per side) and W (64-bit words per channel vector) are compile-time where they are xYOLO's
+// (3 or 1, 1 or 2), so the tap loops unroll; 0 means "given at run time".
+template <int K, int W>
+__attribute__((always_inline)) inline void xnor_impl(const uint64_t* packed, Shape s,
+                                                     const uint64_t* weight_bits, int filters,
+                                                     int size_, int stride, int padding, int words_,
+                                                     float* out, Shape o) {
+  const int size = K ? K : size_, words = W ? W : words_;
+  const int taps = size * size, ph = s.h + 2 * padding, pw = s.w + 2 * padding;
+  std::vector<uint64_t> map(size_t(ph) * pw * words, 0);
+  for (int y = 0; y < s.h; ++y)
+    std::memcpy(&map[(size_t(y + padding) * pw + padding) * words],
+                packed + size_t(y) * s.w * words, sizeof(uint64_t) * s.w * words);
+  std::vector<int> padded_tap(taps);  // C - 2 * popcount(w) of each tap of the current filter
+  const size_t spatial = size_t(o.h) * o.w;
+  for (int f = 0; f < filters; ++f) {
+    const uint64_t* wf = weight_bits + size_t(f) * taps * words;
+    for (int t = 0; t < taps; ++t) {
+      int ones = 0;
+      for (int k = 0; k < words; ++k) ones += __builtin_popcountll(wf[t * words + k]);
+      padded_tap[t] = s.c - 2 * ones;
+    }
+    for (int y = 0; y < o.h; ++y)
+      for (int x = 0; x < o.w; ++x) {
+        const int top = y * stride, left = x * stride;
+        int differ = 0;
+        for (int i = 0; i < size; ++i)
+          for (int j = 0; j < size; ++j) {
+            const uint64_t* a = &map[(size_t(top + i) * pw + left + j) * words];
+            const uint64_t* b = wf + (i * size + j) * words;
+            for (int k = 0; k < words; ++k) differ += __builtin_popcountll(a[k] ^ b[k]);
+          }
+        int dot = taps * s.c - 2 * differ;
+        const bool border = top < padding || left < padding || top - padding + size > s.h ||
+                            left - padding + size > s.w;
+        if (border)
+          for (int i = 0; i < size; ++i)
+            for (int j = 0; j < size; ++j) {
+              const int iy = top - padding + i, ix = left - padding + j;
+              if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) dot -= padded_tap[i * size + j];
+            }
+        out[f * spatial + size_t(y) * o.w + x] = float(dot);  // padded taps contribute 0
+      }
+  }
+}
+
 __attribute__((always_inline)) inline void xnor_body(const uint64_t* packed, Shape s,
                                                      const uint64_t* weight_bits, int filters,
                                                      int size, int stride, int padding, int words,
                                                      float* out, Shape o) {
-  // Per output pixel: the input words of its taps inside the image, then every filter against them.
-  const int taps = size * size;
-  std::vector<const uint64_t*> inputs(taps);
-  std::vector<int> tap_index(taps);
-  const size_t spatial = size_t(o.h) * o.w;
-  for (int y = 0; y < o.h; ++y)
-    for (int x = 0; x < o.w; ++x) {
-      int valid = 0;
-      for (int i = 0; i < size; ++i) {
-        const int iy = y * stride - padding + i;
-        if (iy < 0 || iy >= s.h) continue;
-        for (int j = 0; j < size; ++j) {
-          const int ix = x * stride - padding + j;
-          if (ix < 0 || ix >= s.w) continue;
-          inputs[valid] = packed + (size_t(iy) * s.w + ix) * words;
-          tap_index[valid++] = i * size + j;
-        }
-      }
-      const size_t pixel = size_t(y) * o.w + x;
-      for (int f = 0; f < filters; ++f) {
-        const uint64_t* wf = weight_bits + size_t(f) * taps * words;
-        int differ = 0;
-        for (int t = 0; t < valid; ++t) {
-          const uint64_t* a = inputs[t];
-          const uint64_t* b = wf + tap_index[t] * words;
-          for (int k = 0; k < words; ++k) differ += __builtin_popcountll(a[k] ^ b[k]);
-        }
-        out[f * spatial + pixel] = float(valid * s.c - 2 * differ);  // padded taps contribute 0
-      }
-    }
+  if (size == 3 && words == 1)
+    return xnor_impl<3, 1>(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
+  if (size == 3 && words == 2)
+    return xnor_impl<3, 2>(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
+  if (size == 1 && words == 1)
+    return xnor_impl<1, 1>(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
+  if (size == 1 && words == 2)
+    return xnor_impl<1, 2>(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
+  xnor_impl<0, 0>(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
 }
 
 #if defined(__x86_64__)
