@@ -24,3 +24,7 @@ add_library(xyolo_infer STATIC
 target_include_directories(xyolo_infer PUBLIC include)
 target_compile_options(xyolo_infer PRIVATE -Wall -Wextra)
 set_target_properties(xyolo_infer PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The robot-side example, built with the library alone.
+add_executable(xyolo_detect_example ${CMAKE_CURRENT_SOURCE_DIR}/../examples/detect_example.cpp)
+target_link_libraries(xyolo_detect_example PRIVATE xyolo_infer)

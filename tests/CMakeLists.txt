@@ -41,6 +41,8 @@ xyolo_test(test_apps
   apps/test_runtime_commands.cpp
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset xyolo_infer_test_support)
+target_compile_definitions(test_apps PRIVATE XYOLO_EXAMPLE_BINARY="$<TARGET_FILE:xyolo_detect_example>")
+add_dependencies(test_apps xyolo_detect_example)
 add_dependencies(test_apps xyolo)
 
 # The runtime's tests. Golden tests link Debian's libdarknet.so (the `darknet` package) when present.
@@ -59,4 +61,11 @@ find_path(DARKNET_INCLUDE_DIR darknet.h PATHS /usr/lib/darknet/include NO_DEFAUL
 if(DARKNET_INCLUDE_DIR)
   target_include_directories(test_golden_darknet PRIVATE ${DARKNET_INCLUDE_DIR})
   target_compile_definitions(test_golden_darknet PRIVATE XYOLO_HAVE_DARKNET_H)
+endif()
+
+if(TARGET OpenCV::dnn)
+  xyolo_test(test_golden_opencv libinfer/test_golden_opencv.cpp)
+  target_link_libraries(test_golden_opencv PRIVATE xyolo_infer_test_support OpenCV::dnn)
+else()
+  message(WARNING "OpenCV's dnn module (libopencv-dnn-dev) is absent: the OpenCV golden test is not built")
 endif()

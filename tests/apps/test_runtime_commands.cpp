@@ -1,10 +1,12 @@
 // info, detect, eval and bench on a model folder (random weights) and a converted synthetic
 // dataset.
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "infer_support.h"
 #include "test_support.h"
@@ -98,4 +100,28 @@ TEST(RuntimeCommands, BadModelsAreOneLineErrors) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.output.find("weights header cut short"), std::string::npos) << r.output;
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+}
+
+TEST(RuntimeCommands, TheRobotExampleAgreesWithXyoloDetect) {
+  TempDir dir{"xyolo-example"};
+  write_model(dir);
+  ASSERT_EQ(run_xyolo("synth -n 1 --size 256x256 -o '" + dir.str("synth") + "' --quiet").exit_code,
+            0);
+  const cv::Mat frame = cv::imread(dir.str("synth/images/9000-synth_00000.jpg"));
+  ASSERT_TRUE(cv::imwrite(dir.str("frame.ppm"), frame));
+  const CommandResult example =
+      run_shell(std::string("'") + XYOLO_EXAMPLE_BINARY + "' '" + dir.str("model/model.cfg") +
+                "' '" + dir.str("model/model.weights") + "' '" + dir.str("frame.ppm") + "'");
+  ASSERT_EQ(example.exit_code, 0) << example.output;
+  const CommandResult detect =
+      run_xyolo("detect '" + dir.str("model") + "' '" + dir.str("frame.ppm") + "' --json");
+  ASSERT_EQ(detect.exit_code, 0) << detect.output;
+  const auto json = nlohmann::json::parse(detect.output);
+  const size_t lines = size_t(std::count(example.output.begin(), example.output.end(), '\n'));
+  EXPECT_EQ(lines, json["detections"].size()) << example.output;
+  EXPECT_GT(lines, 0u) << "random weights detect something at 0.25";
+  const CommandResult bad = run_shell(std::string("'") + XYOLO_EXAMPLE_BINARY +
+                                      "' a.cfg b.weights '" + dir.str("frame.ppm") + "'");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("a.cfg: cannot open cfg"), std::string::npos) << bad.output;
 }
