@@ -28,3 +28,9 @@ set_target_properties(xyolo_infer PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The robot-side example, built with the library alone.
 add_executable(xyolo_detect_example ${CMAKE_CURRENT_SOURCE_DIR}/../examples/detect_example.cpp)
 target_link_libraries(xyolo_detect_example PRIVATE xyolo_infer)
+
+# libinfer-only self-test and bench, for the robot's CPU (CI runs them under qemu-user).
+add_executable(xyolo_infer_selftest tools/infer_selftest.cpp)
+target_link_libraries(xyolo_infer_selftest PRIVATE xyolo_infer)
+add_executable(xyolo_infer_bench tools/infer_bench.cpp)
+target_link_libraries(xyolo_infer_bench PRIVATE xyolo_infer)

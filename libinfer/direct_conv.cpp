@@ -6,8 +6,15 @@
 #pragma GCC diagnostic ignored "-Wpsabi"  // Vec never crosses a non-inlined call
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <string>
+
+#if defined(__arm__) && !defined(__aarch64__)
+#include <asm/hwcap.h>
+#include <sys/auxv.h>
+#endif
 
 #include "direct_conv.h"
 #include "xyolo/infer/kernels.h"
@@ -129,6 +136,11 @@ __attribute__((always_inline)) inline void conv_all(const float* padded, int cha
 XYOLO_CONV_VARIANT(conv_avx512, __attribute__((target("avx512f,avx512vl,fma"))))
 XYOLO_CONV_VARIANT(conv_avx2, __attribute__((target("avx2,fma"))))
 #endif
+#if defined(__arm__) && !defined(__aarch64__)
+// Debian's armhf targets VFPv3 without NEON; the Raspberry Pi's Cortex-A53 has it, checked at run
+// time.
+XYOLO_CONV_VARIANT(conv_neon, __attribute__((target("fpu=neon-vfpv4"))))
+#endif
 XYOLO_CONV_VARIANT(conv_default, [[maybe_unused]])
 
 using Variant = void (*)(const float*, int, int, int, const float*, int, const float*, const float*,
@@ -150,8 +162,11 @@ Choice choose() {
       __builtin_cpu_supports("fma"))
     return {"avx2", conv_avx2};
 #endif
-#if defined(__ARM_NEON) || defined(__aarch64__)
-  if (want.empty() || want == "neon") return {"neon", conv_default};
+#if defined(__aarch64__)
+  if (want.empty() || want == "neon") return {"neon", conv_default};  // NEON is baseline on AArch64
+#elif defined(__arm__)
+  if ((want.empty() || want == "neon") && (getauxval(AT_HWCAP) & HWCAP_NEON))
+    return {"neon", conv_neon};
 #endif
   return {"reference", nullptr};
 }
@@ -161,14 +176,20 @@ const Choice& chosen() {
   return choice;
 }
 
+std::atomic<bool> forced_reference{false};
+
 }  // namespace
 
 const char* active_kernel() {
-  return chosen().name;
+  return fast_kernels() ? chosen().name : "reference";
 }
 
 bool fast_kernels() {
-  return chosen().conv != nullptr;
+  return chosen().conv != nullptr && !forced_reference;
+}
+
+void use_reference_kernels(bool reference) {
+  forced_reference = reference;
 }
 
 void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,

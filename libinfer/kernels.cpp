@@ -144,7 +144,7 @@ __attribute__((target("popcnt"))) void xnor_popcnt(const uint64_t* packed, Shape
 void xnor_conv2d(const uint64_t* packed, Shape s, const uint64_t* weight_bits, int filters,
                  int size, int stride, int padding, int words, float* out, Shape o) {
 #if defined(__x86_64__)
-  static const bool has_popcnt = (__builtin_cpu_init(), __builtin_cpu_supports("popcnt"));
+  static const bool has_popcnt = (__builtin_cpu_init(), __builtin_cpu_supports("popcnt") != 0);
   if (has_popcnt && fast_kernels())
     return xnor_popcnt(packed, s, weight_bits, filters, size, stride, padding, words, out, o);
 #endif

@@ -14,6 +14,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # golden peers, used only by tests and benchmarks
   darknet libopencv-dnn-dev
+  # cross-compilation of libinfer for the Raspberry Pi, run under emulation
+  g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user
 )
 
 missing=()

@@ -69,3 +69,11 @@ if(TARGET OpenCV::dnn)
 else()
   message(WARNING "OpenCV's dnn module (libopencv-dnn-dev) is absent: the OpenCV golden test is not built")
 endif()
+
+# libinfer alone, cross-compiled for the Raspberry Pi and run under qemu-user (skipped without them).
+foreach(arch aarch64 armhf)
+  add_test(NAME libinfer_cross_${arch}
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/cross_test.sh ${arch} ${CMAKE_BINARY_DIR}/cross-${arch}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(libinfer_cross_${arch} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+endforeach()

@@ -12,6 +12,8 @@ namespace xyolo::infer::kernels {
 // CPU (the environment variable XYOLO_KERNEL=reference|avx2|avx512|neon narrows the choice).
 const char* active_kernel();
 bool fast_kernels();  // false: every layer runs the reference kernels below
+// Tests: run the reference kernels (true) or the chosen fast path again (false).
+void use_reference_kernels(bool reference);
 
 // out[f][y][x] = sum_{c,i,j} w[f][c][i][j] * in[c][y*stride - padding + i][x*stride - padding + j],
 // zero outside the input. `columns` is scratch space (im2col), resized as needed.
