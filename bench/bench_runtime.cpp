@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <random>
 #include <string>
@@ -69,7 +70,10 @@ int main(int argc, char** argv) {
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   std::vector<float> input(3 * 256 * 256);
   xyolo::infer::prepare_input(rgb.data, 256, 256, 256, 256, false, input.data());
-  Darknet* darknet = Darknet::load();
+  // XYOLO_BENCH_PEERS=none skips the peers (valgrind cannot run libdarknet.so's dependencies).
+  const char* peers = std::getenv("XYOLO_BENCH_PEERS");
+  const bool with_peers = !peers || std::string(peers) != "none";
+  Darknet* darknet = with_peers ? Darknet::load() : nullptr;
   std::printf("kernel: %s; %d timed runs each; medians in ms\n",
               xyolo::infer::kernels::active_kernel(), runs);
   std::printf("%-6s %12s %12s %12s %12s %9s %9s\n", "cfg", "ours e2e", "ours net", "darknet",
@@ -87,7 +91,7 @@ int main(int argc, char** argv) {
       std::vector<float> copy = input;
       dn = median_ms([&] { darknet->network_predict(net, copy.data()); }, std::max(20, runs / 10));
     }
-    if (variant == "float") {
+    if (variant == "float" && with_peers) {
       cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
       net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
       const cv::Mat blob =
