@@ -3,9 +3,13 @@
 #include <exception>
 #include <iostream>
 
+#include <opencv2/core/utils/logger.hpp>
+
 #include "command.h"
 
 int main(int argc, char** argv) {
+  // xyolo reports unreadable images itself, in one line; OpenCV's own warnings would add more.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   CLI::App app{
       "xyolo: turn ImageTagger labels into a Darknet dataset and a ball and goal-post detector"};
   app.require_subcommand(1, 1);

@@ -61,6 +61,16 @@ TEST(RuntimeCommands, InfoDetectEvalBench) {
   EXPECT_EQ(line["detections"].size(), size_t(2 * 3 * (8 * 8 + 16 * 16)))
       << "thresh 0, nms 1: every anchor of every cell, one entry per class";
   EXPECT_EQ(line["detections"][0]["box"].size(), 4u);
+  const std::string images = "'" + image + "' '" + dir.str("synth/images/9001-synth_00001.jpg") +
+                             "' '" + dir.str("synth/images/9002-synth_00002.jpg") + "'";
+  const CommandResult one_thread =
+      run_xyolo("detect '" + dir.str("model") + "' " + images + " --json");
+  const CommandResult two_threads =
+      run_xyolo("detect '" + dir.str("model") + "' " + images + " --json --threads 2");
+  ASSERT_EQ(one_thread.exit_code, 0) << one_thread.output;
+  EXPECT_EQ(two_threads.output, one_thread.output)
+      << "threads change neither results nor their order";
+  EXPECT_EQ(std::count(one_thread.output.begin(), one_thread.output.end(), '\n'), 3);
   r = run_xyolo("detect --cfg '" + dir.str("model/model.cfg") + "' --weights '" +
                 dir.str("model/model.weights") + "' '" + image + "' -o '" + dir.str("drawn") + "'");
   ASSERT_EQ(r.exit_code, 0) << r.output;
