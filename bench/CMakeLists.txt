@@ -10,3 +10,12 @@ if(TARGET OpenCV::dnn)
   add_executable(bench_runtime bench_runtime.cpp)
   target_link_libraries(bench_runtime PRIVATE xyolo_infer xyolo_dataset OpenCV::dnn ${CMAKE_DL_LIBS})
 endif()
+
+# oneDNN (libdnnl-dev): Debian's dnnl-config.cmake insists on OpenCL, so the library is found directly.
+find_library(DNNL_LIBRARY dnnl)
+find_path(DNNL_INCLUDE_DIR dnnl.hpp)
+if(DNNL_LIBRARY AND DNNL_INCLUDE_DIR)
+  add_executable(bench_onednn bench_onednn.cpp)
+  target_include_directories(bench_onednn PRIVATE ${DNNL_INCLUDE_DIR})
+  target_link_libraries(bench_onednn PRIVATE xyolo_infer ${DNNL_LIBRARY})
+endif()

@@ -24,3 +24,7 @@ if [ ! -f "$work/float.weights" ]; then
   done
 fi
 build/bench/bench_runtime "$work" "$runs"
+if [ -x build/bench/bench_onednn ]; then
+  echo
+  OMP_NUM_THREADS=1 build/bench/bench_onednn examples/xyolo.cfg "$runs"
+fi
