@@ -43,8 +43,10 @@ struct Darknet {
   void (*load_weights)(void*, char*);
   void (*set_batch_network)(void*, int);
   float* (*network_predict)(void*, float*);
+  // XYOLO_DARKNET_LIB: another build of the same source (e.g. without OpenCV, for valgrind).
   static Darknet* load() {
-    void* so = dlopen("/usr/lib/darknet/libdarknet.so", RTLD_NOW);
+    const char* path = std::getenv("XYOLO_DARKNET_LIB");
+    void* so = dlopen(path ? path : "/usr/lib/darknet/libdarknet.so", RTLD_NOW);
     if (!so) return nullptr;
     static Darknet d;
     d.parse_network_cfg = reinterpret_cast<void* (*)(char*)>(dlsym(so, "parse_network_cfg"));
@@ -70,9 +72,10 @@ int main(int argc, char** argv) {
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   std::vector<float> input(3 * 256 * 256);
   xyolo::infer::prepare_input(rgb.data, 256, 256, 256, 256, false, input.data());
-  // XYOLO_BENCH_PEERS=none skips the peers (valgrind cannot run libdarknet.so's dependencies).
+  // XYOLO_BENCH_PEERS: all (default), darknet (no OpenCV) or none.
   const char* peers = std::getenv("XYOLO_BENCH_PEERS");
   const bool with_peers = !peers || std::string(peers) != "none";
+  const bool with_opencv = !peers || std::string(peers) == "all";
   Darknet* darknet = with_peers ? Darknet::load() : nullptr;
   std::printf("kernel: %s; %d timed runs each; medians in ms\n",
               xyolo::infer::kernels::active_kernel(), runs);
@@ -91,7 +94,7 @@ int main(int argc, char** argv) {
       std::vector<float> copy = input;
       dn = median_ms([&] { darknet->network_predict(net, copy.data()); }, std::max(20, runs / 10));
     }
-    if (variant == "float" && with_peers) {
+    if (variant == "float" && with_opencv) {
       cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
       net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
       const cv::Mat blob =
