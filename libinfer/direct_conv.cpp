@@ -27,6 +27,7 @@ namespace {
 constexpr int kBlock = 16;
 typedef float Vec16 __attribute__((vector_size(16 * sizeof(float))));
 typedef float Vec8 __attribute__((vector_size(8 * sizeof(float))));
+typedef float Vec4 __attribute__((vector_size(4 * sizeof(float))));
 template <int B>
 struct VecFor;  // (an alias template would drop vector_size: GCC ignores it on dependent types)
 template <>
@@ -36,6 +37,10 @@ struct VecFor<16> {
 template <>
 struct VecFor<8> {
   using type = Vec8;
+};
+template <>
+struct VecFor<4> {
+  using type = Vec4;
 };
 
 template <typename V>
@@ -111,37 +116,42 @@ __attribute__((always_inline)) inline void conv_filters(const float* padded, int
     conv_rows<1, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
 }
 
-template <int K>
+// MaxB is the widest vector the target has (16 floats for AVX-512, 8 for AVX2, 4 for SSE2 and
+// NEON): a wider GCC vector type would be lowered piecewise (the AVX2 path ran 6x slower with
+// 16-float vectors).
+template <int K, int MaxB>
 __attribute__((always_inline)) inline void conv_all(const float* padded, int channels, int ph,
                                                     int pw, const float* w, const float* scale,
                                                     const float* shift, Activation act, float* out,
                                                     int oh, int ow, int filters) {
-  if (ow <= 8)
-    conv_filters<K, 8>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);
+  if (MaxB >= 16 && ow > 8)
+    conv_filters<K, (MaxB >= 16 ? 16 : MaxB)>(padded, channels, ph, pw, w, scale, shift, act, out,
+                                              oh, ow, filters);
   else
-    conv_filters<K, kBlock>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);
+    conv_filters<K, (MaxB >= 8 ? 8 : MaxB)>(padded, channels, ph, pw, w, scale, shift, act, out, oh,
+                                            ow, filters);
 }
 
-#define XYOLO_CONV_VARIANT(NAME, TARGET)                                                        \
+#define XYOLO_CONV_VARIANT(NAME, TARGET, MAXB)                                                  \
   TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size, \
                    const float* scale, const float* shift, Activation act, float* out, int oh,  \
                    int ow, int filters) {                                                       \
     if (size == 3)                                                                              \
-      conv_all<3>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);        \
+      conv_all<3, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);  \
     else                                                                                        \
-      conv_all<1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);        \
+      conv_all<1, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);  \
   }
 
 #if defined(__x86_64__)
-XYOLO_CONV_VARIANT(conv_avx512, __attribute__((target("avx512f,avx512vl,fma"))))
-XYOLO_CONV_VARIANT(conv_avx2, __attribute__((target("avx2,fma"))))
+XYOLO_CONV_VARIANT(conv_avx512, __attribute__((target("avx512f,avx512vl,fma"))), 16)
+XYOLO_CONV_VARIANT(conv_avx2, __attribute__((target("avx2,fma"))), 8)
 #endif
 #if defined(__arm__) && !defined(__aarch64__)
 // Debian's armhf targets VFPv3 without NEON; the Raspberry Pi's Cortex-A53 has it, checked at run
 // time.
-XYOLO_CONV_VARIANT(conv_neon, __attribute__((target("fpu=neon-vfpv4"))))
+XYOLO_CONV_VARIANT(conv_neon, __attribute__((target("fpu=neon-vfpv4"))), 4)
 #endif
-XYOLO_CONV_VARIANT(conv_default, [[maybe_unused]])
+XYOLO_CONV_VARIANT(conv_default, [[maybe_unused]], 4)
 
 using Variant = void (*)(const float*, int, int, int, const float*, int, const float*, const float*,
                          Activation, float*, int, int, int);
