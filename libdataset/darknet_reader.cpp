@@ -190,7 +190,8 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
   }
   for (const std::string& list_key : options.darknet_lists) {
     auto it = data.values.find(list_key);
-    if (it == data.values.end() && list_key == "valid") it = data.values.find("test");  // the older name
+    if (it == data.values.end() && list_key == "valid")
+      it = data.values.find("test");  // the older name
     if (it == data.values.end()) continue;
     const std::string list_path = resolve(base, it->second);
     int number = 0;

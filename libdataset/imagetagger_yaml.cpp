@@ -16,69 +16,10 @@
 namespace xyolo::dataset {
 namespace {
 
-// YAML 1.1 plain scalars as PyYAML types them; quoted scalars ('True') stay strings.
-nlohmann::json scalar_to_json(const YamlNode& node) {
-  const std::string& text = node.scalar;
-  if (!node.quoted) {
-    if (node.is_null()) return nullptr;
-    if (text == "true" || text == "True" || text == "TRUE") return true;
-    if (text == "false" || text == "False" || text == "FALSE") return false;
-    int integer = 0;
-    if (parse_int(text, integer)) return integer;
-    double number = 0;
-    if (parse_double(text, number) && !std::isalpha(static_cast<unsigned char>(text.back())))
-      return number;
-  }
-  return text;
-}
-
-nlohmann::json to_json(const YamlNode& node) {
-  switch (node.kind) {
-    case YamlNode::Kind::kMap: {
-      nlohmann::json object = nlohmann::json::object();
-      for (const auto& entry : node.entries) object[entry.key] = to_json(entry.value);
-      return object;
-    }
-    case YamlNode::Kind::kSequence: {
-      nlohmann::json array = nlohmann::json::array();
-      for (const YamlNode& item : node.items) array.push_back(to_json(item));
-      return array;
-    }
-    default:
-      return scalar_to_json(node);
-  }
-}
-
-// The YAML line of the value a schema path names (the deepest node that exists on the path).
-int line_of_path(const YamlNode* node, const std::vector<std::string>& path) {
-  int line = node->line;
-  for (const std::string& key : path) {
-    const YamlNode* next = nullptr;
-    int index = 0;
-    if (node->kind == YamlNode::Kind::kMap) {
-      for (const auto& entry : node->entries)
-        if (entry.key == key) next = &entry.value, line = entry.line;
-    } else if (node->kind == YamlNode::Kind::kSequence && parse_int(key, index) && index >= 0 &&
-               size_t(index) < node->items.size()) {
-      next = &node->items[size_t(index)];
-      line = next->line;
-    }
-    if (!next) break;
-    node = next;
-  }
-  return line;
-}
-
-std::string joined(const std::vector<std::string>& path) {
-  std::string text;
-  for (const std::string& part : path) text += (text.empty() ? "" : ".") + part;
-  return text.empty() ? "the document" : text;
-}
-
 // The schema has checked the types, so a present, non-null flag is a boolean.
 bool flag(const YamlNode& annotation, const char* key, bool fallback) {
   const YamlNode* value = annotation.find(key);
-  return value && !value->is_null() ? to_json(*value).get<bool>() : fallback;
+  return value && !value->is_null() ? yaml_to_json(*value).get<bool>() : fallback;
 }
 
 Annotation read_annotation(const YamlNode& node, const std::string& path) {
@@ -129,15 +70,15 @@ Export read_imagetagger_yaml(const std::string& path) {
   result.format = ExportFormat::kImageTaggerYaml;
   result.sha256 = sha256_file(path);
   const YamlNode root = parse_yaml(read_text_file(path), path);
-  const auto problems = validate_against_schema(to_json(root), "imagetagger-yaml.schema.json");
+  const auto problems = validate_against_schema(yaml_to_json(root), "imagetagger-yaml.schema.json");
   if (!problems.empty()) {
     // The deepest problem is the most specific: oneOf reports each branch's failure above it.
     const auto deepest = std::max_element(problems.begin(), problems.end(), [](auto& a, auto& b) {
       return a.path.size() < b.path.size();
     });
-    throw InputError(
-        {path, line_of_path(&root, deepest->path)},
-        "not an ImageTagger YAML export: at " + joined(deepest->path) + ": " + deepest->message);
+    throw InputError({path, yaml_line_of_path(&root, deepest->path)},
+                     "not an ImageTagger YAML export: at " + yaml_path_text(deepest->path) + ": " +
+                         deepest->message);
   }
   const YamlNode* labels = root.find("labels");
   const YamlNode* images = labels ? labels : root.find("images");

@@ -2,6 +2,12 @@
 
 #include <yaml.h>
 
+#include <cctype>
+
+#include <nlohmann/json.hpp>
+
+#include "text_util.h"
+
 #include <map>
 #include <memory>
 
@@ -121,6 +127,65 @@ class Parser {
 
 YamlNode parse_yaml(const std::string& text, const std::string& path) {
   return Parser(text, path).document();
+}
+
+// YAML 1.1 plain scalars as PyYAML types them; quoted scalars ('True') stay strings.
+static nlohmann::json scalar_to_json(const YamlNode& node) {
+  const std::string& text = node.scalar;
+  if (!node.quoted) {
+    if (node.is_null()) return nullptr;
+    if (text == "true" || text == "True" || text == "TRUE") return true;
+    if (text == "false" || text == "False" || text == "FALSE") return false;
+    int integer = 0;
+    if (parse_int(text, integer)) return integer;
+    double number = 0;
+    if (parse_double(text, number) && !std::isalpha(static_cast<unsigned char>(text.back())))
+      return number;
+  }
+  return text;
+}
+
+nlohmann::json yaml_to_json(const YamlNode& node) {
+  switch (node.kind) {
+    case YamlNode::Kind::kMap: {
+      nlohmann::json object = nlohmann::json::object();
+      for (const auto& entry : node.entries) object[entry.key] = yaml_to_json(entry.value);
+      return object;
+    }
+    case YamlNode::Kind::kSequence: {
+      nlohmann::json array = nlohmann::json::array();
+      for (const YamlNode& item : node.items) array.push_back(yaml_to_json(item));
+      return array;
+    }
+    default:
+      return scalar_to_json(node);
+  }
+}
+
+// The YAML line of the value a schema path names (the deepest node that exists on the path).
+int yaml_line_of_path(const YamlNode* node, const std::vector<std::string>& path) {
+  int line = node->line;
+  for (const std::string& key : path) {
+    const YamlNode* next = nullptr;
+    int index = 0;
+    if (node->kind == YamlNode::Kind::kMap) {
+      for (const auto& entry : node->entries)
+        if (entry.key == key) next = &entry.value, line = entry.line;
+    } else if (node->kind == YamlNode::Kind::kSequence && parse_int(key, index) && index >= 0 &&
+               size_t(index) < node->items.size()) {
+      next = &node->items[size_t(index)];
+      line = next->line;
+    }
+    if (!next) break;
+    node = next;
+  }
+  return line;
+}
+
+std::string yaml_path_text(const std::vector<std::string>& path) {
+  std::string text;
+  for (const std::string& part : path) text += (text.empty() ? "" : ".") + part;
+  return text.empty() ? "the document" : text;
 }
 
 }  // namespace xyolo::dataset

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 namespace xyolo::dataset {
 
 struct YamlNode {
@@ -33,5 +35,13 @@ struct YamlNode::Entry {
 // Parses the first document of `text`; aliases are resolved to copies of their anchored node.
 // Throws InputError naming `path` and the line of a syntax error.
 YamlNode parse_yaml(const std::string& text, const std::string& path);
+
+// The document as JSON for schema validation: plain scalars typed as PyYAML types them (true,
+// 12, 1.5, null), quoted ones kept as strings.
+nlohmann::json yaml_to_json(const YamlNode& node);
+// The line of the value a schema problem's path names (the deepest node on the path that exists).
+int yaml_line_of_path(const YamlNode* root, const std::vector<std::string>& path);
+// "images.a.png.width", or "the document" for the root.
+std::string yaml_path_text(const std::vector<std::string>& path);
 
 }  // namespace xyolo::dataset
