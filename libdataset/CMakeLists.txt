@@ -23,6 +23,7 @@ add_library(xyolo_dataset STATIC
   synth.cpp
   draw.cpp
   stats.cpp
+  augment.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
 target_link_libraries(xyolo_dataset

@@ -30,6 +30,7 @@ xyolo_test(test_dataset
   libdataset/test_image_file.cpp
   libdataset/test_synth.cpp
   libdataset/test_schemas.cpp
+  libdataset/test_augment.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 

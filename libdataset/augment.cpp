@@ -1,0 +1,366 @@
+#include "xyolo/dataset/augment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "text_util.h"
+#include "xyolo/dataset/error.h"
+#include "xyolo/dataset/schema.h"
+#include "yaml_tree.h"
+
+namespace xyolo::dataset {
+namespace {
+
+double uniform(std::mt19937_64& rng, double lo, double hi) {
+  return lo + (hi - lo) * double(rng() >> 11) * (1.0 / 9007199254740992.0);
+}
+bool chance(std::mt19937_64& rng, double p) {
+  return p > 0 && uniform(rng, 0, 1) < p;
+}
+int uniform_int(std::mt19937_64& rng, int lo, int hi) {
+  return lo + int(rng() % uint64_t(hi - lo + 1));
+}
+
+// Darknet's rand_scale: U(1, s), inverted half of the time.
+double rand_scale(std::mt19937_64& rng, double s) {
+  const double scale = uniform(rng, 1, s);
+  return rng() % 2 ? scale : 1 / scale;
+}
+
+// dst = a * src + b on each axis, in continuous pixel coordinates (pixel i covers [i, i + 1)).
+struct Placing {
+  double ax, bx, ay, by;
+  bool
+      grey_fill;  // letterbox and Darknet's placement fill with grey, AlexeyAB's crop with the mean
+};
+
+Placing choose_placement(const AugmentConfig& c, int ow, int oh, std::mt19937_64& rng) {
+  const double W = c.output.width, H = c.output.height, j = c.geometric.jitter;
+  if (c.output.placement == Placement::kDarknet) {  // PJ load_data_detection, scale 1
+    const double dw = j * ow, dh = j * oh;
+    const double new_ar = (ow + uniform(rng, -dw, dw)) / (oh + uniform(rng, -dh, dh));
+    double nw, nh;
+    if (new_ar < 1) {
+      nh = H, nw = nh * new_ar;
+    } else {
+      nw = W, nh = nw / new_ar;
+    }
+    const double dx = uniform(rng, 0, W - nw), dy = uniform(rng, 0, H - nh);
+    return {nw / ow, dx, nh / oh, dy, true};
+  }
+  // AlexeyAB: each side's offset ~ U(-jitter x side, +jitter x side), as an int; may pad.
+  const int dw = int(j * ow), dh = int(j * oh);
+  const int pleft = dw ? uniform_int(rng, -dw, dw) : 0, pright = dw ? uniform_int(rng, -dw, dw) : 0;
+  const int ptop = dh ? uniform_int(rng, -dh, dh) : 0, pbottom = dh ? uniform_int(rng, -dh, dh) : 0;
+  double cw = ow - pleft - pright, ch = oh - ptop - pbottom, x0 = pleft, y0 = ptop;
+  const double zoom = uniform(rng, c.geometric.min_scale, c.geometric.max_scale);
+  x0 += (cw - cw / zoom) / 2, y0 += (ch - ch / zoom) / 2, cw /= zoom, ch /= zoom;
+  if (c.output.placement == Placement::kLetterbox) {
+    const double k = std::min(W / cw, H / ch);
+    return {k, (W - cw * k) / 2 - x0 * k, k, (H - ch * k) / 2 - y0 * k, true};
+  }
+  return {W / cw, -x0 * W / cw, H / ch, -y0 * H / ch, false};
+}
+
+std::vector<LabelBox> place_boxes(const std::vector<LabelBox>& boxes, const Placing& p, int ow,
+                                  int oh, const AugmentConfig& c, AugmentCounts& counts) {
+  const double W = c.output.width, H = c.output.height;
+  std::vector<LabelBox> out;
+  for (const LabelBox& b : boxes) {
+    double x1 = p.ax * (b.cx - b.w / 2) * ow + p.bx, x2 = p.ax * (b.cx + b.w / 2) * ow + p.bx;
+    const double y1 = p.ay * (b.cy - b.h / 2) * oh + p.by, y2 = p.ay * (b.cy + b.h / 2) * oh + p.by;
+    if (x1 > x2) std::swap(x1, x2);  // flipped
+    const double area = (x2 - x1) * (y2 - y1);
+    const double cx1 = std::clamp(x1, 0.0, W), cx2 = std::clamp(x2, 0.0, W);
+    const double cy1 = std::clamp(y1, 0.0, H), cy2 = std::clamp(y2, 0.0, H);
+    const double visible = area > 0 ? (cx2 - cx1) * (cy2 - cy1) / area : 0;
+    if (cx2 - cx1 < 1 || cy2 - cy1 < 1) {
+      ++counts.dropped_tiny;
+    } else if (visible < c.geometric.min_visible) {
+      ++counts.dropped_invisible;
+    } else {
+      out.push_back(
+          {b.cls, (cx1 + cx2) / 2 / W, (cy1 + cy2) / 2 / H, (cx2 - cx1) / W, (cy2 - cy1) / H});
+    }
+  }
+  return out;
+}
+
+void darknet_hsv(cv::Mat& image, const AugmentConfig::Photometric& p, std::mt19937_64& rng) {
+  const double dhue = uniform(rng, -p.hue, p.hue), dsat = rand_scale(rng, p.saturation);
+  const double dexp = rand_scale(rng, p.exposure);
+  if (dhue == 0 && dsat == 1 && dexp == 1) return;
+  cv::Mat hsv;
+  cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);  // 8-bit: H in [0, 180)
+  cv::Mat lut(1, 256, CV_8UC3);
+  for (int v = 0; v < 256; ++v) {
+    const double h = std::fmod(v + dhue * 180 + 360, 180);  // wraps, as Darknet's H in [0, 1)
+    lut.at<cv::Vec3b>(v) = {cv::saturate_cast<uchar>(std::floor(h)),
+                            cv::saturate_cast<uchar>(v * dsat), cv::saturate_cast<uchar>(v * dexp)};
+  }
+  cv::LUT(hsv, lut, hsv);
+  cv::cvtColor(hsv, image, cv::COLOR_HSV2BGR);
+}
+
+void brightness_contrast(cv::Mat& image, const AugmentConfig::Photometric& p,
+                         std::mt19937_64& rng) {
+  if (p.brightness == 0 && p.contrast == 0) return;
+  const double gain = 1 + uniform(rng, -p.contrast, p.contrast),
+               shift = 255 * uniform(rng, -p.brightness, p.brightness);
+  cv::Mat lut(1, 256, CV_8U);
+  for (int v = 0; v < 256; ++v)
+    lut.at<uchar>(v) = cv::saturate_cast<uchar>((v - 127.5) * gain + 127.5 + shift);
+  cv::LUT(image, lut, image);
+}
+
+void motion_blur(cv::Mat& image, const AugmentConfig::MotionBlur& m, std::mt19937_64& rng) {
+  if (!chance(rng, m.probability)) return;
+  if (chance(rng, m.gaussian_probability)) {
+    cv::GaussianBlur(image, image, cv::Size(), std::max(0.3, uniform(rng, 0.3, m.max_sigma)));
+    return;
+  }
+  const int length = uniform_int(rng, m.min_length, m.max_length);
+  if (length < 2) return;
+  const double angle = uniform(rng, 0, CV_PI), r = (length - 1) / 2.0;
+  cv::Mat kernel = cv::Mat::zeros(length, length, CV_32F);
+  const cv::Point2d c(r, r), d(r * std::cos(angle), r * std::sin(angle));
+  cv::line(kernel, cv::Point(cvRound(c.x - d.x), cvRound(c.y - d.y)),
+           cv::Point(cvRound(c.x + d.x), cvRound(c.y + d.y)), cv::Scalar(1.0), 1, cv::LINE_8);
+  kernel /= cv::sum(kernel)[0];
+  cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+}
+
+// Shadows multiply every channel by 1 - strength x mask (the HSV value, hue and saturation kept);
+// sunlight adds warm light x mask and clips (overexposure). Both work on one float copy.
+void light_and_shade(cv::Mat& image, const AugmentConfig& c, std::mt19937_64& rng) {
+  const bool shade = chance(rng, c.shadows.probability), sun = chance(rng, c.sunlight.probability);
+  const bool noise = c.photometric.noise > 0;
+  if (!shade && !sun && !noise) return;
+  const int W = image.cols, H = image.rows, side = std::min(W, H);
+  cv::Mat f;
+  image.convertTo(f, CV_32FC3);
+  // Soft masks are drawn and blurred at 1/8 of the size, then enlarged: a full-size blur of sigma
+  // 13 px cost more than all other effects together.
+  constexpr int kShrink = 8;
+  const int mw = std::max(2, W / kShrink), mh = std::max(2, H / kShrink);
+  const double ms = double(mw) / W;
+  const auto enlarge = [&](const cv::Mat& small, double sigma) {
+    cv::Mat blurred, full;
+    cv::GaussianBlur(small, blurred, cv::Size(), std::max(0.5, sigma * ms));
+    cv::resize(blurred, full, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
+    return full;
+  };
+  if (shade) {
+    cv::Mat mask = cv::Mat::zeros(mh, mw, CV_32F);
+    const int count = uniform_int(rng, 1, c.shadows.max_count);
+    for (int k = 0; k < count; ++k) {
+      // A robot's, a person's or a goal frame's shadow: a convex blob from the field's lower part.
+      const cv::Point2d centre(uniform(rng, 0, W), uniform(rng, H * 0.3, H));
+      const double radius = side * uniform(rng, 0.1, 0.35), stretch = uniform(rng, 0.4, 2.5);
+      std::vector<cv::Point> polygon;
+      const int corners = uniform_int(rng, 4, 7);
+      for (int i = 0; i < corners; ++i) {
+        const double a = 2 * CV_PI * (i + uniform(rng, -0.3, 0.3)) / corners,
+                     r = radius * uniform(rng, 0.6, 1.0);
+        polygon.emplace_back(cvRound((centre.x + r * std::cos(a) * stretch) * ms),
+                             cvRound((centre.y + r * std::sin(a)) * ms));
+      }
+      cv::fillConvexPoly(mask, polygon,
+                         cv::Scalar(uniform(rng, c.shadows.min_strength, c.shadows.max_strength)));
+    }
+    cv::Mat keep = 1 - enlarge(mask, std::max(0.5, c.shadows.softness * side)), keep3;
+    cv::cvtColor(keep, keep3, cv::COLOR_GRAY2BGR);
+    cv::multiply(f, keep3, f);
+  }
+  if (sun) {
+    cv::Mat mask = cv::Mat::zeros(mh, mw, CV_32F);
+    const int count = uniform_int(rng, 1, c.sunlight.max_count);
+    for (int k = 0; k < count; ++k) {
+      const cv::Point centre(cvRound(uniform(rng, 0, W) * ms), cvRound(uniform(rng, 0, H) * ms));
+      const double r = side * uniform(rng, c.sunlight.min_size, c.sunlight.max_size) * ms;
+      const cv::Size axes(std::max(1, cvRound(r * uniform(rng, 0.5, 1.5))),
+                          std::max(1, cvRound(r * uniform(rng, 0.3, 0.8))));
+      cv::ellipse(mask, centre, axes, uniform(rng, 0, 180), 0, 360,
+                  cv::Scalar(uniform(rng, c.sunlight.min_gain, c.sunlight.max_gain)), cv::FILLED);
+    }
+    mask = enlarge(mask, std::max(1.0, side * c.sunlight.min_size / 2));  // soft falloff
+    const double w = c.sunlight.warmth;
+    cv::Mat light;
+    cv::merge(std::vector<cv::Mat>{mask * (255 * (1 - w)), mask * (255 * (1 - w / 2)), mask * 255},
+              light);  // BGR
+    f += light;
+  }
+  if (noise) {
+    cv::Mat grain(H, W, CV_32FC3);
+    cv::RNG noise_rng(rng());  // seeded from ours, not the per-thread cv::theRNG()
+    // Uniform with the configured standard deviation (half-width sigma x sqrt(3)): normal noise
+    // took half of the whole pipeline's time in cv::RNG's exp and log.
+    const double half = 255 * c.photometric.noise * std::sqrt(3.0);
+    noise_rng.fill(grain, cv::RNG::UNIFORM, cv::Scalar::all(-half), cv::Scalar::all(half));
+    f += grain;
+  }
+  f.convertTo(image, CV_8UC3);  // saturates: clipped highlights
+}
+
+void check_probability(double p, const char* name) {
+  if (!(p >= 0 && p <= 1))
+    throw std::invalid_argument(std::string(name) + " must be a probability in [0, 1]");
+}
+
+}  // namespace
+
+AugmentConfig AugmentConfig::all_effects() {
+  AugmentConfig c;
+  c.geometric.flip = 1;
+  c.motion_blur.probability = 1;
+  c.shadows.probability = 1;
+  c.sunlight.probability = 1;
+  c.photometric.brightness = 0.1;
+  c.photometric.contrast = 0.2;
+  c.photometric.noise = 0.02;
+  return c;
+}
+
+AugmentConfig AugmentConfig::geometric_only() const {
+  AugmentConfig c = *this;
+  c.photometric = {0, 1, 1, 0, 0, 0};
+  c.motion_blur.probability = 0;
+  c.shadows.probability = 0;
+  c.sunlight.probability = 0;
+  return c;
+}
+
+void AugmentConfig::validate() const {
+  if (output.width < 8 || output.height < 8)
+    throw std::invalid_argument("output.width and height must be at least 8");
+  if (!(geometric.jitter >= 0 && geometric.jitter < 0.5))
+    throw std::invalid_argument("geometric.jitter must be in [0, 0.5)");
+  check_probability(geometric.flip, "geometric.flip");
+  check_probability(geometric.min_visible, "geometric.min_visible");
+  if (!(geometric.min_scale > 0 && geometric.min_scale <= geometric.max_scale))
+    throw std::invalid_argument("geometric.min_scale must be positive and at most max_scale");
+  if (!(photometric.saturation >= 1 && photometric.exposure >= 1))
+    throw std::invalid_argument(
+        "photometric.saturation and exposure are Darknet's factors: at least 1");
+  check_probability(motion_blur.probability, "motion_blur.probability");
+  check_probability(motion_blur.gaussian_probability, "motion_blur.gaussian_probability");
+  if (motion_blur.min_length < 1 || motion_blur.max_length < motion_blur.min_length)
+    throw std::invalid_argument("motion_blur.min_length must be at least 1 and at most max_length");
+  check_probability(shadows.probability, "shadows.probability");
+  if (shadows.max_count < 1 || shadows.min_strength > shadows.max_strength)
+    throw std::invalid_argument(
+        "shadows.max_count must be at least 1 and min_strength at most max_strength");
+  check_probability(sunlight.probability, "sunlight.probability");
+  if (sunlight.max_count < 1 || sunlight.min_gain > sunlight.max_gain ||
+      sunlight.min_size > sunlight.max_size)
+    throw std::invalid_argument("sunlight: max_count at least 1, each min at most its max");
+}
+
+AugmentConfig parse_augment_config(const std::string& text, const std::string& file) {
+  const YamlNode root = parse_yaml(text, file);
+  const nlohmann::json json =
+      root.kind == YamlNode::Kind::kMap ? yaml_to_json(root) : nlohmann::json::object();
+  if (root.kind != YamlNode::Kind::kMap && !root.is_null())
+    throw InputError({file, root.line},
+                     "an augmentation config is a map of sections (output, geometric, ...)");
+  const auto problems = validate_against_schema(json, "augment-config.schema.json");
+  if (!problems.empty()) {
+    const auto deepest = std::max_element(problems.begin(), problems.end(), [](auto& a, auto& b) {
+      return a.path.size() < b.path.size();
+    });
+    std::vector<std::string> path = deepest->path;
+    std::string message = deepest->message;
+    const std::string marker = "additionalProperties' constraints: '";
+    const size_t at = message.find(marker);
+    if (at != std::string::npos) {  // an unknown key: point at the key itself
+      const std::string key =
+          message.substr(at + marker.size(), message.size() - at - marker.size() - 2);
+      path.push_back(key);
+      message = "unknown key '" + key + "' (known keys: schemas/augment-config.schema.json)";
+    }
+    const int line = yaml_line_of_path(&root, path);
+    throw InputError({file, line}, "at " + yaml_path_text(path) + ": " + message);
+  }
+  AugmentConfig c;
+  const auto get = [&](const char* section, const char* key, auto& value) {
+    if (json.contains(section) && json[section].contains(key))
+      value = json[section][key].get<std::decay_t<decltype(value)>>();
+  };
+  get("output", "width", c.output.width);
+  get("output", "height", c.output.height);
+  if (json.contains("output") && json["output"].contains("placement")) {
+    const std::string p = json["output"]["placement"];
+    c.output.placement = p == "letterbox" ? Placement::kLetterbox
+                         : p == "darknet" ? Placement::kDarknet
+                                          : Placement::kStretch;
+  }
+  get("geometric", "jitter", c.geometric.jitter);
+  get("geometric", "flip", c.geometric.flip);
+  get("geometric", "min_scale", c.geometric.min_scale);
+  get("geometric", "max_scale", c.geometric.max_scale);
+  get("geometric", "min_visible", c.geometric.min_visible);
+  get("photometric", "hue", c.photometric.hue);
+  get("photometric", "saturation", c.photometric.saturation);
+  get("photometric", "exposure", c.photometric.exposure);
+  get("photometric", "brightness", c.photometric.brightness);
+  get("photometric", "contrast", c.photometric.contrast);
+  get("photometric", "noise", c.photometric.noise);
+  get("motion_blur", "probability", c.motion_blur.probability);
+  get("motion_blur", "min_length", c.motion_blur.min_length);
+  get("motion_blur", "max_length", c.motion_blur.max_length);
+  get("motion_blur", "gaussian_probability", c.motion_blur.gaussian_probability);
+  get("motion_blur", "max_sigma", c.motion_blur.max_sigma);
+  get("shadows", "probability", c.shadows.probability);
+  get("shadows", "max_count", c.shadows.max_count);
+  get("shadows", "min_strength", c.shadows.min_strength);
+  get("shadows", "max_strength", c.shadows.max_strength);
+  get("shadows", "softness", c.shadows.softness);
+  get("sunlight", "probability", c.sunlight.probability);
+  get("sunlight", "max_count", c.sunlight.max_count);
+  get("sunlight", "min_gain", c.sunlight.min_gain);
+  get("sunlight", "max_gain", c.sunlight.max_gain);
+  get("sunlight", "warmth", c.sunlight.warmth);
+  get("sunlight", "min_size", c.sunlight.min_size);
+  get("sunlight", "max_size", c.sunlight.max_size);
+  try {
+    c.validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError({file, root.line}, e.what());
+  }
+  return c;
+}
+
+AugmentConfig read_augment_config(const std::string& path) {
+  return parse_augment_config(read_text_file(path), path);
+}
+
+Sample augment(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
+               AugmentCounts* counts, const cv::Scalar* mean_colour) {
+  AugmentCounts local;
+  AugmentCounts& n = counts ? *counts : local;
+  const int ow = in.image.cols, oh = in.image.rows, W = c.output.width, H = c.output.height;
+  Placing p = choose_placement(c, ow, oh, rng);
+  if (chance(rng, c.geometric.flip)) p.ax = -p.ax, p.bx = W - p.bx;
+  Sample out;
+  const cv::Scalar fill = p.grey_fill   ? cv::Scalar::all(127)
+                          : mean_colour ? *mean_colour
+                                        : cv::mean(in.image);
+  // warpAffine samples at pixel centres: shift the continuous map by half a pixel on both sides.
+  const cv::Matx23d m(p.ax, 0, p.bx + 0.5 * p.ax - 0.5, 0, p.ay, p.by + 0.5 * p.ay - 0.5);
+  cv::warpAffine(in.image, out.image, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 fill);
+  out.boxes = place_boxes(in.boxes, p, ow, oh, c, n);
+  n.boxes_in += int(in.boxes.size());
+  n.boxes_out += int(out.boxes.size());
+  darknet_hsv(out.image, c.photometric, rng);
+  brightness_contrast(out.image, c.photometric, rng);
+  motion_blur(out.image, c.motion_blur, rng);
+  light_and_shade(out.image, c, rng);
+  return out;
+}
+
+}  // namespace xyolo::dataset

@@ -1,0 +1,84 @@
+// One augmentation pipeline for offline copies and the trainer's online batches: an image with its
+// boxes in, a network-sized image with its boxes out, driven by a seeded generator (same seed, same
+// output) and a config whose every parameter has a documented meaning, range and default
+// (schemas/augment-config.schema.json).
+//
+//   AugmentConfig config = read_augment_config("augment.yaml");   // or AugmentConfig{}
+//   std::mt19937_64 rng(seed);
+//   Sample out = augment({image, boxes}, config, rng);
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "xyolo/dataset/labels.h"
+
+namespace xyolo::dataset {
+
+enum class Placement { kStretch, kLetterbox, kDarknet };
+
+struct AugmentConfig {
+  struct Output {
+    int width = 256, height = 256;
+    Placement placement = Placement::kStretch;  // the paper's (AlexeyAB's default)
+  } output;
+  struct Geometric {
+    double jitter = 0.3;  // xyolo.cfg's last [yolo] jitter
+    double flip = 0.5;    // probability
+    double min_scale = 1, max_scale = 1;
+    double min_visible = 0.3;  // boxes keeping less of their area are dropped
+  } geometric;
+  struct Photometric {
+    double hue = 0.1, saturation = 1.5, exposure = 1.5;  // Darknet's [net] semantics
+    double brightness = 0, contrast = 0, noise = 0;
+  } photometric;
+  struct MotionBlur {
+    double probability = 0.3;
+    int min_length = 3, max_length = 9;
+    double gaussian_probability = 0.1, max_sigma = 1.5;
+  } motion_blur;
+  struct Shadows {
+    double probability = 0.3;
+    int max_count = 2;
+    double min_strength = 0.3, max_strength = 0.6, softness = 0.05;
+  } shadows;
+  struct Sunlight {
+    double probability = 0.2;
+    int max_count = 2;
+    double min_gain = 0.3, max_gain = 0.8, warmth = 0.15, min_size = 0.1, max_size = 0.35;
+  } sunlight;
+
+  // Every effect at probability 1 and its default strength (benchmarks, previews).
+  static AugmentConfig all_effects();
+  // Only the geometric part (no colour change), for tests of box placement.
+  AugmentConfig geometric_only() const;
+  // Throws std::invalid_argument naming the parameter for values outside their ranges.
+  void validate() const;
+};
+
+// Reads a YAML config; throws InputError naming the file and line of an unknown key, a value of
+// the wrong type or outside its range.
+AugmentConfig read_augment_config(const std::string& path);
+AugmentConfig parse_augment_config(const std::string& text, const std::string& file);
+
+struct Sample {
+  cv::Mat image;  // BGR, 8-bit
+  std::vector<LabelBox> boxes;
+};
+
+struct AugmentCounts {
+  int boxes_in = 0, boxes_out = 0;
+  int dropped_invisible = 0;  // less than min_visible of the area left in the image
+  int dropped_tiny = 0;       // under 1 px wide or high at network size
+};
+
+// mean_colour: the fill for area outside the source (AlexeyAB fills with cv::mean of the image);
+// pass a cached one to save its computation.
+Sample augment(const Sample& in, const AugmentConfig& config, std::mt19937_64& rng,
+               AugmentCounts* counts = nullptr, const cv::Scalar* mean_colour = nullptr);
+
+}  // namespace xyolo::dataset

@@ -1,0 +1,160 @@
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "test_support.h"
+#include "xyolo/dataset/augment.h"
+
+using namespace xyolo::dataset;
+using xyolo::testing::message_of;
+
+namespace {
+
+// A textured 640x480 scene with one white marker rectangle where the box is.
+Sample marker_sample(const LabelBox& box) {
+  Sample s;
+  s.image = cv::Mat(480, 640, CV_8UC3, cv::Scalar(30, 90, 30));
+  const cv::Point p1(int(std::lround((box.cx - box.w / 2) * 640)),
+                     int(std::lround((box.cy - box.h / 2) * 480)));
+  const cv::Point p2(int(std::lround((box.cx + box.w / 2) * 640)),
+                     int(std::lround((box.cy + box.h / 2) * 480)));
+  cv::rectangle(s.image, cv::Rect(p1, p2), cv::Scalar(255, 255, 255), cv::FILLED);
+  s.boxes = {box};
+  return s;
+}
+
+cv::Rect bright_region(const cv::Mat& image) {
+  cv::Mat grey, mask;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  cv::threshold(grey, mask, 160, 255, cv::THRESH_BINARY);
+  return cv::boundingRect(mask);
+}
+
+bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
+}
+
+}  // namespace
+
+TEST(Augment, SameSeedSameOutputOtherSeedOther) {
+  const Sample in = marker_sample({0, .5, .5, .2, .2});
+  const AugmentConfig config = AugmentConfig::all_effects();
+  std::mt19937_64 a(7), b(7), c(8);
+  const Sample x = augment(in, config, a), y = augment(in, config, b), z = augment(in, config, c);
+  EXPECT_TRUE(same_pixels(x.image, y.image));
+  EXPECT_EQ(x.boxes, y.boxes);
+  EXPECT_FALSE(same_pixels(x.image, z.image));
+  EXPECT_EQ(x.image.size(), cv::Size(256, 256));
+}
+
+TEST(Augment, PhotometricEffectsLeaveBoxesUnchanged) {
+  AugmentConfig config = AugmentConfig::all_effects();
+  config.geometric = {0, 0, 1, 1, 0.3};
+  config.output.width = 640, config.output.height = 480;
+  const Sample in = marker_sample({1, .3, .6, .1, .25});
+  for (uint64_t seed = 0; seed < 10; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Sample out = augment(in, config, rng);
+    ASSERT_EQ(out.boxes.size(), 1u);
+    EXPECT_NEAR(out.boxes[0].cx, .3, 1e-12);
+    EXPECT_NEAR(out.boxes[0].cy, .6, 1e-12);
+    EXPECT_NEAR(out.boxes[0].w, .1, 1e-12);
+    EXPECT_NEAR(out.boxes[0].h, .25, 1e-12);
+    EXPECT_FALSE(same_pixels(out.image, in.image))
+        << "seed " << seed << ": every effect at probability 1 changes pixels";
+  }
+}
+
+TEST(Augment, FlipAndZoomMoveBoxesExactly) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 1, 2, 2, 0};  // always flip, zoom 2x about the centre
+  config.output.width = 640, config.output.height = 480;
+  std::mt19937_64 rng(1);
+  const Sample out = augment(marker_sample({0, .4, .55, .1, .1}), config, rng);
+  ASSERT_EQ(out.boxes.size(), 1u);
+  // Zoom 2 about the centre: x -> (x - .5) * 2 + .5; flip: x -> 1 - x.
+  EXPECT_NEAR(out.boxes[0].cx, 1 - ((.4 - .5) * 2 + .5), 1e-12);
+  EXPECT_NEAR(out.boxes[0].cy, (.55 - .5) * 2 + .5, 1e-12);
+  EXPECT_NEAR(out.boxes[0].w, .2, 1e-12);
+  EXPECT_NEAR(out.boxes[0].h, .2, 1e-12);
+}
+
+TEST(Augment, BoxCornersMatchTheTransformedMarker) {
+  for (Placement placement : {Placement::kStretch, Placement::kLetterbox, Placement::kDarknet}) {
+    AugmentConfig config = AugmentConfig{}.geometric_only();
+    config.output.placement = placement;
+    config.geometric.min_scale = .8, config.geometric.max_scale = 1.25;
+    int checked = 0;
+    for (uint64_t seed = 0; seed < 30; ++seed) {
+      std::mt19937_64 rng(seed);
+      const Sample in =
+          marker_sample({0, .3 + .4 * (seed % 5) / 4.0, .35 + .3 * (seed % 3) / 2.0, .15, .2});
+      const Sample out = augment(in, config, rng);
+      if (out.boxes.size() != 1) continue;
+      const cv::Rect marker = bright_region(out.image);
+      const LabelBox& b = out.boxes[0];
+      const double x1 = (b.cx - b.w / 2) * 256, x2 = (b.cx + b.w / 2) * 256;
+      const double y1 = (b.cy - b.h / 2) * 256, y2 = (b.cy + b.h / 2) * 256;
+      EXPECT_NEAR(marker.x, x1, 1.0) << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.x + marker.width, x2, 1.0)
+          << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.y, y1, 1.0) << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.y + marker.height, y2, 1.0)
+          << "placement " << int(placement) << " seed " << seed;
+      ++checked;
+    }
+    EXPECT_GE(checked, 20) << "placement " << int(placement);
+  }
+}
+
+TEST(Augment, ClipsAndDropsBoxesAndCountsThem) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 2, 2, .3};  // zoom 2x: the outer half of the image leaves the frame
+  Sample in = marker_sample({0, .5, .5, .1, .1});
+  in.boxes = {{0, .5, .5, .1, .1},      // stays
+              {0, .24, .5, .1, .1},     // 0.19..0.29 -> -0.12..0.08 at 2x: 40% visible, clipped
+              {0, .2, .5, .1, .1},      // 0.15..0.25 -> all outside
+              {1, .5, .7, .001, .05}};  // 0.5 px wide at 256: tiny
+  AugmentCounts counts;
+  std::mt19937_64 rng(1);
+  const Sample out = augment(in, config, rng, &counts);
+  ASSERT_EQ(out.boxes.size(), 2u);
+  EXPECT_NEAR(out.boxes[1].cx - out.boxes[1].w / 2, 0, 1e-12) << "clipped to the image";
+  EXPECT_NEAR(out.boxes[1].cx + out.boxes[1].w / 2, .08, 1e-9);
+  EXPECT_EQ(counts.boxes_in, 4);
+  EXPECT_EQ(counts.boxes_out, 2);
+  EXPECT_EQ(counts.dropped_tiny + counts.dropped_invisible, 2);
+  EXPECT_EQ(counts.dropped_tiny, 2) << "a box entirely outside keeps 0 px: tiny";
+  config.geometric.min_visible = .5;
+  AugmentCounts strict;
+  std::mt19937_64 rng2(1);
+  EXPECT_EQ(augment(in, config, rng2, &strict).boxes.size(), 1u);
+  EXPECT_EQ(strict.dropped_invisible, 1) << "40% visible is under min_visible .5";
+}
+
+TEST(AugmentConfig, ParsesAndRejectsWithTheLine) {
+  const AugmentConfig c = parse_augment_config(
+      "output: {width: 320, height: 240, placement: letterbox}\nmotion_blur:\n  probability: 1\n  "
+      "max_length: 5\n",
+      "a.yaml");
+  EXPECT_EQ(c.output.width, 320);
+  EXPECT_EQ(c.output.placement, Placement::kLetterbox);
+  EXPECT_EQ(c.motion_blur.max_length, 5);
+  EXPECT_DOUBLE_EQ(c.photometric.hue, .1) << "absent keys keep their defaults";
+  auto error = [](const std::string& text) {
+    return message_of<InputError>([&] { parse_augment_config(text, "a.yaml"); });
+  };
+  EXPECT_EQ(error("shadows:\n  probability: 0.5\n  darkness: 2\n"),
+            "a.yaml:3: at shadows.darkness: unknown key 'darkness' (known keys: "
+            "schemas/augment-config.schema.json)");
+  const std::string p = error("geometric:\n  jitter: 0.2\nsunlight:\n  probability: 1.5\n");
+  EXPECT_EQ(p.rfind("a.yaml:4: at sunlight.probability: ", 0), 0u) << p;
+  const std::string length = error("motion_blur:\n  min_length: -3\n");
+  EXPECT_EQ(length.rfind("a.yaml:2: at motion_blur.min_length: ", 0), 0u) << length;
+  EXPECT_NE(error("motion_blur:\n  min_length: 7\n  max_length: 3\n")
+                .find("motion_blur.min_length must be at least 1 and at most max_length"),
+            std::string::npos);
+  EXPECT_NE(error("- 1\n- 2\n").find("a map of sections"), std::string::npos);
+  AugmentConfig bad;
+  bad.shadows.probability = -0.1;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
