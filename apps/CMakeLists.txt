@@ -13,6 +13,7 @@ add_executable(xyolo
   detect.cpp
   eval.cpp
   bench.cpp
+  augment.cpp
 )
 target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)

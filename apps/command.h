@@ -19,5 +19,6 @@ void add_info(CLI::App& app, Run& run);
 void add_detect(CLI::App& app, Run& run);
 void add_eval(CLI::App& app, Run& run);
 void add_bench(CLI::App& app, Run& run);
+void add_augment(CLI::App& app, Run& run);
 
 }  // namespace xyolo::apps

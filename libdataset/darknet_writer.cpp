@@ -2,6 +2,7 @@
 // renamed.
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -195,13 +196,23 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
     }
   }
   WriteSummary summary;
-  summary.split = split_by_groups(
-      [&] {
-        std::vector<std::string> groups;
-        for (const PreparedImage& image : data.images) groups.push_back(image.group);
-        return groups;
-      }(),
-      options.split);
+  const bool given_sides =
+      std::any_of(data.images.begin(), data.images.end(),
+                  [](const PreparedImage& i) { return i.side != PreparedImage::Side::kSplit; });
+  if (given_sides) {
+    std::map<std::string, SplitGroup> groups;
+    for (size_t i = 0; i < data.images.size(); ++i) {
+      const bool test = data.images[i].side == PreparedImage::Side::kTest;
+      (test ? summary.split.test : summary.split.train).push_back(int(i));
+      SplitGroup& g = groups[data.images[i].group];
+      g.name = data.images[i].group, ++g.images, g.test = test;
+    }
+    for (const auto& [name, g] : groups) summary.split.groups.push_back(g);
+  } else {
+    std::vector<std::string> groups;
+    for (const PreparedImage& image : data.images) groups.push_back(image.group);
+    summary.split = split_by_groups(groups, options.split);
+  }
 
   TemporaryFolder temporary{
       out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))};

@@ -55,7 +55,8 @@ void write_image_atomically(const std::string& path, const cv::Mat& image) {
       (target.parent_path() / ("." + target.filename().string() + ".tmp-" +
                                std::to_string(getpid()) + target.extension().string()))
           .string();
-  if (!cv::imwrite(temporary, image)) throw std::runtime_error("cannot write " + path);
+  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 9};  // ignored for other formats
+  if (!cv::imwrite(temporary, image, params)) throw std::runtime_error("cannot write " + path);
   std::filesystem::rename(temporary, target);
 }
 

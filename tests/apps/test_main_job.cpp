@@ -1,9 +1,13 @@
 // The README's main job on data the project makes itself: synth -> validate -> convert -> stats ->
 // show.
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
 #include "xyolo/dataset/schema.h"
@@ -45,4 +49,46 @@ TEST(MainJob, SynthValidateConvertStatsShow) {
   for (const auto& entry : fs::directory_iterator(dir.path() / "show"))
     drawn += entry.path().extension() == ".jpg";
   EXPECT_EQ(drawn, 5);
+}
+
+TEST(MainJob, AugmentCopiesAndPreview) {
+  TempDir dir{"xyolo-augment"};
+  ASSERT_EQ(run_xyolo("synth -n 10 --size 320x240 -o '" + dir.str("s") + "' --quiet").exit_code, 0);
+  ASSERT_EQ(
+      run_xyolo("convert '" + dir.str("s/annotations.yaml") + "' --images '" + dir.str("s/images") +
+                "' -o '" + dir.str("ds") + "' --test-fraction 0.2 --quiet")
+          .exit_code,
+      0);
+  const std::string train_list = read_text(dir.path() / "ds/train.txt");
+  const long train = std::count(train_list.begin(), train_list.end(), '\n');
+  CommandResult r =
+      run_xyolo("augment '" + dir.str("ds") + "' -o '" + dir.str("aug") + "' --copies 2 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string listed = read_text(dir.path() / "aug/train.txt");
+  EXPECT_EQ(std::count(listed.begin(), listed.end(), '\n'), 2 * train);
+  EXPECT_EQ(read_text(dir.path() / "aug/test.txt").size() > 0, true);
+  EXPECT_EQ(read_text(dir.path() / "ds/test.txt"), read_text(dir.path() / "aug/test.txt"))
+      << "test images untouched";
+  const cv::Mat copy = cv::imread(dir.str("aug/images/9000-synth_00000_aug1.jpg"));
+  EXPECT_EQ(copy.size(), cv::Size(256, 256));
+  // The same seed gives the same copies.
+  ASSERT_EQ(
+      run_xyolo("augment '" + dir.str("ds") + "' -o '" + dir.str("aug2") + "' --copies 2 --quiet")
+          .exit_code,
+      0);
+  EXPECT_TRUE(read_text(dir.path() / "aug/images/9000-synth_00000_aug1.txt") ==
+              read_text(dir.path() / "aug2/images/9000-synth_00000_aug1.txt"));
+  r = run_xyolo("augment '" + dir.str("ds") + "' --preview -o '" + dir.str("p.png") +
+                "' --rows 2 --columns 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const cv::Mat preview = cv::imread(dir.str("p.png"));
+  EXPECT_EQ(preview.cols, 3 * 256);
+  write_text(dir.path() / "bad.yaml", "shadows:\n  probablity: 1\n");
+  r = run_xyolo("augment '" + dir.str("ds") + "' -o '" + dir.str("aug3") + "' --config '" +
+                dir.str("bad.yaml") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(dir.str("bad.yaml") + ":2: at shadows.probablity: unknown key"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir.path() / "aug3"));
 }

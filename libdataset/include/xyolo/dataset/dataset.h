@@ -47,6 +47,9 @@ struct PreparedImage {
   int height = 0;
   std::string group;     // split group
   SourceLocation where;  // where the export names the image
+  // Given sides (e.g. augmented copies of a split dataset) replace the grouped split when any is
+  // set.
+  enum class Side { kSplit, kTrain, kTest } side = Side::kSplit;
   std::vector<LabelBox> boxes;
   bool usable = false;  // false when a problem was reported for the image itself
 };
