@@ -19,3 +19,6 @@ if(DNNL_LIBRARY AND DNNL_INCLUDE_DIR)
   target_include_directories(bench_onednn PRIVATE ${DNNL_INCLUDE_DIR})
   target_link_libraries(bench_onednn PRIVATE xyolo_infer ${DNNL_LIBRARY})
 endif()
+
+add_executable(bench_loader bench_loader.cpp)
+target_link_libraries(bench_loader PRIVATE xyolo_dataset)

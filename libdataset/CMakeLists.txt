@@ -24,6 +24,7 @@ add_library(xyolo_dataset STATIC
   draw.cpp
   stats.cpp
   augment.cpp
+  loader.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
 target_link_libraries(xyolo_dataset

@@ -195,13 +195,23 @@ void light_and_shade(cv::Mat& image, const AugmentConfig& c, std::mt19937_64& rn
     f += light;
   }
   if (noise) {
-    cv::Mat grain(H, W, CV_32FC3);
-    cv::RNG noise_rng(rng());  // seeded from ours, not the per-thread cv::theRNG()
-    // Uniform with the configured standard deviation (half-width sigma x sqrt(3)): normal noise
-    // took half of the whole pipeline's time in cv::RNG's exp and log.
-    const double half = 255 * c.photometric.noise * std::sqrt(3.0);
-    noise_rng.fill(grain, cv::RNG::UNIFORM, cv::Scalar::all(-half), cv::Scalar::all(half));
-    f += grain;
+    // A window at a random offset of one fixed tile of uniform noise (unit standard deviation):
+    // drawing fresh noise per image cost a fifth of the whole pipeline.
+    static const cv::Mat tile = [] {
+      cv::Mat t(512, 512, CV_32FC3);
+      cv::RNG fixed(0x5eed);
+      fixed.fill(t, cv::RNG::UNIFORM, cv::Scalar::all(-std::sqrt(3.0)),
+                 cv::Scalar::all(std::sqrt(3.0)));
+      return t;
+    }();
+    cv::Mat window;
+    if (W <= tile.cols && H <= tile.rows) {
+      window = tile(
+          cv::Rect(uniform_int(rng, 0, tile.cols - W), uniform_int(rng, 0, tile.rows - H), W, H));
+    } else {
+      cv::resize(tile, window, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+    }
+    cv::scaleAdd(window, 255 * c.photometric.noise, f, f);
   }
   f.convertTo(image, CV_8UC3);  // saturates: clipped highlights
 }

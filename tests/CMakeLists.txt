@@ -31,6 +31,7 @@ xyolo_test(test_dataset
   libdataset/test_synth.cpp
   libdataset/test_schemas.cpp
   libdataset/test_augment.cpp
+  libdataset/test_loader.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 

@@ -1,0 +1,90 @@
+// The trainer's data feed: augmented network-sized batches made on worker threads ahead of the
+// training step. Each image is decoded once and kept in memory while the cache has room.
+//
+//   BatchLoader loader(items, options);
+//   for (;;) { const Batch& batch = loader.next(); train_step(batch.images.data(), batch.boxes); }
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "xyolo/dataset/augment.h"
+
+namespace xyolo::dataset {
+
+// One training image: a file (decoded on first use) or pixels already in memory.
+struct LoaderItem {
+  std::string path;
+  cv::Mat image;  // BGR 8-bit; used when path is empty
+  std::vector<LabelBox> boxes;
+};
+
+struct LoaderOptions {
+  int batch = 64;
+  int workers = 2;
+  int prefetch = 2;  // batches made ahead of the consumer
+  size_t cache_bytes =
+      size_t(2) << 30;  // decoded images kept up to this; beyond, decoded each time
+  uint64_t seed = 1;
+  AugmentConfig augment;
+};
+
+struct Batch {
+  uint64_t index = 0;
+  // batch x 3 x height x width floats in [0, 1], RGB planes: Darknet's input layout.
+  std::vector<float> images;
+  std::vector<std::vector<LabelBox>> boxes;  // per image, normalised to the network input
+  AugmentCounts counts;
+};
+
+class BatchLoader {
+ public:
+  BatchLoader(std::vector<LoaderItem> items, LoaderOptions options);
+  ~BatchLoader();
+  BatchLoader(const BatchLoader&) = delete;
+  BatchLoader& operator=(const BatchLoader&) = delete;
+
+  // Batch 0, 1, 2, ... in order; blocks until ready. Image j of batch k is item
+  // order[(k * batch + j) mod N] of a seeded shuffle per epoch, augmented with its own generator,
+  // so the sequence depends on the seed only, not on the workers. Rethrows a worker's error.
+  const Batch& next();
+
+  size_t cached_images() const;
+  size_t cached_bytes() const;
+
+ private:
+  void work();
+  void make(uint64_t index, Batch& batch);
+  std::shared_ptr<const cv::Mat> decoded(size_t item, cv::Scalar& mean);
+  size_t item_of(uint64_t position);
+
+  std::vector<LoaderItem> items_;
+  LoaderOptions options_;
+  std::vector<std::shared_ptr<const cv::Mat>> cache_;
+  std::vector<cv::Scalar> means_;
+  size_t cache_used_ = 0;
+  mutable std::mutex cache_mutex_;
+  std::map<uint64_t, std::vector<size_t>> orders_;  // epoch -> permutation
+  std::mutex order_mutex_;
+
+  std::mutex mutex_;
+  std::condition_variable ready_, wanted_;
+  std::map<uint64_t, Batch> done_;
+  Batch current_;
+  std::vector<Batch> free_;  // batches given back, reused: a fresh 50 MB buffer per batch cost more
+                             // than augmenting it
+  uint64_t next_to_make_ = 0, next_to_give_ = 0;
+  bool stopping_ = false;
+  std::exception_ptr failure_;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace xyolo::dataset

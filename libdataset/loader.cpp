@@ -1,0 +1,149 @@
+#include "xyolo/dataset/loader.h"
+
+#include <algorithm>
+#include <random>
+
+#include <opencv2/imgcodecs.hpp>
+
+namespace xyolo::dataset {
+
+BatchLoader::BatchLoader(std::vector<LoaderItem> items, LoaderOptions options)
+    : items_(std::move(items)),
+      options_(std::move(options)),
+      cache_(items_.size()),
+      means_(items_.size()) {
+  if (items_.empty()) throw std::invalid_argument("the loader needs at least one image");
+  if (options_.batch < 1 || options_.workers < 1 || options_.prefetch < 1)
+    throw std::invalid_argument("batch, workers and prefetch must be at least 1");
+  options_.augment.validate();
+  for (int w = 0; w < options_.workers; ++w) workers_.emplace_back([this] { work(); });
+}
+
+BatchLoader::~BatchLoader() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wanted_.notify_all();
+  for (auto& t : workers_) t.join();
+}
+
+size_t BatchLoader::cached_images() const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  return size_t(
+      std::count_if(cache_.begin(), cache_.end(), [](const auto& m) { return m != nullptr; }));
+}
+
+size_t BatchLoader::cached_bytes() const {
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  return cache_used_;
+}
+
+size_t BatchLoader::item_of(uint64_t position) {
+  const uint64_t epoch = position / items_.size();
+  std::lock_guard<std::mutex> lock(order_mutex_);
+  auto it = orders_.find(epoch);
+  if (it == orders_.end()) {
+    std::vector<size_t> order(items_.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::mt19937_64 rng(options_.seed * 7919u + epoch);
+    for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng() % i]);
+    it = orders_.emplace(epoch, std::move(order)).first;
+    while (orders_.size() > 4) orders_.erase(orders_.begin());  // batches span at most two epochs
+  }
+  return it->second[position % items_.size()];
+}
+
+std::shared_ptr<const cv::Mat> BatchLoader::decoded(size_t item, cv::Scalar& mean) {
+  {
+    std::lock_guard<std::mutex> lock(cache_mutex_);
+    if (cache_[item]) {
+      mean = means_[item];
+      return cache_[item];
+    }
+  }
+  const LoaderItem& source = items_[item];
+  auto image = std::make_shared<cv::Mat>(
+      source.path.empty() ? source.image : cv::imread(source.path, cv::IMREAD_COLOR));
+  if (image->empty()) throw std::runtime_error(source.path + ": image cannot be decoded");
+  mean = cv::mean(*image);
+  const size_t bytes = image->total() * image->elemSize();
+  std::lock_guard<std::mutex> lock(cache_mutex_);
+  if (!cache_[item] && cache_used_ + bytes <= options_.cache_bytes) {
+    cache_[item] = image;
+    means_[item] = mean;
+    cache_used_ += bytes;
+  }
+  return image;
+}
+
+void BatchLoader::make(uint64_t index, Batch& batch) {
+  const int W = options_.augment.output.width, H = options_.augment.output.height;
+  const size_t plane = size_t(W) * H;
+  batch.index = index;
+  batch.images.resize(size_t(options_.batch) * 3 * plane);
+  batch.boxes.assign(size_t(options_.batch), {});
+  batch.counts = {};
+  std::vector<cv::Mat> channels;
+  for (int j = 0; j < options_.batch; ++j) {
+    const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
+    const size_t item = item_of(position);
+    cv::Scalar mean;
+    const auto image = decoded(item, mean);
+    std::mt19937_64 rng(options_.seed * 1000003u + position);
+    const Sample out =
+        augment({*image, items_[item].boxes}, options_.augment, rng, &batch.counts, &mean);
+    batch.boxes[size_t(j)] = out.boxes;
+    cv::split(out.image, channels);  // B, G, R
+    float* base = batch.images.data() + size_t(j) * 3 * plane;
+    for (int c = 0; c < 3; ++c) {
+      cv::Mat dst(H, W, CV_32F, base + size_t(c) * plane);
+      channels[size_t(2 - c)].convertTo(dst, CV_32F, 1.0 / 255);
+    }
+  }
+}
+
+void BatchLoader::work() {
+  for (;;) {
+    uint64_t index;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wanted_.wait(lock, [&] {
+        return stopping_ || next_to_make_ < next_to_give_ + uint64_t(options_.prefetch);
+      });
+      if (stopping_) return;
+      index = next_to_make_++;
+    }
+    Batch batch;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
+    }
+    try {
+      make(index, batch);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!failure_) failure_ = std::current_exception();
+      ready_.notify_all();
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    done_.emplace(index, std::move(batch));
+    ready_.notify_all();
+  }
+}
+
+const Batch& BatchLoader::next() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  ready_.wait(lock, [&] { return failure_ || done_.count(next_to_give_) > 0; });
+  if (failure_) std::rethrow_exception(failure_);
+  auto it = done_.find(next_to_give_);
+  if (!current_.images.empty()) free_.push_back(std::move(current_));
+  current_ = std::move(it->second);
+  done_.erase(it);
+  ++next_to_give_;
+  wanted_.notify_all();
+  return current_;
+}
+
+}  // namespace xyolo::dataset

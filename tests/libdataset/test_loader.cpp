@@ -1,0 +1,85 @@
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+#include "xyolo/dataset/loader.h"
+
+using namespace xyolo::dataset;
+
+namespace {
+
+// Items whose one box sits at a position that identifies the item.
+std::vector<LoaderItem> items(int n, cv::Scalar colour = {40, 140, 40}) {
+  std::vector<LoaderItem> out;
+  for (int i = 0; i < n; ++i) {
+    LoaderItem item;
+    item.image = cv::Mat(120, 160, CV_8UC3, colour);
+    item.boxes = {{0, 0.1 + 0.8 * i / n, 0.5, 0.1, 0.1}};
+    out.push_back(item);
+  }
+  return out;
+}
+
+LoaderOptions quiet_options(int batch, int workers) {
+  LoaderOptions o;
+  o.batch = batch;
+  o.workers = workers;
+  o.augment = AugmentConfig{}.geometric_only();
+  o.augment.geometric = {0, 0, 1, 1, 0.3};
+  o.augment.output.width = 64, o.augment.output.height = 48;
+  return o;
+}
+
+}  // namespace
+
+TEST(BatchLoader, SameSeedSameBatchesWhateverTheWorkers) {
+  LoaderOptions one = quiet_options(5, 1), three = quiet_options(5, 3);
+  one.augment = three.augment = AugmentConfig::all_effects();
+  one.augment.output.width = three.augment.output.width = 64;
+  one.augment.output.height = three.augment.output.height = 48;
+  BatchLoader a(items(7), one), b(items(7), three);
+  for (int k = 0; k < 4; ++k) {
+    const Batch x = a.next();
+    const Batch& y = b.next();
+    EXPECT_EQ(x.index, uint64_t(k));
+    EXPECT_EQ(x.images, y.images) << "batch " << k;
+    EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
+    EXPECT_EQ(x.images.size(), size_t(5 * 3 * 64 * 48));
+  }
+}
+
+TEST(BatchLoader, RgbPlanesInZeroOneAndEveryItemOncePerEpoch) {
+  BatchLoader loader(items(6, {0, 0, 255}), quiet_options(6, 2));  // pure red (BGR)
+  for (int epoch = 0; epoch < 2; ++epoch) {
+    const Batch& batch = loader.next();
+    const size_t plane = 64 * 48;
+    EXPECT_FLOAT_EQ(batch.images[0], 1.f) << "plane 0 is red";
+    EXPECT_FLOAT_EQ(batch.images[2 * plane], 0.f) << "plane 2 is blue";
+    std::set<double> seen;
+    for (const auto& boxes : batch.boxes) {
+      ASSERT_EQ(boxes.size(), 1u);
+      seen.insert(std::round(boxes[0].cx * 1000));
+    }
+    EXPECT_EQ(seen.size(), 6u) << "a batch the size of the data holds every item once";
+  }
+}
+
+TEST(BatchLoader, CacheIsBoundedAndErrorsReachTheConsumer) {
+  LoaderOptions options = quiet_options(4, 2);
+  options.cache_bytes = 2 * 120 * 160 * 3;  // room for two images
+  BatchLoader small(items(4), options);
+  small.next();
+  EXPECT_EQ(small.cached_images(), 2u);
+  EXPECT_EQ(small.cached_bytes(), size_t(2 * 120 * 160 * 3));
+  options.cache_bytes = size_t(1) << 30;
+  BatchLoader all(items(4), options);
+  all.next();
+  EXPECT_EQ(all.cached_images(), 4u);
+
+  std::vector<LoaderItem> broken = items(2);
+  broken[1].path = "/no/such/image.jpg";
+  BatchLoader failing(broken, quiet_options(2, 1));
+  EXPECT_THROW(failing.next(), std::runtime_error);
+  EXPECT_THROW(BatchLoader({}, quiet_options(2, 1)), std::invalid_argument);
+}
