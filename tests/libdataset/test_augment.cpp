@@ -1,3 +1,5 @@
+#include <functional>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -157,4 +159,39 @@ TEST(AugmentConfig, ParsesAndRejectsWithTheLine) {
   AugmentConfig bad;
   bad.shadows.probability = -0.1;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
+}
+
+TEST(Augment, EachEffectChangesPixelsOnlyWhenOn) {
+  const Sample in = marker_sample({0, .5, .5, .2, .2});
+  AugmentConfig base = AugmentConfig{}.geometric_only();
+  base.geometric = {0, 0, 1, 1, .3};
+  std::mt19937_64 plain_rng(3);
+  const Sample plain = augment(in, base, plain_rng);
+  const std::vector<std::pair<const char*, std::function<void(AugmentConfig&)>>> effects = {
+      {"hsv",
+       [](AugmentConfig& c) {
+         c.photometric.hue = .1, c.photometric.saturation = 1.5, c.photometric.exposure = 1.5;
+       }},
+      {"brightness/contrast",
+       [](AugmentConfig& c) { c.photometric.brightness = .2, c.photometric.contrast = .3; }},
+      {"motion blur",
+       [](AugmentConfig& c) { c.motion_blur.probability = 1, c.motion_blur.min_length = 5; }},
+      {"shadows", [](AugmentConfig& c) { c.shadows.probability = 1; }},
+      {"sunlight", [](AugmentConfig& c) { c.sunlight.probability = 1; }},
+      {"noise", [](AugmentConfig& c) { c.photometric.noise = .05; }}};
+  for (const auto& [name, turn_on] : effects) {
+    AugmentConfig on = base;
+    turn_on(on);
+    int changed = 0;
+    for (uint64_t seed = 0; seed < 5; ++seed) {
+      std::mt19937_64 rng(seed);
+      const Sample out = augment(in, on, rng);
+      changed += !same_pixels(out.image, plain.image);
+      EXPECT_EQ(out.boxes, plain.boxes) << name;
+    }
+    EXPECT_GE(changed, 4) << name << " at probability 1 changes the image";
+  }
+  std::mt19937_64 rng(9);
+  EXPECT_TRUE(same_pixels(augment(in, base, rng).image, plain.image))
+      << "every effect off: the same pixels";
 }
