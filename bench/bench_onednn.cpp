@@ -12,6 +12,7 @@
 
 #include <dnnl.hpp>
 
+#include "timing.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/infer/network.h"
 
@@ -20,16 +21,7 @@ using namespace xyolo::infer;
 namespace {
 
 double median_ms(const std::function<void()>& run, int runs) {
-  for (int i = 0; i < 10; ++i) run();
-  std::vector<double> ms;
-  for (int i = 0; i < runs; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    run();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-                     .count());
-  }
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  return ms[ms.size() / 2];
+  return xyolo::bench::median_ms(run, runs, 10);
 }
 
 }  // namespace

@@ -20,21 +20,13 @@
 
 #include "xyolo/dataset/synth.h"
 #include "xyolo/infer/detector.h"
+#include "timing.h"
 #include "xyolo/infer/kernels.h"
 
 namespace {
 
 double median_ms(const std::function<void()>& run, int runs) {
-  for (int i = 0; i < std::max(5, runs / 10); ++i) run();
-  std::vector<double> ms;
-  for (int i = 0; i < runs; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    run();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-                     .count());
-  }
-  std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-  return ms[ms.size() / 2];
+  return xyolo::bench::median_ms(run, runs, std::max(5, runs / 10));
 }
 
 // The few libdarknet.so entry points needed, by their C signatures in darknet.h.
