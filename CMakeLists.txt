@@ -22,6 +22,7 @@ find_package(CLI11 REQUIRED)
 
 add_subdirectory(schemas)
 add_subdirectory(libdataset)
+add_subdirectory(libtrain)
 add_subdirectory(apps)
 
 if(XYOLO_BUILD_TESTS)

@@ -79,3 +79,6 @@ foreach(arch aarch64 armhf)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set_tests_properties(libinfer_cross_${arch} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
+
+xyolo_test(test_train libtrain/test_gradients.cpp)
+target_link_libraries(test_train PRIVATE xyolo_train)

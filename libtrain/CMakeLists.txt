@@ -1,0 +1,7 @@
+# libtrain: the training engine. Depends on libinfer (layers, shapes) and libdataset (loader).
+add_library(xyolo_train STATIC
+  kernels.cpp
+)
+target_include_directories(xyolo_train PUBLIC include)
+target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset)
+target_compile_options(xyolo_train PRIVATE -Wall -Wextra)

@@ -1,0 +1,258 @@
+// The portable reference training kernels. Fast variants come later behind the same functions,
+// checked against these (tests/libtrain).
+#include "xyolo/train/kernels.h"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+
+namespace xyolo::train {
+namespace {
+
+void im2col(const float* in, Shape s, int size, int stride, int padding, Shape o, float* columns) {
+  const int spatial = o.h * o.w;
+  for (int c = 0; c < s.c; ++c)
+    for (int i = 0; i < size; ++i)
+      for (int j = 0; j < size; ++j) {
+        float* row = columns + size_t((c * size + i) * size + j) * spatial;
+        for (int y = 0; y < o.h; ++y) {
+          const int iy = y * stride - padding + i;
+          for (int x = 0; x < o.w; ++x) {
+            const int ix = x * stride - padding + j;
+            row[y * o.w + x] = iy >= 0 && iy < s.h && ix >= 0 && ix < s.w
+                                   ? in[(size_t(c) * s.h + iy) * s.w + ix]
+                                   : 0.f;
+          }
+        }
+      }
+}
+
+void col2im_add(const float* columns, Shape s, int size, int stride, int padding, Shape o,
+                float* d_in) {
+  const int spatial = o.h * o.w;
+  for (int c = 0; c < s.c; ++c)
+    for (int i = 0; i < size; ++i)
+      for (int j = 0; j < size; ++j) {
+        const float* row = columns + size_t((c * size + i) * size + j) * spatial;
+        for (int y = 0; y < o.h; ++y) {
+          const int iy = y * stride - padding + i;
+          if (iy < 0 || iy >= s.h) continue;
+          for (int x = 0; x < o.w; ++x) {
+            const int ix = x * stride - padding + j;
+            if (ix >= 0 && ix < s.w) d_in[(size_t(c) * s.h + iy) * s.w + ix] += row[y * o.w + x];
+          }
+        }
+      }
+}
+
+}  // namespace
+
+void conv2d_forward(float* out, const float* in, const float* weights, const ConvShape& s,
+                    std::vector<float>& columns) {
+  const int k = s.patch(), spatial = s.out.h * s.out.w, filters = s.out.c;
+  columns.resize(size_t(k) * spatial);
+  for (int n = 0; n < s.batch; ++n) {
+    im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out, columns.data());
+    float* o = out + size_t(n) * s.out.size();
+    std::memset(o, 0, sizeof(float) * s.out.size());
+    for (int f = 0; f < filters; ++f)
+      for (int kk = 0; kk < k; ++kk) {
+        const float w = weights[size_t(f) * k + kk];
+        const float* src = columns.data() + size_t(kk) * spatial;
+        float* dst = o + size_t(f) * spatial;
+        for (int p = 0; p < spatial; ++p) dst[p] += w * src[p];
+      }
+  }
+}
+
+void conv2d_backward(float* d_in, float* d_weights, const float* d_out, const float* in,
+                     const float* weights, const ConvShape& s, std::vector<float>& columns) {
+  const int k = s.patch(), spatial = s.out.h * s.out.w, filters = s.out.c;
+  columns.resize(size_t(k) * spatial);
+  for (int n = 0; n < s.batch; ++n) {
+    const float* g = d_out + size_t(n) * s.out.size();
+    im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out, columns.data());
+    for (int f = 0; f < filters; ++f)  // dW[f][kk] += sum_p dOut[f][p] * col[kk][p]
+      for (int kk = 0; kk < k; ++kk) {
+        const float* src = columns.data() + size_t(kk) * spatial;
+        const float* gf = g + size_t(f) * spatial;
+        float sum = 0;
+        for (int p = 0; p < spatial; ++p) sum += gf[p] * src[p];
+        d_weights[size_t(f) * k + kk] += sum;
+      }
+    if (!d_in) continue;
+    std::fill(columns.begin(), columns.end(), 0.f);  // dCol = W^T dOut
+    for (int f = 0; f < filters; ++f)
+      for (int kk = 0; kk < k; ++kk) {
+        const float w = weights[size_t(f) * k + kk];
+        const float* gf = g + size_t(f) * spatial;
+        float* dst = columns.data() + size_t(kk) * spatial;
+        for (int p = 0; p < spatial; ++p) dst[p] += w * gf[p];
+      }
+    col2im_add(columns.data(), s.in, s.size, s.stride, s.padding, s.out,
+               d_in + size_t(n) * s.in.size());
+  }
+}
+
+void batchnorm_forward_train(float* out, float* normalized, float* mean, float* variance,
+                             const float* x, const float* scale, const float* bias,
+                             float* rolling_mean, float* rolling_variance, int batch, int channels,
+                             int spatial) {
+  const double count = double(batch) * spatial;
+  for (int c = 0; c < channels; ++c) {
+    double sum = 0;
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) sum += x[(size_t(n) * channels + c) * spatial + p];
+    mean[c] = float(sum / count);
+    double squares = 0;
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) {
+        const double d = x[(size_t(n) * channels + c) * spatial + p] - mean[c];
+        squares += d * d;
+      }
+    variance[c] = float(squares / (count - 1));  // Darknet: 1 / (batch * spatial - 1)
+    const float denominator = std::sqrt(variance[c]) + .000001f;
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) {
+        const size_t i = (size_t(n) * channels + c) * spatial + p;
+        normalized[i] = (x[i] - mean[c]) / denominator;
+        out[i] = normalized[i] * scale[c] + bias[c];
+      }
+    if (rolling_mean) rolling_mean[c] = .99f * rolling_mean[c] + .01f * mean[c];
+    if (rolling_variance) rolling_variance[c] = .99f * rolling_variance[c] + .01f * variance[c];
+  }
+}
+
+void batchnorm_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
+                        const float* x, const float* normalized, const float* mean,
+                        const float* variance, const float* scale, int batch, int channels,
+                        int spatial) {
+  const double count = double(batch) * spatial;
+  for (int c = 0; c < channels; ++c) {
+    double sum_bias = 0, sum_scale = 0, mean_delta = 0, variance_delta = 0;
+    const double inv = 1.0 / std::sqrt(double(variance[c]) + .00001);
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) {
+        const size_t i = (size_t(n) * channels + c) * spatial + p;
+        sum_bias += d_out[i];
+        sum_scale += d_out[i] * normalized[i];
+        const double g = double(d_out[i]) * scale[c];  // gradient at the normalized value
+        mean_delta += -g * inv;
+        variance_delta += g * (x[i] - mean[c]) * -.5 * std::pow(double(variance[c]) + .00001, -1.5);
+      }
+    d_bias[c] += float(sum_bias);
+    d_scale[c] += float(sum_scale);
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) {
+        const size_t i = (size_t(n) * channels + c) * spatial + p;
+        const double g = double(d_out[i]) * scale[c];
+        d_x[i] +=
+            float(g * inv + variance_delta * 2 * (x[i] - mean[c]) / count + mean_delta / count);
+      }
+  }
+}
+
+void bias_forward(float* out, const float* bias, int batch, int channels, int spatial) {
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < channels; ++c) {
+      float* o = out + (size_t(n) * channels + c) * spatial;
+      for (int p = 0; p < spatial; ++p) o[p] += bias[c];
+    }
+}
+
+void bias_backward(float* d_bias, const float* d_out, int batch, int channels, int spatial) {
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < channels; ++c) {
+      const float* g = d_out + (size_t(n) * channels + c) * spatial;
+      float sum = 0;
+      for (int p = 0; p < spatial; ++p) sum += g[p];
+      d_bias[c] += sum;
+    }
+}
+
+void activation_forward(float* x, size_t n, infer::Activation a) {
+  if (a == infer::Activation::kLeaky)
+    for (size_t i = 0; i < n; ++i) x[i] = x[i] > 0 ? x[i] : .1f * x[i];
+  else if (a == infer::Activation::kLogistic)
+    for (size_t i = 0; i < n; ++i) x[i] = 1.f / (1.f + std::exp(-x[i]));
+}
+
+void activation_backward(float* d_x, const float* d_y, const float* y, size_t n,
+                         infer::Activation a) {
+  for (size_t i = 0; i < n; ++i) {
+    const float slope = a == infer::Activation::kLeaky      ? (y[i] > 0 ? 1.f : .1f)
+                        : a == infer::Activation::kLogistic ? y[i] * (1 - y[i])
+                                                            : 1.f;
+    d_x[i] += d_y[i] * slope;
+  }
+}
+
+void maxpool_forward(float* out, int32_t* argmax, const float* in, int batch, Shape s, Shape o,
+                     int size, int stride, int padding) {
+  const int offset = -padding / 2;
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < o.c; ++c)
+      for (int y = 0; y < o.h; ++y)
+        for (int x = 0; x < o.w; ++x) {
+          float best = -FLT_MAX;
+          int32_t where = -1;
+          for (int i = 0; i < size; ++i)
+            for (int j = 0; j < size; ++j) {
+              const int iy = offset + y * stride + i, ix = offset + x * stride + j;
+              if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
+              const int32_t index = int32_t(((size_t(n) * s.c + c) * s.h + iy) * s.w + ix);
+              if (in[index] > best) best = in[index], where = index;
+            }
+          const size_t k = ((size_t(n) * o.c + c) * o.h + y) * o.w + x;
+          out[k] = best;
+          argmax[k] = where;
+        }
+}
+
+void maxpool_backward(float* d_in, const float* d_out, const int32_t* argmax, size_t out_count) {
+  for (size_t k = 0; k < out_count; ++k)
+    if (argmax[k] >= 0) d_in[argmax[k]] += d_out[k];
+}
+
+void upsample_forward(float* out, const float* in, int batch, Shape s, int stride, float scale) {
+  const int oh = s.h * stride, ow = s.w * stride;
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < s.c; ++c)
+      for (int y = 0; y < oh; ++y)
+        for (int x = 0; x < ow; ++x)
+          out[((size_t(n) * s.c + c) * oh + y) * ow + x] =
+              scale * in[((size_t(n) * s.c + c) * s.h + y / stride) * s.w + x / stride];
+}
+
+void upsample_backward(float* d_in, const float* d_out, int batch, Shape s, int stride,
+                       float scale) {
+  const int oh = s.h * stride, ow = s.w * stride;
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < s.c; ++c)
+      for (int y = 0; y < oh; ++y)
+        for (int x = 0; x < ow; ++x)
+          d_in[((size_t(n) * s.c + c) * s.h + y / stride) * s.w + x / stride] +=
+              scale * d_out[((size_t(n) * s.c + c) * oh + y) * ow + x];
+}
+
+void route_forward(float* out, const std::vector<const float*>& parts,
+                   const std::vector<size_t>& sizes, int batch) {
+  for (int n = 0; n < batch; ++n)
+    for (size_t k = 0; k < parts.size(); ++k) {
+      std::memcpy(out, parts[k] + size_t(n) * sizes[k], sizeof(float) * sizes[k]);
+      out += sizes[k];
+    }
+}
+
+void route_backward(const std::vector<float*>& d_parts, const float* d_out,
+                    const std::vector<size_t>& sizes, int batch) {
+  for (int n = 0; n < batch; ++n)
+    for (size_t k = 0; k < d_parts.size(); ++k) {
+      float* d = d_parts[k] + size_t(n) * sizes[k];
+      for (size_t i = 0; i < sizes[k]; ++i) d[i] += d_out[i];
+      d_out += sizes[k];
+    }
+}
+
+}  // namespace xyolo::train
