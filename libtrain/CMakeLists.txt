@@ -1,6 +1,7 @@
 # libtrain: the training engine. Depends on libinfer (layers, shapes) and libdataset (loader).
 add_library(xyolo_train STATIC
   kernels.cpp
+  yolo_loss.cpp
 )
 target_include_directories(xyolo_train PUBLIC include)
 target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset)
