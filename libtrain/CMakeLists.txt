@@ -2,6 +2,8 @@
 add_library(xyolo_train STATIC
   kernels.cpp
   yolo_loss.cpp
+  xnor.cpp
+  optimizer.cpp
 )
 target_include_directories(xyolo_train PUBLIC include)
 target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset)
