@@ -4,6 +4,7 @@ add_library(xyolo_train STATIC
   yolo_loss.cpp
   xnor.cpp
   optimizer.cpp
+  engine.cpp
 )
 target_include_directories(xyolo_train PUBLIC include)
 target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset)

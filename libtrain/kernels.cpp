@@ -99,19 +99,20 @@ void batchnorm_forward_train(float* out, float* normalized, float* mean, float* 
                              const float* x, const float* scale, const float* bias,
                              float* rolling_mean, float* rolling_variance, int batch, int channels,
                              int spatial) {
-  const double count = double(batch) * spatial;
+  // Float sums in Darknet's order (mean_cpu, variance_cpu), so the statistics are bit-identical to
+  // Darknet's: a difference in the last bit can flip a later max-pool's argmax or a leaky's side.
+  const float mean_scale = 1.f / float(batch * spatial),
+              variance_scale = 1.f / float(batch * spatial - 1);
   for (int c = 0; c < channels; ++c) {
-    double sum = 0;
+    float sum = 0;
     for (int n = 0; n < batch; ++n)
       for (int p = 0; p < spatial; ++p) sum += x[(size_t(n) * channels + c) * spatial + p];
-    mean[c] = float(sum / count);
-    double squares = 0;
+    mean[c] = sum * mean_scale;
+    float squares = 0;
     for (int n = 0; n < batch; ++n)
-      for (int p = 0; p < spatial; ++p) {
-        const double d = x[(size_t(n) * channels + c) * spatial + p] - mean[c];
-        squares += d * d;
-      }
-    variance[c] = float(squares / (count - 1));  // Darknet: 1 / (batch * spatial - 1)
+      for (int p = 0; p < spatial; ++p)
+        squares += std::pow(x[(size_t(n) * channels + c) * spatial + p] - mean[c], 2.f);
+    variance[c] = squares * variance_scale;
     const float denominator = std::sqrt(variance[c]) + .000001f;
     for (int n = 0; n < batch; ++n)
       for (int p = 0; p < spatial; ++p) {
@@ -128,27 +129,39 @@ void batchnorm_backward(float* d_x, float* d_scale, float* d_bias, const float* 
                         const float* x, const float* normalized, const float* mean,
                         const float* variance, const float* scale, int batch, int channels,
                         int spatial) {
-  const double count = double(batch) * spatial;
+  // Darknet's arithmetic, float sums and its double factors (backward_bias, backward_scale_cpu,
+  // mean_delta_cpu, variance_delta_cpu, normalize_delta_cpu), so the golden test can be tight.
+  std::vector<float> g(size_t(batch) * channels * spatial);
   for (int c = 0; c < channels; ++c) {
-    double sum_bias = 0, sum_scale = 0, mean_delta = 0, variance_delta = 0;
-    const double inv = 1.0 / std::sqrt(double(variance[c]) + .00001);
-    for (int n = 0; n < batch; ++n)
+    float sum_scale = 0;
+    for (int n = 0; n < batch; ++n) {
+      float sum_bias = 0;
       for (int p = 0; p < spatial; ++p) {
         const size_t i = (size_t(n) * channels + c) * spatial + p;
         sum_bias += d_out[i];
         sum_scale += d_out[i] * normalized[i];
-        const double g = double(d_out[i]) * scale[c];  // gradient at the normalized value
-        mean_delta += -g * inv;
-        variance_delta += g * (x[i] - mean[c]) * -.5 * std::pow(double(variance[c]) + .00001, -1.5);
+        g[i] = d_out[i] * scale[c];  // the gradient at the normalized value
       }
-    d_bias[c] += float(sum_bias);
-    d_scale[c] += float(sum_scale);
+      d_bias[c] += sum_bias;
+    }
+    d_scale[c] += sum_scale;
+  }
+  const int count = spatial * batch;
+  for (int c = 0; c < channels; ++c) {
+    float mean_delta = 0, variance_delta = 0;
     for (int n = 0; n < batch; ++n)
       for (int p = 0; p < spatial; ++p) {
         const size_t i = (size_t(n) * channels + c) * spatial + p;
-        const double g = double(d_out[i]) * scale[c];
-        d_x[i] +=
-            float(g * inv + variance_delta * 2 * (x[i] - mean[c]) / count + mean_delta / count);
+        mean_delta += g[i];
+        variance_delta += g[i] * (x[i] - mean[c]);
+      }
+    mean_delta *= (-1. / std::sqrt(double(variance[c] + .00001f)));
+    variance_delta *= -.5 * std::pow(double(variance[c] + .00001f), double(float(-3. / 2.)));
+    for (int n = 0; n < batch; ++n)
+      for (int p = 0; p < spatial; ++p) {
+        const size_t i = (size_t(n) * channels + c) * spatial + p;
+        d_x[i] += float(g[i] * 1. / (std::sqrt(double(variance[c] + .00001f))) +
+                        variance_delta * 2. * (x[i] - mean[c]) / count + mean_delta / count);
       }
   }
 }

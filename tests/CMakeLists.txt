@@ -82,3 +82,10 @@ endforeach()
 
 xyolo_test(test_train libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp)
 target_link_libraries(test_train PRIVATE xyolo_train)
+
+xyolo_test(test_golden_darknet_train libtrain/test_golden_darknet_train.cpp)
+target_link_libraries(test_golden_darknet_train PRIVATE xyolo_train xyolo_infer_test_support ${CMAKE_DL_LIBS})
+if(DARKNET_INCLUDE_DIR)
+  target_include_directories(test_golden_darknet_train PRIVATE ${DARKNET_INCLUDE_DIR})
+  target_compile_definitions(test_golden_darknet_train PRIVATE XYOLO_HAVE_DARKNET_H)
+endif()

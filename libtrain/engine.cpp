@@ -1,0 +1,170 @@
+#include "xyolo/train/engine.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "xyolo/train/optimizer.h"
+#include "xyolo/train/xnor.h"
+
+namespace xyolo::train {
+
+using infer::ConvolutionalLayer;
+using infer::MaxpoolLayer;
+using infer::RouteLayer;
+using infer::UpsampleLayer;
+using infer::YoloLayer;
+
+Engine::Engine(infer::Network& net, int batch)
+    : net_(net), batch_(batch), layers_(net.layers().size()) {
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    const infer::Layer& l = *net.layers()[i];
+    LayerState& s = layers_[i];
+    const size_t out = size_t(batch) * l.out_shape.size();
+    s.output.resize(out);
+    s.d_output.assign(out, 0.f);
+    if (auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l)) {
+      if (conv->batch_normalize) {
+        s.pre_norm.resize(out), s.normalized.resize(out);
+        s.mean.resize(conv->filters), s.variance.resize(conv->filters);
+        s.d_scales.assign(conv->filters, 0.f);
+      }
+      s.d_weights.assign(conv->weights.size(), 0.f);
+      s.d_biases.assign(conv->filters, 0.f);
+    } else if (dynamic_cast<const MaxpoolLayer*>(&l)) {
+      s.argmax.resize(out);
+    }
+  }
+}
+
+const float* Engine::input_of(size_t i, size_t k, const float* images) const {
+  const int source = net_.layers()[i]->sources[k];
+  return source < 0 ? images : layers_[size_t(source)].output.data();
+}
+
+float* Engine::input_gradient_of(size_t i, size_t k) {
+  const int source = net_.layers()[i]->sources[k];
+  return source < 0 ? nullptr : layers_[size_t(source)].d_output.data();
+}
+
+void Engine::forward_layer(size_t i, const float* images) {
+  infer::Layer& layer = *net_.layers()[i];
+  LayerState& s = layers_[i];
+  const Shape in = layer.in_shapes[0], out = layer.out_shape;
+  const int spatial = out.h * out.w;
+  if (auto* conv = dynamic_cast<ConvolutionalLayer*>(&layer)) {
+    ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
+    const float* x = input_of(i, 0, images);
+    float* y = conv->batch_normalize ? s.pre_norm.data() : s.output.data();
+    if (conv->xnor) {
+      binarize_input(s.binary_input, x, size_t(batch_) * in.size());
+      binarize_weights(s.binary_weights, conv->weights, conv->filters);
+      conv2d_forward(y, s.binary_input.data(), s.binary_weights.data(), cs, columns_);
+    } else {
+      conv2d_forward(y, x, conv->weights.data(), cs, columns_);
+    }
+    if (conv->batch_normalize)
+      batchnorm_forward_train(s.output.data(), s.normalized.data(), s.mean.data(),
+                              s.variance.data(), s.pre_norm.data(), conv->scales.data(),
+                              conv->biases.data(), conv->rolling_mean.data(),
+                              conv->rolling_variance.data(), batch_, conv->filters, spatial);
+    else
+      bias_forward(s.output.data(), conv->biases.data(), batch_, conv->filters, spatial);
+    activation_forward(s.output.data(), s.output.size(), conv->activation);
+  } else if (auto* pool = dynamic_cast<MaxpoolLayer*>(&layer)) {
+    maxpool_forward(s.output.data(), s.argmax.data(), input_of(i, 0, images), batch_, in, out,
+                    pool->size, pool->stride, pool->padding);
+  } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
+    upsample_forward(s.output.data(), input_of(i, 0, images), batch_, in, up->stride, up->scale);
+  } else if (dynamic_cast<RouteLayer*>(&layer)) {
+    std::vector<const float*> parts;
+    std::vector<size_t> sizes;
+    for (size_t k = 0; k < layer.sources.size(); ++k)
+      parts.push_back(input_of(i, k, images)), sizes.push_back(layer.in_shapes[k].size());
+    route_forward(s.output.data(), parts, sizes, batch_);
+  } else if (auto* yolo = dynamic_cast<YoloLayer*>(&layer)) {
+    const float* x = input_of(i, 0, images);
+    for (int b = 0; b < batch_; ++b)
+      yolo->forward({x + size_t(b) * in.size()}, s.output.data() + size_t(b) * out.size());
+  }
+}
+
+void Engine::backward_layer(size_t i, const float* images) {
+  infer::Layer& layer = *net_.layers()[i];
+  LayerState& s = layers_[i];
+  const Shape in = layer.in_shapes[0], out = layer.out_shape;
+  const int spatial = out.h * out.w;
+  if (auto* conv = dynamic_cast<ConvolutionalLayer*>(&layer)) {
+    // dL/d(pre-activation) = dL/dy * f'(y), into scratch_ so d_output stays as the consumers left
+    // it.
+    scratch_.assign(s.d_output.size(), 0.f);
+    activation_backward(scratch_.data(), s.d_output.data(), s.output.data(), s.output.size(),
+                        conv->activation);
+    std::vector<float> d_pre;
+    const float* d_conv = scratch_.data();
+    if (conv->batch_normalize) {
+      d_pre.assign(scratch_.size(), 0.f);
+      batchnorm_backward(d_pre.data(), s.d_scales.data(), s.d_biases.data(), scratch_.data(),
+                         s.pre_norm.data(), s.normalized.data(), s.mean.data(), s.variance.data(),
+                         conv->scales.data(), batch_, conv->filters, spatial);
+      d_conv = d_pre.data();
+    } else {
+      bias_backward(s.d_biases.data(), scratch_.data(), batch_, conv->filters, spatial);
+    }
+    ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
+    float* d_in = input_gradient_of(i, 0);
+    if (conv->xnor)
+      xnor_conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images), s.binary_input,
+                           s.binary_weights, cs, columns_);
+    else
+      conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
+                      conv->weights.data(), cs, columns_);
+  } else if (dynamic_cast<MaxpoolLayer*>(&layer)) {
+    if (float* d_in = input_gradient_of(i, 0))
+      maxpool_backward(d_in, s.d_output.data(), s.argmax.data(), s.output.size());
+  } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
+    if (float* d_in = input_gradient_of(i, 0))
+      upsample_backward(d_in, s.d_output.data(), batch_, in, up->stride, up->scale);
+  } else if (dynamic_cast<RouteLayer*>(&layer)) {
+    std::vector<float*> parts;
+    std::vector<size_t> sizes;
+    for (size_t k = 0; k < layer.sources.size(); ++k)
+      parts.push_back(input_gradient_of(i, k)), sizes.push_back(layer.in_shapes[k].size());
+    route_backward(parts, s.d_output.data(), sizes, batch_);
+  }
+  // [yolo]: its input gradient was added by the loss.
+}
+
+float Engine::forward_backward(const float* images,
+                               const std::vector<std::vector<TruthBox>>& truths) {
+  for (LayerState& s : layers_) std::fill(s.d_output.begin(), s.d_output.end(), 0.f);
+  for (size_t i = 0; i < layers_.size(); ++i) forward_layer(i, images);
+  yolo_stats_.clear();
+  double cost = 0;
+  const infer::NetOptions& o = net_.options();
+  for (size_t i = 0; i < layers_.size(); ++i)
+    if (auto* yolo = dynamic_cast<YoloLayer*>(net_.layers()[i].get())) {
+      float* d_in = input_gradient_of(i, 0);
+      yolo_stats_.push_back(
+          yolo_loss(*yolo, layers_[i].output.data(), batch_, truths, o.width, o.height, d_in));
+      cost += yolo_stats_.back().cost;
+    }
+  for (size_t i = layers_.size(); i-- > 0;) backward_layer(i, images);
+  return yolo_stats_.empty() ? 0.f : float(cost / double(yolo_stats_.size()) / batch_);
+}
+
+void Engine::update(float rate, int images_per_update) {
+  const infer::NetOptions& o = net_.options();
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    auto* conv = dynamic_cast<ConvolutionalLayer*>(net_.layers()[i].get());
+    if (!conv) continue;
+    LayerState& s = layers_[i];
+    sgd_update(conv->biases, s.d_biases, s.v_biases, rate, o.momentum, 0, images_per_update);
+    if (conv->batch_normalize)
+      sgd_update(conv->scales, s.d_scales, s.v_scales, rate, o.momentum, 0, images_per_update);
+    sgd_update(conv->weights, s.d_weights, s.v_weights, rate, o.momentum, o.decay,
+               images_per_update);
+    conv->prepare();
+  }
+}
+
+}  // namespace xyolo::train

@@ -1,0 +1,65 @@
+// The training engine: a Darknet network's forward pass with saved activations, the YOLO loss, the
+// backward pass and Darknet's update, layer by layer, on batches. Buffers are planned once for a
+// batch size; a step allocates nothing but the loss' scratch.
+//
+//   infer::Network net = infer::Network::from_cfg_file("xyolo.cfg");
+//   Engine engine(net, 64);
+//   float loss = engine.forward_backward(images, truths);   // images: 64 x 3 x H x W
+//   engine.update(rate, 64);
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "xyolo/infer/network.h"
+#include "xyolo/train/kernels.h"
+#include "xyolo/train/yolo_loss.h"
+
+namespace xyolo::train {
+
+class Engine {
+ public:
+  Engine(infer::Network& network, int batch);
+
+  // Forward in training mode (batch statistics, rolling statistics updated as Darknet does), the
+  // YOLO losses, and the backward pass accumulating every parameter's gradient. Returns Darknet's
+  // printed loss for this mini-batch: the mean over YOLO layers of their cost, divided by the
+  // batch.
+  float forward_backward(const float* images, const std::vector<std::vector<TruthBox>>& truths);
+
+  // Darknet's SGD step for every convolution (see optimizer.h) and zeroed gradients.
+  void update(float rate, int images_per_update);
+
+  int batch() const { return batch_; }
+  // The output of layer i for the whole batch ([batch][c][h][w]) and its gradient (dL/d output).
+  const std::vector<float>& output(size_t layer) const { return layers_[layer].output; }
+  const std::vector<float>& gradient(size_t layer) const { return layers_[layer].d_output; }
+  // A convolution's parameter gradients: weights, biases, batch-norm scales.
+  const std::vector<float>& weight_gradient(size_t layer) const { return layers_[layer].d_weights; }
+  const std::vector<float>& bias_gradient(size_t layer) const { return layers_[layer].d_biases; }
+  const std::vector<float>& scale_gradient(size_t layer) const { return layers_[layer].d_scales; }
+  const std::vector<YoloStats>& yolo_stats() const { return yolo_stats_; }
+
+ private:
+  struct LayerState {
+    std::vector<float> output, d_output;      // [batch x out]
+    std::vector<float> pre_norm, normalized;  // batch-norm: conv output and its normalisation
+    std::vector<float> mean, variance;        // batch statistics
+    std::vector<float> binary_input, binary_weights;  // XNOR
+    std::vector<int32_t> argmax;                      // max-pool
+    std::vector<float> d_weights, d_biases, d_scales;
+    std::vector<float> v_weights, v_biases, v_scales;  // momentum
+  };
+  void forward_layer(size_t i, const float* images);
+  void backward_layer(size_t i, const float* images);
+  const float* input_of(size_t i, size_t k, const float* images) const;
+  float* input_gradient_of(size_t i, size_t k);
+
+  infer::Network& net_;
+  int batch_;
+  std::vector<LayerState> layers_;
+  std::vector<float> columns_, scratch_;
+  std::vector<YoloStats> yolo_stats_;
+};
+
+}  // namespace xyolo::train
