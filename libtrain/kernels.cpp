@@ -113,11 +113,11 @@ void batchnorm_forward_train(float* out, float* normalized, float* mean, float* 
       for (int p = 0; p < spatial; ++p)
         squares += std::pow(x[(size_t(n) * channels + c) * spatial + p] - mean[c], 2.f);
     variance[c] = squares * variance_scale;
-    const float denominator = std::sqrt(variance[c]) + .000001f;
+    const double denominator = std::sqrt(double(variance[c])) + .000001f;  // C's sqrt: double
     for (int n = 0; n < batch; ++n)
       for (int p = 0; p < spatial; ++p) {
         const size_t i = (size_t(n) * channels + c) * spatial + p;
-        normalized[i] = (x[i] - mean[c]) / denominator;
+        normalized[i] = float((x[i] - mean[c]) / denominator);
         out[i] = normalized[i] * scale[c] + bias[c];
       }
     if (rolling_mean) rolling_mean[c] = .99f * rolling_mean[c] + .01f * mean[c];
@@ -185,10 +185,12 @@ void bias_backward(float* d_bias, const float* d_out, int batch, int channels, i
 }
 
 void activation_forward(float* x, size_t n, infer::Activation a) {
+  // Darknet's constants are doubles (.1 * x, 1. / (1. + exp(-x))): the same rounding, so a value
+  // near 0 falls on the same side of leaky's kink as in Darknet.
   if (a == infer::Activation::kLeaky)
-    for (size_t i = 0; i < n; ++i) x[i] = x[i] > 0 ? x[i] : .1f * x[i];
+    for (size_t i = 0; i < n; ++i) x[i] = x[i] > 0 ? x[i] : float(.1 * x[i]);
   else if (a == infer::Activation::kLogistic)
-    for (size_t i = 0; i < n; ++i) x[i] = 1.f / (1.f + std::exp(-x[i]));
+    for (size_t i = 0; i < n; ++i) x[i] = float(1. / (1. + std::exp(double(-x[i]))));
 }
 
 void activation_backward(float* d_x, const float* d_y, const float* y, size_t n,
