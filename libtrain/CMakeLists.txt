@@ -5,7 +5,9 @@ add_library(xyolo_train STATIC
   xnor.cpp
   optimizer.cpp
   engine.cpp
+  loss_curve.cpp
 )
+find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)
-target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset)
+target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset PRIVATE Ceres::ceres)
 target_compile_options(xyolo_train PRIVATE -Wall -Wextra)

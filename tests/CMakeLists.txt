@@ -80,7 +80,8 @@ foreach(arch aarch64 armhf)
   set_tests_properties(libinfer_cross_${arch} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
 
-xyolo_test(test_train libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp)
+xyolo_test(test_train libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
+  libtrain/test_loss_curve.cpp)
 target_link_libraries(test_train PRIVATE xyolo_train)
 
 xyolo_test(test_golden_darknet_train libtrain/test_golden_darknet_train.cpp)

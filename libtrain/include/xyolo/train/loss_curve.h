@@ -1,0 +1,60 @@
+// Loss curves and the early-abort verdict: read a training log (ours or either Darknet's), fit
+// learning-curve families to the average loss after burn-in with Ceres, and predict the final
+// average loss with an interval.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace xyolo::train {
+
+struct LossCurve {
+  std::vector<int> iteration;
+  std::vector<double> loss, avg_loss;  // avg: Darknet's running average (0.9 old + 0.1 new)
+  std::vector<int> unreadable_lines;   // lines that looked like iterations but did not parse
+  int planned = 0, burn_in = 0;        // from run.json beside loss.csv, else 0
+  std::string format;                  // "xyolo", "darknet" or "alexeyab"
+};
+
+// loss.csv (header iteration,images,loss,avg_loss,...), the original Darknet's output
+// ("12: 6.92, 69.68 avg, 0.001000 rate, 1.84 seconds, 768 images") or AlexeyAB's
+// ("1000: 5.23, 5.40 avg loss, 0.001 rate, 2.3 seconds, 64000 images, 1.2 hours left"); other
+// lines are skipped. Throws std::runtime_error naming the file when nothing is read.
+LossCurve read_loss_curve(const std::string& path);
+LossCurve parse_loss_curve(const std::string& text, const std::string& name);
+
+struct Criteria {
+  double burn_in_loss = 6;  // average loss at the end of burn-in must be below this
+  double final_loss = 1.5;  // predicted final average loss must be below this
+};
+
+struct Prediction {
+  std::string family;  // the heavier: "pow3" (c + a t^-alpha) or "exp3" (c + a exp(-b t))
+  double low = 0, mid = 0, high = 0;  // 95% interval of the average loss at the planned iteration
+  double sigma = 0;                   // the prediction's standard deviation
+};
+
+// Fits both families to avg_loss for iterations >= start (robust Cauchy loss; at most 400 evenly
+// spaced points) and combines their predictions weighted by the inverse of how well each, fitted
+// to the first four fifths, predicts the last fifth; the interval holds each family's parameter
+// covariance (Ceres), the residuals' robust spread and the families' disagreement. `family` names
+// the heavier one. Throws std::invalid_argument with fewer than 10 points.
+Prediction predict_final_loss(const LossCurve& curve, int planned, int start);
+
+struct Verdict {
+  std::string verdict;     // "continue", "abort" or "uncertain"
+  double probability = 0;  // of the verdict's outcome (success for continue, failure for abort)
+  double loss_at_burn_in_end = 0;
+  Prediction prediction;
+  int iterations_seen = 0;
+  std::string reason;
+};
+
+// The paper's rule by default: abort when the average loss at the end of burn-in is not below
+// criteria.burn_in_loss, or NaN/divergence; else continue (abort) when the predicted final average
+// loss is below (above) criteria.final_loss with probability >= confidence; else uncertain.
+// No verdict during burn-in.
+Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
+              double confidence = 0.95);
+
+}  // namespace xyolo::train

@@ -1,0 +1,257 @@
+#include "xyolo/train/loss_curve.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <stdexcept>
+
+#include <ceres/ceres.h>
+
+namespace xyolo::train {
+namespace {
+
+// The two families, f(t; p) with p = {c, a, rate}.
+enum class Family { kPow3, kExp3 };
+
+template <typename T>
+T family_value(Family f, const T* p, double t) {
+  return f == Family::kPow3 ? p[0] + p[1] * ceres::pow(T(t), -p[2])
+                            : p[0] + p[1] * ceres::exp(-p[2] * T(t));
+}
+
+struct Residual {
+  Family family;
+  double t, y;
+  template <typename T>
+  bool operator()(const T* p, T* r) const {
+    r[0] = family_value(family, p, t) - T(y);
+    return true;
+  }
+};
+
+struct Fit {
+  double p[3];
+  double residual_sigma = 0;
+  double prediction_variance(Family f, double t) const;  // set by fit()
+  double covariance[9] = {};
+  bool ok = false;
+};
+
+double Fit::prediction_variance(Family f, double t) const {
+  // Delta method: g^T C g with g = df/dp at t.
+  double g[3];
+  if (f == Family::kPow3) {
+    g[0] = 1, g[1] = std::pow(t, -p[2]), g[2] = -p[1] * std::pow(t, -p[2]) * std::log(t);
+  } else {
+    g[0] = 1, g[1] = std::exp(-p[2] * t), g[2] = -p[1] * t * std::exp(-p[2] * t);
+  }
+  double v = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) v += g[i] * covariance[i * 3 + j] * g[j];
+  return std::max(0.0, v);
+}
+
+Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& y) {
+  Fit result;
+  const double last = y.back(), first = y.front();
+  result.p[0] = std::max(0.0, last * 0.8);
+  result.p[1] = std::max(1e-3, first - result.p[0]);
+  result.p[2] = family == Family::kPow3 ? 0.5 : 1.0 / std::max(1.0, t.back() - t.front());
+  ceres::Problem problem;
+  for (size_t i = 0; i < t.size(); ++i)
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Residual, 1, 3>(new Residual{family, t[i], y[i]}),
+        new ceres::CauchyLoss(0.1 * std::max(1e-6, std::fabs(first - last)) + 1e-3), result.p);
+  problem.SetParameterLowerBound(result.p, 1, 0);  // a decaying curve
+  problem.SetParameterLowerBound(result.p, 2, 1e-9);
+  problem.SetParameterUpperBound(result.p, 2, family == Family::kPow3 ? 5 : 1);
+  ceres::Solver::Options options;
+  options.max_num_iterations = 200;
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  result.ok = summary.IsSolutionUsable();
+  // Robust spread (1.4826 x median |residual|): spikes must not widen every prediction.
+  std::vector<double> absolute;
+  for (size_t i = 0; i < t.size(); ++i)
+    absolute.push_back(std::fabs(family_value(family, result.p, t[i]) - y[i]));
+  std::nth_element(absolute.begin(), absolute.begin() + absolute.size() / 2, absolute.end());
+  result.residual_sigma = 1.4826 * absolute[absolute.size() / 2];
+  ceres::Covariance::Options covariance_options;
+  covariance_options.algorithm_type = ceres::DENSE_SVD;
+  covariance_options.null_space_rank = -1;  // pseudo-inverse where the fit is degenerate
+  ceres::Covariance covariance(covariance_options);
+  const std::vector<std::pair<const double*, const double*>> blocks = {{result.p, result.p}};
+  if (covariance.Compute(blocks, &problem)) {
+    covariance.GetCovarianceBlock(result.p, result.p, result.covariance);
+    const double scale =
+        result.residual_sigma * result.residual_sigma;  // residuals were not whitened
+    for (double& c : result.covariance) c *= scale;
+  }
+  return result;
+}
+
+}  // namespace
+
+LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
+  LossCurve curve;
+  std::istringstream lines(text);
+  std::string line;
+  int number = 0;
+  static const std::regex darknet(
+      R"(^\s*(\d+):\s*([-+0-9.eEnaif]+),\s*([-+0-9.eEnaif]+) avg( loss)?,\s*([-+0-9.eE]+) rate)");
+  static const std::regex iteration_like(R"(^\s*\d+:\s*[-+0-9.]+,)");
+  bool csv = false;
+  while (std::getline(lines, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (number == 1 && line.rfind("iteration,images,loss,avg_loss", 0) == 0) {
+      csv = true;
+      curve.format = "xyolo";
+      continue;
+    }
+    if (csv) {
+      std::vector<std::string> fields;
+      std::stringstream row(line);
+      for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+      try {
+        if (fields.size() < 4) throw std::invalid_argument("short");
+        curve.iteration.push_back(std::stoi(fields[0]));
+        curve.loss.push_back(std::stod(fields[2]));
+        curve.avg_loss.push_back(std::stod(fields[3]));
+      } catch (const std::exception&) {
+        if (!line.empty()) curve.unreadable_lines.push_back(number);
+      }
+      continue;
+    }
+    std::smatch m;
+    if (std::regex_search(line, m, darknet)) {
+      curve.iteration.push_back(std::stoi(m[1].str()));
+      curve.loss.push_back(std::strtod(m[2].str().c_str(), nullptr));
+      curve.avg_loss.push_back(std::strtod(m[3].str().c_str(), nullptr));
+      curve.format = m[4].matched ? "alexeyab" : "darknet";
+    } else if (std::regex_search(line, iteration_like)) {
+      curve.unreadable_lines.push_back(number);
+    }
+  }
+  if (curve.iteration.empty())
+    throw std::runtime_error(name + ": no loss lines (loss.csv or Darknet training output)");
+  return curve;
+}
+
+LossCurve read_loss_curve(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_loss_curve(text.str(), path);
+}
+
+Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
+  std::vector<double> t, y;
+  for (size_t i = 0; i < curve.iteration.size(); ++i)
+    if (curve.iteration[i] >= std::max(1, start) && std::isfinite(curve.avg_loss[i]))
+      t.push_back(curve.iteration[i]), y.push_back(curve.avg_loss[i]);
+  if (t.size() < 10) throw std::invalid_argument("fewer than 10 points after burn-in to fit");
+  // At most 400 points, evenly spaced: a 6,000-iteration log is then judged in a few ms.
+  if (t.size() > 400) {
+    std::vector<double> ts, ys;
+    for (size_t k = 0; k < 400; ++k) {
+      const size_t i = k * (t.size() - 1) / 399;
+      ts.push_back(t[i]), ys.push_back(y[i]);
+    }
+    t.swap(ts), y.swap(ys);
+  }
+  // Cross-validation: fit the first 4/5, score the last 1/5; the families are then weighted by
+  // the inverse of that error, and their disagreement widens the interval (one family alone was
+  // confidently wrong on noisy curves: exp3's early plateau under a pow3 truth).
+  const size_t split = t.size() * 4 / 5;
+  const std::vector<double> t_fit(t.begin(), t.begin() + split),
+      y_fit(y.begin(), y.begin() + split);
+  struct Candidate {
+    Family family;
+    double weight, mid, variance;
+  };
+  std::vector<Candidate> candidates;
+  for (Family f : {Family::kPow3, Family::kExp3}) {
+    const Fit partial = fit(f, t_fit, y_fit);
+    if (!partial.ok) continue;
+    double error = 0;
+    for (size_t i = split; i < t.size(); ++i)
+      error += std::fabs(family_value(f, partial.p, t[i]) - y[i]);
+    error /= double(t.size() - split);
+    const Fit full = fit(f, t, y);
+    if (!full.ok) continue;
+    const double variance =
+        full.prediction_variance(f, planned) + full.residual_sigma * full.residual_sigma;
+    candidates.push_back(
+        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(planned)), variance});
+  }
+  if (candidates.empty()) throw std::invalid_argument("no learning-curve family fits these points");
+  double total = 0;
+  for (const Candidate& c : candidates) total += c.weight;
+  Prediction p;
+  const Candidate* best = &candidates[0];
+  for (const Candidate& c : candidates) {
+    p.mid += c.weight / total * c.mid;
+    if (c.weight > best->weight) best = &c;
+  }
+  double variance = 0;
+  for (const Candidate& c : candidates)
+    variance += c.weight / total * (c.variance + (c.mid - p.mid) * (c.mid - p.mid));
+  p.family = best->family == Family::kPow3 ? "pow3" : "exp3";  // the heavier one
+  p.sigma = std::sqrt(variance);
+  p.low = p.mid - 1.96 * p.sigma, p.high = p.mid + 1.96 * p.sigma;
+  return p;
+}
+
+Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
+              double confidence) {
+  Verdict v;
+  v.iterations_seen = curve.iteration.empty() ? 0 : curve.iteration.back();
+  for (size_t i = 0; i < curve.avg_loss.size(); ++i)
+    if (!std::isfinite(curve.avg_loss[i]) || !std::isfinite(curve.loss[i]) ||
+        curve.avg_loss[i] > 1e6) {
+      v.verdict = "abort", v.probability = 1;
+      v.reason = "the loss is NaN or diverges at iteration " + std::to_string(curve.iteration[i]);
+      return v;
+    }
+  if (v.iterations_seen < burn_in) {
+    v.verdict = "uncertain";
+    v.reason = "still in burn-in (" + std::to_string(v.iterations_seen) + " of " +
+               std::to_string(burn_in) + " iterations): no verdict yet";
+    return v;
+  }
+  const auto end = std::lower_bound(curve.iteration.begin(), curve.iteration.end(), burn_in);
+  v.loss_at_burn_in_end = curve.avg_loss[size_t(
+      std::min<ptrdiff_t>(end - curve.iteration.begin(), ptrdiff_t(curve.iteration.size()) - 1))];
+  if (!(v.loss_at_burn_in_end < criteria.burn_in_loss)) {
+    v.verdict = "abort", v.probability = 1;
+    v.reason = "average loss " + std::to_string(v.loss_at_burn_in_end) +
+               " at the end of burn-in is not below " + std::to_string(criteria.burn_in_loss);
+    return v;
+  }
+  try {
+    v.prediction = predict_final_loss(curve, planned, burn_in);
+  } catch (const std::invalid_argument& e) {
+    v.verdict = "uncertain";
+    v.reason = std::string("too short to predict: ") + e.what();
+    return v;
+  }
+  const double z = (criteria.final_loss - v.prediction.mid) / std::max(1e-12, v.prediction.sigma);
+  const double success = 0.5 * std::erfc(-z / std::sqrt(2.0));
+  if (success >= confidence) {
+    v.verdict = "continue", v.probability = success;
+  } else if (1 - success >= confidence) {
+    v.verdict = "abort", v.probability = 1 - success;
+  } else {
+    v.verdict = "uncertain", v.probability = std::max(success, 1 - success);
+  }
+  v.reason = "predicted final average loss " + std::to_string(v.prediction.mid) + " (" +
+             v.prediction.family + "), criterion " + std::to_string(criteria.final_loss);
+  return v;
+}
+
+}  // namespace xyolo::train

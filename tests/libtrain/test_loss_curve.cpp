@@ -1,0 +1,122 @@
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "xyolo/train/loss_curve.h"
+
+using namespace xyolo::train;
+
+namespace {
+
+// A Darknet-style log of avg(t) for t = 1..n, with optional noise and spikes on the raw loss.
+LossCurve curve(const std::function<double(double)>& avg, int n, double noise = 0,
+                uint64_t seed = 1) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0, noise > 0 ? noise : 1);
+  LossCurve c;
+  for (int t = 1; t <= n; ++t) {
+    c.iteration.push_back(t);
+    double v = avg(t) + (noise > 0 ? gauss(rng) : 0);
+    if (noise > 0 && t % 97 == 0) v *= 3;  // spikes
+    c.avg_loss.push_back(v);
+    c.loss.push_back(v);
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST(LossCurve, ReadsBothDarknetsAndOurCsv) {
+  const LossCurve pj = parse_loss_curve(
+      "Loaded: 0.000337 seconds\nRegion 16 Avg IOU: 0.1, Class: 0.6\n12: 6.922886, 69.682121 avg, "
+      "0.001000 rate, "
+      "1.843538 seconds, 768 images\n13: 6.5, 63.4 avg, 0.001000 rate, 1.8 seconds, 832 "
+      "images\n14: garbled, x\n",
+      "pj.log");
+  EXPECT_EQ(pj.format, "darknet");
+  EXPECT_EQ(pj.iteration, (std::vector<int>{12, 13}));
+  EXPECT_DOUBLE_EQ(pj.avg_loss[0], 69.682121);
+  EXPECT_EQ(pj.unreadable_lines, std::vector<int>{})
+      << "'14: garbled' has no number after the colon";
+  const LossCurve ab = parse_loss_curve(
+      " 1000: 5.23, 5.40 avg loss, 0.001000 rate, 2.3 seconds, 64000 images, 1.2 hours left\n "
+      "1001: 5.1, 5.39 avg loss, "
+      "0.001 rate, 2.3 seconds, 64064 images, 1.2 hours left\n 1002: 5.0, oops avg loss\n",
+      "ab.log");
+  EXPECT_EQ(ab.format, "alexeyab");
+  EXPECT_EQ(ab.iteration.size(), 2u);
+  EXPECT_EQ(ab.unreadable_lines, std::vector<int>{3});
+  const LossCurve ours = parse_loss_curve(
+      "iteration,images,loss,avg_loss,lr,images_per_s,elapsed_s,map50\n1,64,9.5,9.5,0,800,0.1,\n2,"
+      "128,9.0,9.45,0,800,0.2,0.01\nbad\n",
+      "loss.csv");
+  EXPECT_EQ(ours.format, "xyolo");
+  EXPECT_EQ(ours.avg_loss, (std::vector<double>{9.5, 9.45}));
+  EXPECT_EQ(ours.unreadable_lines, std::vector<int>{4});
+  EXPECT_THROW(parse_loss_curve("nothing here\n", "x.log"), std::runtime_error);
+}
+
+TEST(LossCurve, RecoversKnownCurves) {
+  // pow3: 1.2 + 30 t^-0.6, observed to 2000, predicted at 6000.
+  const auto pow3 = [](double t) { return 1.2 + 30 * std::pow(t, -0.6); };
+  Prediction p = predict_final_loss(curve(pow3, 2000), 6000, 100);
+  EXPECT_EQ(p.family, "pow3");
+  EXPECT_NEAR(p.mid, pow3(6000), 0.02 * pow3(6000));
+  // exp3: 2 + 5 exp(-0.002 t).
+  const auto exp3 = [](double t) { return 2 + 5 * std::exp(-0.002 * t); };
+  p = predict_final_loss(curve(exp3, 2000), 6000, 100);
+  EXPECT_EQ(p.family, "exp3");
+  EXPECT_NEAR(p.mid, exp3(6000), 0.02 * exp3(6000));
+}
+
+TEST(LossCurve, NoisyAndSpikyCurvesKeepTheTruthInTheInterval) {
+  const auto pow3 = [](double t) { return 1.4 + 25 * std::pow(t, -0.5); };
+  for (uint64_t seed = 1; seed <= 3; ++seed) {
+    const Prediction p = predict_final_loss(curve(pow3, 2000, 0.1, seed), 6000, 100);
+    EXPECT_NEAR(p.mid, pow3(6000), 0.1 * pow3(6000)) << "seed " << seed;
+    EXPECT_LE(p.low, pow3(6000)) << "seed " << seed;
+    EXPECT_GE(p.high, pow3(6000)) << "seed " << seed;
+  }
+}
+
+TEST(LossCurve, Verdicts) {
+  const Criteria paper;
+  const auto good = [](double t) {
+    return 1.0 + 40 * std::pow(t, -0.6);
+  };  // 5.0 at 1000? 1 + 40/63 = 1.63
+  Verdict v = judge(curve(good, 2000, 0.02), 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "continue") << v.reason;
+  EXPECT_GE(v.probability, 0.95);
+  const auto stuck = [](double t) { return 2.8 + 10 * std::pow(t, -0.5); };  // ends near 2.9
+  v = judge(curve(stuck, 2000, 0.02), 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "abort") << v.reason;
+  const auto high = [](double t) { return 7 + 10 * std::pow(t, -0.5); };  // above 6 at burn-in end
+  v = judge(curve(high, 2000), 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "abort");
+  EXPECT_DOUBLE_EQ(v.probability, 1);
+  EXPECT_NE(v.reason.find("end of burn-in"), std::string::npos);
+  v = judge(curve(good, 500), 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "uncertain") << "never a verdict during burn-in";
+  v = judge(curve(good, 1005), 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "uncertain") << "5 points after burn-in: too short";
+  LossCurve nan = curve(good, 1500);
+  nan.avg_loss[1200] = NAN;
+  v = judge(nan, 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "abort");
+  EXPECT_NE(v.reason.find("NaN"), std::string::npos);
+}
+
+TEST(LossCurve, AVerdictOnASixThousandIterationLogIsFast) {
+  const LossCurve c = curve([](double t) { return 1.0 + 40 * std::pow(t, -0.6); }, 6000, 0.05);
+  const auto start = std::chrono::steady_clock::now();
+  const Verdict v = judge(c, 6000, 1000, {});
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_FALSE(v.verdict.empty());
+  EXPECT_LT(ms, 500) << "target 50 ms (recorded in docs/benchmarks.md); this bound keeps a loaded "
+                        "CI machine green";
+  std::printf("verdict on 6,000 iterations: %.1f ms\n", ms);
+}
