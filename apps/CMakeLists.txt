@@ -14,6 +14,7 @@ add_executable(xyolo
   eval.cpp
   bench.cpp
   augment.cpp
+  loss_check.cpp
 )
-target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
+target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer xyolo_train CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)

@@ -20,5 +20,6 @@ void add_detect(CLI::App& app, Run& run);
 void add_eval(CLI::App& app, Run& run);
 void add_bench(CLI::App& app, Run& run);
 void add_augment(CLI::App& app, Run& run);
+void add_loss_check(CLI::App& app, Run& run);
 
 }  // namespace xyolo::apps

@@ -41,6 +41,7 @@ xyolo_test(test_apps
   apps/test_main_job.cpp
   apps/test_torso_labels.cpp
   apps/test_runtime_commands.cpp
+  apps/test_loss_check.cpp
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset xyolo_infer_test_support)
 target_compile_definitions(test_apps PRIVATE XYOLO_EXAMPLE_BINARY="$<TARGET_FILE:xyolo_detect_example>")

@@ -1,0 +1,52 @@
+// xyolo loss-check on Darknet-format logs written here: continue, abort, uncertain, bad criteria.
+#include <cmath>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+using namespace xyolo::testing;
+
+namespace {
+
+std::string darknet_log(double c, double a, int n) {
+  std::ostringstream log;
+  for (int t = 1; t <= n; ++t) {
+    const double avg = c + a * std::pow(t, -0.6);
+    log << "Region 16 Avg IOU: 0.1, Class: 0.5, Obj: 0.2\n"
+        << t << ": " << avg * 1.05 << ", " << avg << " avg, 0.001000 rate, 0.2 seconds, " << 64 * t
+        << " images\n";
+  }
+  return log.str();
+}
+
+}  // namespace
+
+TEST(LossCheck, VerdictsOnDarknetLogs) {
+  TempDir dir{"xyolo-loss-check"};
+  write_text(dir.path() / "good.log", darknet_log(1.0, 40, 2000));
+  write_text(dir.path() / "stuck.log", darknet_log(2.8, 10, 2000));
+  write_text(dir.path() / "short.log", darknet_log(1.0, 40, 300));
+  auto verdict = [&](const std::string& file, const std::string& extra = "") {
+    const CommandResult r = run_xyolo("loss-check '" + dir.str(file) + "' --json" + extra);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return nlohmann::json::parse(r.output);
+  };
+  const auto good = verdict("good.log");
+  EXPECT_EQ(good["verdict"], "continue") << good.dump();
+  EXPECT_EQ(good["iterations_seen"], 2000);
+  EXPECT_LT(good["predicted_final_loss"][1].get<double>(), 1.5);
+  EXPECT_EQ(verdict("stuck.log")["verdict"], "abort");
+  EXPECT_EQ(verdict("stuck.log", " --criteria burn-in=6,final=3.5")["verdict"], "continue")
+      << "criteria from --criteria";
+  EXPECT_EQ(verdict("short.log")["verdict"], "uncertain") << "no verdict during burn-in";
+  EXPECT_EQ(verdict("short.log", " --burn-in 100")["verdict"], "continue")
+      << "past a shorter burn-in, a verdict";
+  const CommandResult bad = run_xyolo("loss-check '" + dir.str("good.log") + "' --criteria final");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("expected burn-in=L1,final=L2"), std::string::npos) << bad.output;
+  write_text(dir.path() / "empty.log", "nothing\n");
+  EXPECT_EQ(run_xyolo("loss-check '" + dir.str("empty.log") + "'").exit_code, 1);
+}
