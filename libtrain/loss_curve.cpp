@@ -173,6 +173,7 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
   struct Candidate {
     Family family;
     double weight, mid, variance;
+    Fit fit;
   };
   std::vector<Candidate> candidates;
   for (Family f : {Family::kPow3, Family::kExp3}) {
@@ -187,7 +188,7 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
     const double variance =
         full.prediction_variance(f, planned) + full.residual_sigma * full.residual_sigma;
     candidates.push_back(
-        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(planned)), variance});
+        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(planned)), variance, full});
   }
   if (candidates.empty()) throw std::invalid_argument("no learning-curve family fits these points");
   double total = 0;
@@ -204,6 +205,19 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
   p.family = best->family == Family::kPow3 ? "pow3" : "exp3";  // the heavier one
   p.sigma = std::sqrt(variance);
   p.low = p.mid - 1.96 * p.sigma, p.high = p.mid + 1.96 * p.sigma;
+  for (int k = 0; k <= 100; ++k) {  // the same combination along the way, for plots
+    const double at = t.front() + (double(planned) - t.front()) * k / 100;
+    double mid = 0, var = 0;
+    for (const Candidate& c : candidates)
+      mid += c.weight / total * family_value(c.family, c.fit.p, at);
+    for (const Candidate& c : candidates) {
+      const double m = family_value(c.family, c.fit.p, at);
+      const double v =
+          c.fit.prediction_variance(c.family, at) + c.fit.residual_sigma * c.fit.residual_sigma;
+      var += c.weight / total * (v + (m - mid) * (m - mid));
+    }
+    p.band.push_back({at, mid, mid - 1.96 * std::sqrt(var), mid + 1.96 * std::sqrt(var)});
+  }
   return p;
 }
 

@@ -1,5 +1,6 @@
 // xyolo loss-check on Darknet-format logs written here: continue, abort, uncertain, bad criteria.
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -47,6 +48,10 @@ TEST(LossCheck, VerdictsOnDarknetLogs) {
   const CommandResult bad = run_xyolo("loss-check '" + dir.str("good.log") + "' --criteria final");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("expected burn-in=L1,final=L2"), std::string::npos) << bad.output;
+  const CommandResult plotted =
+      run_xyolo("loss-check '" + dir.str("stuck.log") + "' --plot '" + dir.str("stuck.png") + "'");
+  EXPECT_EQ(plotted.exit_code, 0) << plotted.output;
+  EXPECT_GT(std::filesystem::file_size(dir.path() / "stuck.png"), 5000u);
   write_text(dir.path() / "empty.log", "nothing\n");
   EXPECT_EQ(run_xyolo("loss-check '" + dir.str("empty.log") + "'").exit_code, 1);
 }

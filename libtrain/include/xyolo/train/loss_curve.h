@@ -3,6 +3,7 @@
 // average loss with an interval.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,9 @@ struct Prediction {
   std::string family;  // the heavier: "pow3" (c + a t^-alpha) or "exp3" (c + a exp(-b t))
   double low = 0, mid = 0, high = 0;  // 95% interval of the average loss at the planned iteration
   double sigma = 0;                   // the prediction's standard deviation
+  // The combined fit from the first fitted iteration to the planned one (for plots): t, mid, low,
+  // high.
+  std::vector<std::array<double, 4>> band;
 };
 
 // Fits both families to avg_loss for iterations >= start (robust Cauchy loss; at most 400 evenly
