@@ -4,9 +4,7 @@
 #include <cstring>
 
 namespace xyolo::infer::kernels {
-namespace {
 
-// columns[(c*size + i)*size + j][y*ow + x] = in[c][y*stride - padding + i][x*stride - padding + j]
 void im2col(const float* in, Shape s, int size, int stride, int padding, Shape o, float* columns) {
   const int spatial = o.h * o.w;
   for (int c = 0; c < s.c; ++c)
@@ -28,8 +26,6 @@ void im2col(const float* in, Shape s, int size, int stride, int padding, Shape o
         }
       }
 }
-
-}  // namespace
 
 void conv2d(const float* in, Shape s, const float* weights, int filters, int size, int stride,
             int padding, float* out, Shape o, std::vector<float>& columns) {

@@ -2,6 +2,8 @@
 // checked against these (tests/libtrain).
 #include "xyolo/train/kernels.h"
 
+#include "xyolo/infer/kernels.h"
+
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -9,24 +11,6 @@
 
 namespace xyolo::train {
 namespace {
-
-void im2col(const float* in, Shape s, int size, int stride, int padding, Shape o, float* columns) {
-  const int spatial = o.h * o.w;
-  for (int c = 0; c < s.c; ++c)
-    for (int i = 0; i < size; ++i)
-      for (int j = 0; j < size; ++j) {
-        float* row = columns + size_t((c * size + i) * size + j) * spatial;
-        for (int y = 0; y < o.h; ++y) {
-          const int iy = y * stride - padding + i;
-          for (int x = 0; x < o.w; ++x) {
-            const int ix = x * stride - padding + j;
-            row[y * o.w + x] = iy >= 0 && iy < s.h && ix >= 0 && ix < s.w
-                                   ? in[(size_t(c) * s.h + iy) * s.w + ix]
-                                   : 0.f;
-          }
-        }
-      }
-}
 
 void col2im_add(const float* columns, Shape s, int size, int stride, int padding, Shape o,
                 float* d_in) {
@@ -53,7 +37,8 @@ void conv2d_forward(float* out, const float* in, const float* weights, const Con
   const int k = s.patch(), spatial = s.out.h * s.out.w, filters = s.out.c;
   columns.resize(size_t(k) * spatial);
   for (int n = 0; n < s.batch; ++n) {
-    im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out, columns.data());
+    infer::kernels::im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out,
+                           columns.data());
     float* o = out + size_t(n) * s.out.size();
     std::memset(o, 0, sizeof(float) * s.out.size());
     for (int f = 0; f < filters; ++f)
@@ -72,7 +57,8 @@ void conv2d_backward(float* d_in, float* d_weights, const float* d_out, const fl
   columns.resize(size_t(k) * spatial);
   for (int n = 0; n < s.batch; ++n) {
     const float* g = d_out + size_t(n) * s.out.size();
-    im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out, columns.data());
+    infer::kernels::im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out,
+                           columns.data());
     for (int f = 0; f < filters; ++f)  // dW[f][kk] += sum_p dOut[f][p] * col[kk][p]
       for (int kk = 0; kk < k; ++kk) {
         const float* src = columns.data() + size_t(kk) * spatial;

@@ -15,6 +15,11 @@ bool fast_kernels();  // false: every layer runs the reference kernels below
 // Tests: run the reference kernels (true) or the chosen fast path again (false).
 void use_reference_kernels(bool reference);
 
+// columns[(c*size + i)*size + j][y*out.w + x] = in[c][y*stride - padding + i][x*stride - padding +
+// j], zero outside the input: the patches a convolution multiplies (training uses it too).
+void im2col(const float* in, Shape in_shape, int size, int stride, int padding, Shape out_shape,
+            float* columns);
+
 // out[f][y][x] = sum_{c,i,j} w[f][c][i][j] * in[c][y*stride - padding + i][x*stride - padding + j],
 // zero outside the input. `columns` is scratch space (im2col), resized as needed.
 void conv2d(const float* in, Shape in_shape, const float* weights, int filters, int size,
