@@ -6,6 +6,7 @@ add_library(xyolo_train STATIC
   optimizer.cpp
   engine.cpp
   loss_curve.cpp
+  augment_from_cfg.cpp
 )
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)

@@ -1,9 +1,12 @@
 #include <cmath>
+#include <fstream>
 #include <random>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "xyolo/infer/cfg.h"
+#include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/optimizer.h"
 #include "xyolo/train/xnor.h"
 
@@ -114,4 +117,22 @@ TEST(Xnor, StraightThroughGradientMatchesItsDefinition) {
     bw[i] = keep;
     EXPECT_NEAR(d_w[i], up - down, 1e-3) << i;
   }
+}
+
+TEST(AugmentFromCfg, TheProjectsCfgMapsOntoTheAugmentation) {
+  std::ifstream in(std::string(XYOLO_SOURCE_DIR) + "/examples/xyolo.cfg");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string cfg = text.str();
+  cfg.replace(cfg.rfind("jitter=.3"), 9, "jitter=.2");  // the last [yolo]'s jitter is the one read
+  const Network net = Network::from_cfg(parse_cfg(cfg, "xyolo.cfg"));
+  const xyolo::dataset::AugmentConfig a = augment_config_from(net);
+  EXPECT_EQ(a.output.width, 256);
+  EXPECT_EQ(a.output.height, 256);
+  EXPECT_EQ(a.output.placement, xyolo::dataset::Placement::kStretch);
+  EXPECT_FLOAT_EQ(float(a.photometric.hue), .1f);
+  EXPECT_FLOAT_EQ(float(a.photometric.saturation), 1.5f);
+  EXPECT_FLOAT_EQ(float(a.photometric.exposure), 1.5f);
+  EXPECT_FLOAT_EQ(float(a.geometric.jitter), .2f);
+  EXPECT_DOUBLE_EQ(a.geometric.flip, .5);
 }
