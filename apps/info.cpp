@@ -16,9 +16,8 @@ static std::string shape_text(infer::Shape s) {
 }
 
 static int run_info(const ModelOptions& o) {
-  ModelOptions model = o;
   const bool cfg_only = !o.cfg.empty() && o.weights.empty();
-  infer::Network net = infer::Network::from_cfg_file(cfg_only ? o.cfg : resolve_model(model).cfg);
+  infer::Network net = infer::Network::from_cfg_file(cfg_only ? o.cfg : resolve_model(o).cfg);
   std::printf("%5s  %-26s %-18s    %-18s %10s %9s %9s\n", "layer", "type", "input", "output",
               "params", "BFLOPs", "BOPs xnor");
   size_t parameters = 0;

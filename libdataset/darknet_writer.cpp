@@ -257,9 +257,9 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
                  "\ntrain = " + path_of("train.txt") + "\nvalid = " + path_of("test.txt") +
                  "\nnames = " + path_of("obj.names") + "\nbackup = " + path_of("backup") + "/\n");
   summary.dataset_json = dataset_json(data, summary.split, options, write, report);
-  for (const auto* schema : {"dataset.schema.json"})
-    for (const SchemaProblem& p : validate_against_schema(summary.dataset_json, schema))
-      throw std::logic_error("dataset.json breaks its schema: " + p.message);  // our own invariant
+  for (const SchemaProblem& p :
+       validate_against_schema(summary.dataset_json, "dataset.schema.json"))
+    throw std::logic_error("dataset.json breaks its schema: " + p.message);  // our own invariant
   write_text(temporary.path / "dataset.json", summary.dataset_json.dump(2) + "\n");
   write_text(temporary.path / "validation.json",
              validation_report_json(data, report, options.strict).dump(2) + "\n");

@@ -140,9 +140,9 @@ void ConvolutionalLayer::prepare() {
 void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out) const {
   const Shape s = in_shapes[0];
   if (xnor) {
-    std::vector<uint64_t> packed(size_t(s.h) * s.w * words);
-    kernels::pack_signs(in[0], s, words, packed.data());
-    kernels::xnor_conv2d(packed.data(), s, sign_bits.data(), filters, size, stride, padding, words,
+    packed_.resize(size_t(s.h) * s.w * words);  // pack_signs clears it
+    kernels::pack_signs(in[0], s, words, packed_.data());
+    kernels::xnor_conv2d(packed_.data(), s, sign_bits.data(), filters, size, stride, padding, words,
                          out, out_shape);
   } else if (stride == 1 && (size == 1 || size == 3) && activation != Activation::kLogistic &&
              kernels::fast_kernels()) {

@@ -99,14 +99,13 @@ void Engine::backward_layer(size_t i, const float* images) {
     scratch_.assign(s.d_output.size(), 0.f);
     activation_backward(scratch_.data(), s.d_output.data(), s.output.data(), s.output.size(),
                         conv->activation);
-    std::vector<float> d_pre;
     const float* d_conv = scratch_.data();
     if (conv->batch_normalize) {
-      d_pre.assign(scratch_.size(), 0.f);
-      batchnorm_backward(d_pre.data(), s.d_scales.data(), s.d_biases.data(), scratch_.data(),
-                         s.pre_norm.data(), s.normalized.data(), s.mean.data(), s.variance.data(),
-                         conv->scales.data(), batch_, conv->filters, spatial);
-      d_conv = d_pre.data();
+      pre_norm_gradient_.assign(scratch_.size(), 0.f);
+      batchnorm_backward(pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(),
+                         scratch_.data(), s.pre_norm.data(), s.normalized.data(), s.mean.data(),
+                         s.variance.data(), conv->scales.data(), batch_, conv->filters, spatial);
+      d_conv = pre_norm_gradient_.data();
     } else {
       bias_backward(s.d_biases.data(), scratch_.data(), batch_, conv->filters, spatial);
     }

@@ -78,7 +78,8 @@ class ConvolutionalLayer : public Layer {
   int words = 0;                    // 64-bit words per channel vector
 
  private:
-  mutable std::vector<float> scratch_;  // im2col columns or the padded input, reused across calls
+  mutable std::vector<float> scratch_;    // im2col columns or the padded input, reused across calls
+  mutable std::vector<uint64_t> packed_;  // XNOR: the input's sign bits, reused across calls
 };
 
 // Darknet's [maxpool]: stride defaults to 1, size to stride, padding to size - 1; windows start at

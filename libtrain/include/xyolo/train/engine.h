@@ -58,7 +58,7 @@ class Engine {
   infer::Network& net_;
   int batch_;
   std::vector<LayerState> layers_;
-  std::vector<float> columns_, scratch_;
+  std::vector<float> columns_, scratch_, pre_norm_gradient_;  // reused by every layer, every step
   std::vector<YoloStats> yolo_stats_;
 };
 
