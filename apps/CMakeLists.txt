@@ -2,7 +2,6 @@
 add_executable(xyolo
   main.cpp
   dataset_options.cpp
-  dataset_boxes.cpp
   synth.cpp
   validate.cpp
   convert.cpp
@@ -15,6 +14,9 @@ add_executable(xyolo
   bench.cpp
   augment.cpp
   loss_check.cpp
+  train_options.cpp
+  train.cpp
+  anchors.cpp
 )
 target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer xyolo_train CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)

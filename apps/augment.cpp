@@ -12,7 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "command.h"
-#include "dataset_boxes.h"
+#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/dataset.h"
 #include "xyolo/dataset/draw.h"
@@ -52,7 +52,7 @@ static std::mt19937_64 copy_rng(uint64_t seed, size_t image, int copy) {
 }
 
 static int run_preview(const AugmentOptions& o, const dataset::AugmentConfig& config) {
-  const LoadedDataset loaded = load_darknet_dataset(o.dataset);
+  const dataset::LoadedDataset loaded = dataset::load_darknet_dataset(o.dataset);
   const auto& images = loaded.data.images;
   if (images.empty()) throw std::runtime_error(o.dataset + ": no images");
   std::vector<cv::Mat> tiles;
@@ -62,7 +62,7 @@ static int run_preview(const AugmentOptions& o, const dataset::AugmentConfig& co
     const size_t index =
         size_t(row) * images.size() / size_t(std::min<int>(o.rows, int(images.size())));
     const dataset::Sample sample{read_image(images[index]),
-                                 boxes_of(images[index], loaded.class_names)};
+                                 dataset::boxes_of(images[index], loaded.class_names)};
     cv::Mat original;
     cv::resize(sample.image, original, cell, 0, 0, cv::INTER_AREA);
     dataset::draw_boxes(original, sample.boxes, loaded.class_names);
@@ -85,7 +85,7 @@ static int run_preview(const AugmentOptions& o, const dataset::AugmentConfig& co
 
 static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& config) {
   if (o.copies < 1) throw std::invalid_argument("--copies must be at least 1");
-  const LoadedDataset loaded = load_darknet_dataset(o.dataset);
+  const dataset::LoadedDataset loaded = dataset::load_darknet_dataset(o.dataset);
   const dataset::Export train = read_list(o.dataset, "train"), test = read_list(o.dataset, "valid");
   const fs::path out = fs::absolute(o.out).lexically_normal();
   if (fs::exists(out)) throw std::runtime_error(out.string() + " exists: choose another -o");
@@ -111,7 +111,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
   auto work = [&] {
     for (size_t i; (i = next++) < train.images.size();) try {
         const auto& entry = train.images[i];
-        const dataset::Sample sample{read_image(entry), boxes_of(entry, loaded.class_names)};
+        const dataset::Sample sample{read_image(entry), dataset::boxes_of(entry, loaded.class_names)};
         const cv::Scalar mean = cv::mean(sample.image);
         for (int k = 0; k < o.copies; ++k) {
           std::mt19937_64 rng = copy_rng(o.seed, i, k);
@@ -154,7 +154,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
     p.kind = dataset::inspect_image_bytes(dataset::read_file_bytes(p.source)).kind;
     p.width = entry.width, p.height = entry.height, p.group = "test", p.usable = true,
     p.where = entry.where;
-    p.boxes = boxes_of(entry, loaded.class_names);
+    p.boxes = dataset::boxes_of(entry, loaded.class_names);
     p.side = dataset::PreparedImage::Side::kTest;
     data.images.push_back(p);
   }

@@ -21,5 +21,7 @@ void add_eval(CLI::App& app, Run& run);
 void add_bench(CLI::App& app, Run& run);
 void add_augment(CLI::App& app, Run& run);
 void add_loss_check(CLI::App& app, Run& run);
+void add_train(CLI::App& app, Run& run);
+void add_anchors(CLI::App& app, Run& run);  // anchors and init-cfg
 
 }  // namespace xyolo::apps

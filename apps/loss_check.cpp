@@ -8,11 +8,12 @@
 #include <iostream>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "command.h"
+#include "train_options.h"
 #include "xyolo/dataset/draw.h"
 #include "xyolo/infer/network.h"
+#include "xyolo/train/charts.h"
 #include "xyolo/train/loss_curve.h"
 
 namespace fs = std::filesystem;
@@ -20,81 +21,11 @@ namespace fs = std::filesystem;
 namespace xyolo::apps {
 
 struct LossCheckOptions {
-  std::string log, cfg, criteria, plot;
+  std::string log, cfg, criteria, criteria_from, plot;
+  double margin = 1.1;
   int planned = 0, burn_in = -1;
   bool json = false;
 };
-
-static train::Criteria parse_criteria(const std::string& text) {
-  train::Criteria c;
-  for (const std::string& item : CLI::detail::split(text, ',')) {
-    if (item.empty()) continue;
-    const size_t eq = item.find('=');
-    const std::string key = item.substr(0, eq);
-    double value = 0;
-    try {
-      value = std::stod(item.substr(eq + 1));
-    } catch (const std::exception&) {
-      throw std::invalid_argument("--criteria " + item + ": expected burn-in=L1,final=L2");
-    }
-    if (eq == std::string::npos || (key != "burn-in" && key != "final"))
-      throw std::invalid_argument("--criteria " + item + ": expected burn-in=L1,final=L2");
-    (key == "burn-in" ? c.burn_in_loss : c.final_loss) = value;
-  }
-  return c;
-}
-
-// The observed average loss, the fitted band to the planned iteration and the criteria, as a PNG.
-static void plot(const std::string& path, const train::LossCurve& curve, const train::Verdict& v,
-                 int planned, int burn_in, const train::Criteria& criteria) {
-  const int W = 900, H = 500, left = 60, right = 20, top = 40, bottom = 40;
-  cv::Mat image(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  double y_max = std::max(criteria.burn_in_loss, criteria.final_loss) * 1.5;
-  for (double y : curve.avg_loss)
-    if (std::isfinite(y)) y_max = std::max(y_max, std::min(y, 3 * criteria.burn_in_loss));
-  const auto px = [&](double t, double y) {
-    return cv::Point(left + int((W - left - right) * t / planned),
-                     top + int((H - top - bottom) * (1 - std::clamp(y / y_max, 0.0, 1.0))));
-  };
-  cv::rectangle(image, {left, top}, {W - right, H - bottom}, cv::Scalar(0, 0, 0), 1);
-  if (!v.prediction.band.empty()) {
-    std::vector<cv::Point> band;
-    for (const auto& b : v.prediction.band) band.push_back(px(b[0], b[3]));
-    for (auto it = v.prediction.band.rbegin(); it != v.prediction.band.rend(); ++it)
-      band.push_back(px((*it)[0], (*it)[2]));
-    cv::fillPoly(image, std::vector<std::vector<cv::Point>>{band}, cv::Scalar(250, 220, 190));
-    std::vector<cv::Point> mid;
-    for (const auto& b : v.prediction.band) mid.push_back(px(b[0], b[1]));
-    cv::polylines(image, mid, false, cv::Scalar(200, 100, 0), 2, cv::LINE_AA);
-  }
-  std::vector<cv::Point> observed;
-  for (size_t i = 0; i < curve.iteration.size(); ++i)
-    if (std::isfinite(curve.avg_loss[i]))
-      observed.push_back(px(curve.iteration[i], curve.avg_loss[i]));
-  cv::polylines(image, observed, false, cv::Scalar(30, 30, 30), 1, cv::LINE_AA);
-  cv::line(image, px(0, criteria.final_loss), px(planned, criteria.final_loss),
-           cv::Scalar(0, 0, 220), 1, cv::LINE_AA);
-  cv::line(image, px(burn_in, 0), px(burn_in, y_max), cv::Scalar(0, 140, 255), 1, cv::LINE_AA);
-  cv::line(image, px(0, criteria.burn_in_loss), px(burn_in, criteria.burn_in_loss),
-           cv::Scalar(0, 140, 255), 1, cv::LINE_AA);
-  char title[256];
-  std::snprintf(title, sizeof title,
-                "%s (p %.2f): predicted final avg loss %.2f [%.2f, %.2f] at %d; final < %g (red), "
-                "burn-in < %g (orange)",
-                v.verdict.c_str(), v.probability, v.prediction.mid, v.prediction.low,
-                v.prediction.high, planned, criteria.final_loss, criteria.burn_in_loss);
-  cv::putText(image, title, {left, 25}, cv::FONT_HERSHEY_SIMPLEX, 0.42, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
-  for (int k = 0; k <= 4; ++k) {
-    const double y = y_max * k / 4;
-    cv::putText(image, cv::format("%.1f", y), {8, px(0, y).y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                cv::Scalar(0, 0, 0), 1);
-    const int t = planned * k / 4;
-    cv::putText(image, std::to_string(t), {px(t, 0).x - 10, H - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-                cv::Scalar(0, 0, 0), 1);
-  }
-  dataset::write_image_atomically(path, image);
-}
 
 static int run_loss_check(const LossCheckOptions& o) {
   train::LossCurve curve = train::read_loss_curve(o.log);
@@ -117,9 +48,16 @@ static int run_loss_check(const LossCheckOptions& o) {
   }
   if (!planned) planned = 6000;
   if (burn_in < 0) burn_in = 1000;
-  const train::Criteria criteria = parse_criteria(o.criteria);
+  if (!o.criteria.empty() && !o.criteria_from.empty())
+    throw std::invalid_argument("give --criteria or --criteria-from, not both");
+  std::string criteria_source = o.criteria.empty() ? "the paper's" : "--criteria";
+  const train::Criteria criteria =
+      o.criteria_from.empty() ? parse_criteria(o.criteria)
+                              : criteria_from(o.criteria_from, o.margin, burn_in, criteria_source);
   const train::Verdict v = train::judge(curve, planned, burn_in, criteria);
-  if (!o.plot.empty()) plot(o.plot, curve, v, planned, burn_in, criteria);
+  if (!o.plot.empty())
+    dataset::write_image_atomically(o.plot,
+                                    train::loss_check_chart(curve, v, planned, burn_in, criteria));
   if (o.json) {
     nlohmann::json out = {
         {"verdict", v.verdict},
@@ -127,7 +65,10 @@ static int run_loss_check(const LossCheckOptions& o) {
         {"loss_at_burn_in_end", v.loss_at_burn_in_end},
         {"predicted_final_loss", {v.prediction.low, v.prediction.mid, v.prediction.high}},
         {"iterations_seen", v.iterations_seen},
-        {"criteria", {{"burn_in", criteria.burn_in_loss}, {"final", criteria.final_loss}}},
+        {"criteria",
+         {{"burn_in", criteria.burn_in_loss},
+          {"final", criteria.final_loss},
+          {"source", criteria_source}}},
         {"planned", planned},
         {"burn_in", burn_in},
         {"reason", v.reason},
@@ -138,10 +79,10 @@ static int run_loss_check(const LossCheckOptions& o) {
                 v.verdict.c_str(), v.probability, v.iterations_seen, planned, v.reason.c_str());
     if (v.prediction.sigma > 0)
       std::printf(
-          "  predicted final average loss %.3f (95%%: %.3f .. %.3f); criteria: burn-in < %g, final "
-          "< %g\n",
-          v.prediction.mid, v.prediction.low, v.prediction.high, criteria.burn_in_loss,
-          criteria.final_loss);
+          "  predicted final average loss %.3f (95%%: %.3f .. %.3f); criteria (%s): burn-in < %g, "
+          "final < %g\n",
+          v.prediction.mid, v.prediction.low, v.prediction.high, criteria_source.c_str(),
+          criteria.burn_in_loss, criteria.final_loss);
     if (!curve.unreadable_lines.empty())
       std::printf("  %zu line(s) looked like iterations but did not parse (first: line %d)\n",
                   curve.unreadable_lines.size(), curve.unreadable_lines.front());
@@ -161,6 +102,10 @@ void add_loss_check(CLI::App& app, Run& run) {
   c->add_option("--cfg", o->cfg, "the run's Darknet cfg (max_batches, burn_in)");
   c->add_option("--criteria", o->criteria,
                 "burn-in=L1,final=L2 (default burn-in=6,final=1.5, the paper's)");
+  c->add_option("--criteria-from", o->criteria_from,
+                "a known-good run (folder or loss.csv): criteria = margin x its average loss at the "
+                "end of burn-in and at its end");
+  c->add_option("--margin", o->margin, "margin for --criteria-from")->capture_default_str();
   c->add_flag("--json", o->json, "machine-readable output");
   c->add_option("--plot", o->plot, "write the curve, the fitted band and the criteria as a PNG");
   c->callback([o, &run] { run = [o] { return run_loss_check(*o); }; });

@@ -18,7 +18,8 @@ int main(int argc, char** argv) {
   for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_validate, xyolo::apps::add_convert,
                    xyolo::apps::add_show, xyolo::apps::add_stats, xyolo::apps::add_info,
                    xyolo::apps::add_detect, xyolo::apps::add_eval, xyolo::apps::add_bench,
-                   xyolo::apps::add_augment, xyolo::apps::add_loss_check})
+                   xyolo::apps::add_augment, xyolo::apps::add_anchors, xyolo::apps::add_train,
+                   xyolo::apps::add_loss_check})
     add(app, run);
   try {
     app.parse(argc, argv);

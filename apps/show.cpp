@@ -5,7 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "command.h"
-#include "dataset_boxes.h"
+#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/draw.h"
 #include "xyolo/dataset/progress.h"
 
@@ -21,7 +21,7 @@ struct ShowOptions {
 };
 
 static int run_show(const ShowOptions& o) {
-  const LoadedDataset loaded = load_darknet_dataset(o.dataset);
+  const dataset::LoadedDataset loaded = dataset::load_darknet_dataset(o.dataset);
   const auto& images = loaded.data.images;
   const size_t count = o.limit > 0 ? std::min(images.size(), size_t(o.limit)) : images.size();
   fs::create_directories(o.out);
@@ -31,7 +31,7 @@ static int run_show(const ShowOptions& o) {
     const fs::path source = fs::path(images[i].images_dir) / images[i].name;
     cv::Mat image = cv::imread(source.string());
     if (image.empty()) throw std::runtime_error(source.string() + ": image cannot be decoded");
-    dataset::draw_boxes(image, boxes_of(images[i], loaded.class_names), loaded.class_names);
+    dataset::draw_boxes(image, dataset::boxes_of(images[i], loaded.class_names), loaded.class_names);
     dataset::write_image_atomically(
         (fs::path(o.out) / fs::path(images[i].name).filename()).replace_extension(".jpg").string(),
         image);

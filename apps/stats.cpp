@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "command.h"
-#include "dataset_boxes.h"
+#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/draw.h"
 #include "xyolo/dataset/stats.h"
 
@@ -14,7 +14,7 @@ struct StatsOptions {
 };
 
 static int run_stats(const StatsOptions& o) {
-  const LoadedDataset loaded = load_darknet_dataset(o.dataset);
+  const dataset::LoadedDataset loaded = dataset::load_darknet_dataset(o.dataset);
   const dataset::DatasetStats stats = dataset::compute_stats(loaded.data, loaded.class_names);
   std::cout << stats.text();
   if (!o.png.empty()) {

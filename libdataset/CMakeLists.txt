@@ -25,6 +25,8 @@ add_library(xyolo_dataset STATIC
   stats.cpp
   augment.cpp
   loader.cpp
+  darknet_dataset.cpp
+  anchors.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
 target_link_libraries(xyolo_dataset

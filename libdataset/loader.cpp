@@ -16,6 +16,7 @@ BatchLoader::BatchLoader(std::vector<LoaderItem> items, LoaderOptions options)
   if (options_.batch < 1 || options_.workers < 1 || options_.prefetch < 1)
     throw std::invalid_argument("batch, workers and prefetch must be at least 1");
   options_.augment.validate();
+  next_to_make_ = next_to_give_ = options_.first_batch;
   for (int w = 0; w < options_.workers; ++w) workers_.emplace_back([this] { work(); });
 }
 

@@ -1,6 +1,12 @@
 # libtrain: the training engine. Depends on libinfer (layers, shapes) and libdataset (loader).
 add_library(xyolo_train STATIC
   kernels.cpp
+  schedule.cpp
+  init.cpp
+  checkpoint.cpp
+  training_data.cpp
+  charts.cpp
+  trainer.cpp
   yolo_loss.cpp
   xnor.cpp
   optimizer.cpp
@@ -12,3 +18,10 @@ find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)
 target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset PRIVATE Ceres::ceres)
 target_compile_options(xyolo_train PRIVATE -Wall -Wextra)
+
+# examples/xyolo.cfg built in: `xyolo init-cfg` and `xyolo train` without --cfg start from it.
+file(READ ${PROJECT_SOURCE_DIR}/examples/xyolo.cfg XYOLO_EXAMPLE_CFG)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/xyolo.cfg)
+file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/example_cfg.cpp CONTENT
+  "// Generated from examples/xyolo.cfg by libtrain/CMakeLists.txt. Do not edit.\nnamespace xyolo::train {\nextern const char* const kXyoloExampleCfg;\nconst char* const kXyoloExampleCfg = R\"xyolo_cfg(${XYOLO_EXAMPLE_CFG})xyolo_cfg\";\n}\n")
+target_sources(xyolo_train PRIVATE xyolo_cfg.cpp ${CMAKE_CURRENT_BINARY_DIR}/example_cfg.cpp)

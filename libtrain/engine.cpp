@@ -30,6 +30,9 @@ Engine::Engine(infer::Network& net, int batch)
       }
       s.d_weights.assign(conv->weights.size(), 0.f);
       s.d_biases.assign(conv->filters, 0.f);
+      s.v_weights.assign(conv->weights.size(), 0.f);
+      s.v_biases.assign(conv->filters, 0.f);
+      if (conv->batch_normalize) s.v_scales.assign(conv->filters, 0.f);
     } else if (dynamic_cast<const MaxpoolLayer*>(&l)) {
       s.argmax.resize(out);
     }
@@ -149,6 +152,26 @@ float Engine::forward_backward(const float* images,
     }
   for (size_t i = layers_.size(); i-- > 0;) backward_layer(i, images);
   return yolo_stats_.empty() ? 0.f : float(cost / double(yolo_stats_.size()) / batch_);
+}
+
+std::vector<Engine::StateTensor> Engine::state_tensors() {
+  std::vector<StateTensor> tensors;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    auto* conv = dynamic_cast<ConvolutionalLayer*>(net_.layers()[i].get());
+    if (!conv) continue;
+    LayerState& s = layers_[i];
+    tensors.push_back({i, "biases", &conv->biases});
+    if (conv->batch_normalize) {
+      tensors.push_back({i, "scales", &conv->scales});
+      tensors.push_back({i, "rolling_mean", &conv->rolling_mean});
+      tensors.push_back({i, "rolling_variance", &conv->rolling_variance});
+    }
+    tensors.push_back({i, "weights", &conv->weights});
+    tensors.push_back({i, "momentum_biases", &s.v_biases});
+    if (conv->batch_normalize) tensors.push_back({i, "momentum_scales", &s.v_scales});
+    tensors.push_back({i, "momentum_weights", &s.v_weights});
+  }
+  return tensors;
 }
 
 void Engine::update(float rate, int images_per_update) {

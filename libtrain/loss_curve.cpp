@@ -149,6 +149,19 @@ LossCurve read_loss_curve(const std::string& path) {
   return parse_loss_curve(text.str(), path);
 }
 
+Criteria criteria_from_run(const LossCurve& run, int burn_in, double margin) {
+  double at_burn_in = NAN, last = NAN;
+  for (size_t i = 0; i < run.iteration.size(); ++i) {
+    if (!std::isfinite(run.avg_loss[i])) continue;
+    if (run.iteration[i] <= burn_in) at_burn_in = run.avg_loss[i];
+    last = run.avg_loss[i];
+  }
+  if (run.iteration.empty() || run.iteration.back() < burn_in || !std::isfinite(at_burn_in))
+    throw std::runtime_error("the known-good run does not reach the end of burn-in (iteration " +
+                             std::to_string(burn_in) + ")");
+  return {margin * at_burn_in, margin * last};
+}
+
 Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
   std::vector<double> t, y;
   for (size_t i = 0; i < curve.iteration.size(); ++i)

@@ -34,6 +34,7 @@ struct LoaderOptions {
   size_t cache_bytes =
       size_t(2) << 30;  // decoded images kept up to this; beyond, decoded each time
   uint64_t seed = 1;
+  uint64_t first_batch = 0;  // the first batch next() gives (a resumed run goes on where it was)
   AugmentConfig augment;
 };
 
@@ -52,7 +53,7 @@ class BatchLoader {
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
 
-  // Batch 0, 1, 2, ... in order; blocks until ready. Image j of batch k is item
+  // Batch first_batch, first_batch + 1, ... in order; blocks until ready. Image j of batch k is item
   // order[(k * batch + j) mod N] of a seeded shuffle per epoch, augmented with its own generator,
   // so the sequence depends on the seed only, not on the workers. Rethrows a worker's error.
   const Batch& next();

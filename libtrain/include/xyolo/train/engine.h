@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "xyolo/infer/network.h"
@@ -39,6 +40,15 @@ class Engine {
   const std::vector<float>& bias_gradient(size_t layer) const { return layers_[layer].d_biases; }
   const std::vector<float>& scale_gradient(size_t layer) const { return layers_[layer].d_scales; }
   const std::vector<YoloStats>& yolo_stats() const { return yolo_stats_; }
+
+  // Every tensor a checkpoint must hold to continue exactly: per convolution, Darknet's parameter
+  // order (biases, scales, rolling mean, rolling variance, weights), then their momentum buffers.
+  struct StateTensor {
+    size_t layer;
+    std::string name;
+    std::vector<float>* values;
+  };
+  std::vector<StateTensor> state_tensors();
 
  private:
   struct LayerState {

@@ -29,6 +29,11 @@ struct Criteria {
   double final_loss = 1.5;  // predicted final average loss must be below this
 };
 
+// Criteria from a known-good run (its loss.csv, or any log read_loss_curve reads): margin x its
+// average loss at the end of burn-in (the last iteration <= burn_in) and margin x its final average
+// loss. Throws std::runtime_error when the run's curve does not reach burn_in.
+Criteria criteria_from_run(const LossCurve& good_run, int burn_in, double margin = 1.1);
+
 struct Prediction {
   std::string family;  // the heavier: "pow3" (c + a t^-alpha) or "exp3" (c + a exp(-b t))
   double low = 0, mid = 0, high = 0;  // 95% interval of the average loss at the planned iteration

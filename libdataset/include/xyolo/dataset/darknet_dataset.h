@@ -1,4 +1,4 @@
-// A Darknet dataset's boxes as the apps draw and count them.
+// A Darknet dataset read back with its class names, and its boxes as normalised labels.
 #pragma once
 
 #include <string>
@@ -7,18 +7,21 @@
 #include "xyolo/dataset/labels.h"
 #include "xyolo/dataset/readers.h"
 
-namespace xyolo::apps {
+namespace xyolo::dataset {
 
 struct LoadedDataset {
-  dataset::Export data;
+  Export data;
   std::vector<std::string> class_names;
 };
+
+// obj.names beside the dataset's obj.data, then any annotation type it does not name.
+std::vector<std::string> class_names_of(const Export& data);
 
 // Reads a Darknet dataset (folder or obj.data) with its class names.
 LoadedDataset load_darknet_dataset(const std::string& path);
 
 // An image's annotations (2-point boxes with class-name types) back as normalised boxes.
-std::vector<dataset::LabelBox> boxes_of(const dataset::ImageEntry& image,
+std::vector<LabelBox> boxes_of(const ImageEntry& image,
                                         const std::vector<std::string>& names);
 
-}  // namespace xyolo::apps
+}  // namespace xyolo::dataset

@@ -1,0 +1,107 @@
+// xyolo anchors DATASET -n 6 --size 256x256: k-means anchors (1 - IoU) for a dataset, and
+// xyolo init-cfg DATASET -o xyolo.cfg: the xYOLO cfg for its classes with those anchors.
+#include <cstdio>
+#include <iostream>
+#include <regex>
+
+#include "command.h"
+#include "xyolo/dataset/anchors.h"
+#include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/dataset/dataset.h"
+#include "xyolo/train/xyolo_cfg.h"
+
+namespace xyolo::apps {
+
+namespace {
+
+struct AnchorOptions {
+  std::string dataset, size = "256x256", out, xnor = "paper";
+  int count = 6;
+  uint64_t seed = 1;
+  bool default_anchors = false;
+};
+
+std::pair<int, int> parse_size(const std::string& text) {
+  std::smatch m;
+  static const std::regex form(R"(^(\d+)x(\d+)$)");
+  if (!std::regex_match(text, m, form))
+    throw std::invalid_argument("--size " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
+  return {std::stoi(m[1].str()), std::stoi(m[2].str())};
+}
+
+// Every box of the train list, stretched to the network size as training sees it.
+dataset::Anchors dataset_anchors(const AnchorOptions& o, int width, int height, int count) {
+  dataset::ReadOptions read;
+  read.darknet_lists = {"train"};
+  const dataset::Export data = dataset::read_darknet(o.dataset, read);
+  const std::vector<std::string> names = dataset::class_names_of(data);
+  std::vector<dataset::BoxSize> sizes;
+  for (const auto& image : data.images)
+    for (const auto& b : dataset::boxes_of(image, names))
+      if (b.w > 0 && b.h > 0) sizes.push_back({b.w * width, b.h * height});
+  return dataset::kmeans_anchors(sizes, count, o.seed);
+}
+
+int run_anchors(const AnchorOptions& o) {
+  const auto [width, height] = parse_size(o.size);
+  const dataset::Anchors a = dataset_anchors(o, width, height, o.count);
+  std::string text;
+  for (const auto& s : a.anchors)
+    text += (text.empty() ? "" : ",  ") + std::to_string(std::lround(s.w)) + "," +
+            std::to_string(std::lround(s.h));
+  std::printf("anchors = %s\naverage IoU = %.2f%% (%d anchors at %dx%d)\n", text.c_str(),
+              100 * a.average_iou, o.count, width, height);
+  return 0;
+}
+
+int run_init_cfg(const AnchorOptions& o) {
+  const auto [width, height] = parse_size(o.size);
+  train::XyoloCfgOptions cfg;
+  dataset::ReadOptions read;
+  read.darknet_lists = {"train"};
+  cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
+  cfg.width = width, cfg.height = height;
+  cfg.xnor = o.xnor == "none"      ? train::XnorLayers::kNone
+             : o.xnor == "float-p" ? train::XnorLayers::kFloatP
+                                   : train::XnorLayers::kPaper;
+  double iou = -1;
+  if (!o.default_anchors) {
+    const dataset::Anchors a = dataset_anchors(o, width, height, 6);
+    cfg.anchors = a.anchors, iou = a.average_iou;
+  }
+  dataset::write_file_atomically(o.out, train::xyolo_cfg(cfg));
+  std::printf("%s: xYOLO for %d classes at %dx%d, XNOR layers %s, %s\n", o.out.c_str(), cfg.classes,
+              width, height, o.xnor.c_str(),
+              iou < 0 ? "the example's anchors"
+                      : ("anchors from the dataset (average IoU " +
+                         std::to_string(int(100 * iou + .5)) + "%)")
+                            .c_str());
+  return 0;
+}
+
+}  // namespace
+
+void add_anchors(CLI::App& app, Run& run) {
+  auto o = std::make_shared<AnchorOptions>();
+  CLI::App* c = app.add_subcommand("anchors", "k-means anchors (1 - IoU) for a Darknet dataset");
+  c->add_option("dataset", o->dataset, "Darknet dataset (folder or obj.data)")->required();
+  c->add_option("-n", o->count, "number of anchors")->capture_default_str();
+  c->add_option("--size", o->size, "network input, WIDTHxHEIGHT")->capture_default_str();
+  c->add_option("--seed", o->seed, "k-means seed")->capture_default_str();
+  c->callback([o, &run] { run = [o] { return run_anchors(*o); }; });
+
+  auto i = std::make_shared<AnchorOptions>();
+  CLI::App* s = app.add_subcommand(
+      "init-cfg", "write an xYOLO cfg for a dataset: its classes, filters and anchors");
+  s->add_option("dataset", i->dataset, "Darknet dataset (folder or obj.data)")->required();
+  s->add_option("-o,--out", i->out, "the cfg to write")->required();
+  s->add_option("--size", i->size, "network input, WIDTHxHEIGHT")->capture_default_str();
+  s->add_option("--xnor", i->xnor, "XNOR layers: paper (m-p), float-p (m-o), none")
+      ->check(CLI::IsMember({"paper", "float-p", "none"}))
+      ->capture_default_str();
+  s->add_flag("--default-anchors", i->default_anchors, "keep the example's anchors");
+  s->add_option("--seed", i->seed, "k-means seed")->capture_default_str();
+  s->callback([i, &run] { run = [i] { return run_init_cfg(*i); }; });
+}
+
+}  // namespace xyolo::apps

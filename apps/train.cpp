@@ -1,0 +1,116 @@
+// xyolo train DATASET -o RUN [--cfg xyolo.cfg] [--budget 45m | --iterations N]: trains inside the
+// budget, checkpoints, keeps the best weights by validation mAP and exports the model folder.
+#include <csignal>
+#include <iostream>
+
+#include "command.h"
+#include "model_files.h"
+#include "train_options.h"
+#include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/train/trainer.h"
+#include "xyolo/train/xyolo_cfg.h"
+
+namespace xyolo::apps {
+
+namespace {
+
+std::atomic<bool> interrupted{false};
+
+// The first Ctrl-C asks the run to checkpoint and stop; a second one kills as usual.
+void on_interrupt(int) {
+  interrupted = true;
+  std::signal(SIGINT, SIG_DFL);
+}
+
+struct TrainCommand {
+  train::TrainOptions train;
+  std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from;
+  std::vector<std::string> init_from;
+  double margin = 1.1;
+  bool quiet = false;
+};
+
+int run_train(TrainCommand c) {
+  train::TrainOptions& o = c.train;
+  if (!c.budget.empty()) o.budget_s = parse_duration(c.budget, "--budget");
+  if (o.budget_s > 0 && o.iterations > 0)
+    throw std::invalid_argument("give --budget or --iterations, not both");
+  o.checkpoint_every = parse_every(c.checkpoint_every, "--checkpoint-every");
+  if (!c.eval_every.empty()) o.evaluate_every = parse_every(c.eval_every, "--eval-every");
+  if (!c.criteria.empty() && !c.criteria_from.empty())
+    throw std::invalid_argument("give --criteria or --criteria-from, not both");
+  o.criteria = parse_criteria(c.criteria);
+  o.criteria_source = c.criteria.empty() ? "the paper's" : "--criteria";
+  if (!c.criteria_from.empty())
+    o.criteria = criteria_from(c.criteria_from, c.margin, 1000, o.criteria_source);
+  if (!c.init_from.empty()) {
+    ModelOptions model;
+    if (c.init_from.size() == 2)
+      model.cfg = c.init_from[0], model.weights = c.init_from[1];
+    else
+      model.model = c.init_from[0];
+    const ModelFiles files = resolve_model(model);
+    o.init_cfg = files.cfg, o.init_weights = files.weights;
+  }
+  if (!o.resume && o.dataset.empty()) throw std::invalid_argument("give DATASET (or --resume)");
+  if (!o.resume && o.cfg.empty()) {  // the paper's network for the dataset's classes
+    dataset::ReadOptions read;
+    read.darknet_lists = {"train"};
+    train::XyoloCfgOptions cfg;
+    cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
+    o.cfg_text = train::xyolo_cfg(cfg);
+    o.cfg_source = "built in: examples/xyolo.cfg for " + std::to_string(cfg.classes) + " classes";
+  }
+  o.progress = c.quiet ? nullptr : &std::cerr;
+  o.stop = &interrupted;
+  std::signal(SIGINT, on_interrupt);
+  const train::TrainResult r = train::train(o);
+  std::signal(SIGINT, SIG_DFL);
+  std::cout << r.message << "\n";
+  if (r.outcome == "interrupted") {
+    std::cout << "resume with: xyolo train --resume -o " << o.out << "\n";
+    return 130;
+  }
+  return r.outcome == "aborted" ? 3 : 0;
+}
+
+}  // namespace
+
+void add_train(CLI::App& app, Run& run) {
+  auto c = std::make_shared<TrainCommand>();
+  CLI::App* s = app.add_subcommand(
+      "train", "train a detector on a Darknet dataset inside a time budget (exit 3: early abort)");
+  s->add_option("dataset", c->train.dataset, "Darknet dataset (folder or obj.data)");
+  s->add_option("-o,--out", c->train.out, "the run folder")->required();
+  s->add_option("--cfg", c->train.cfg,
+                "Darknet cfg (default: xYOLO, examples/xyolo.cfg, for the dataset's classes)");
+  s->add_option("--budget", c->budget, "time budget, e.g. 45m: plans the iterations that fit");
+  s->add_option("--iterations", c->train.iterations,
+                "a fixed number of iterations (default: the cfg's max_batches)");
+  s->add_flag("--resume", c->train.resume, "continue the run in --out from its checkpoint");
+  s->add_option("--init-from", c->init_from,
+                "start from a model: its folder or model.json, or CFG WEIGHTS; layers whose "
+                "shapes match are loaded")
+      ->expected(1, 2);
+  s->add_option("--augment", c->train.augment_config,
+                "augmentation config (YAML; default: the cfg's hue, saturation, exposure, jitter)");
+  s->add_option("--seed", c->train.seed, "seed of initialisation, order and augmentation")
+      ->capture_default_str();
+  s->add_option("--threads", c->train.threads, "threads")->capture_default_str();
+  s->add_option("--checkpoint-every", c->checkpoint_every, "checkpoint interval (e.g. 2m, 500it)")
+      ->capture_default_str();
+  s->add_option("--eval-every", c->eval_every,
+                "validation interval (default: a twelfth of the budget, 30 s .. 5 min)");
+  s->add_option("--validation-fraction", c->train.validation_fraction,
+                "share of the train list held out for validation, by whole groups")
+      ->capture_default_str();
+  s->add_flag("--early-abort", c->train.early_abort,
+              "stop a run predicted to fail with probability >= 0.95 (never during burn-in)");
+  s->add_option("--criteria", c->criteria, "early-abort criteria burn-in=L1,final=L2");
+  s->add_option("--criteria-from", c->criteria_from, "early-abort criteria from a known-good run");
+  s->add_option("--margin", c->margin, "margin for --criteria-from")->capture_default_str();
+  s->add_flag("--quiet", c->quiet, "no progress line");
+  s->callback([c, &run] { run = [c] { return run_train(*c); }; });
+}
+
+}  // namespace xyolo::apps

@@ -1,0 +1,74 @@
+#include "train_options.h"
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+namespace fs = std::filesystem;
+
+namespace xyolo::apps {
+
+double parse_duration(const std::string& text, const std::string& option) {
+  static const std::regex form(R"(^\s*(?:(\d+(?:\.\d+)?)h)?\s*(?:(\d+(?:\.\d+)?)m)?\s*(?:(\d+(?:\.\d+)?)s?)?\s*$)");
+  std::smatch m;
+  if (text.empty() || !std::regex_match(text, m, form) ||
+      (!m[1].matched && !m[2].matched && !m[3].matched))
+    throw std::invalid_argument(option + " " + text + ": expected a duration such as 45m, 1h30m, 90s");
+  const auto part = [&](int i) { return m[i].matched ? std::stod(m[i].str()) : 0.0; };
+  return part(1) * 3600 + part(2) * 60 + part(3);
+}
+
+train::Every parse_every(const std::string& text, const std::string& option) {
+  static const std::regex iterations(R"(^\s*(\d+)\s*it\s*$)");
+  std::smatch m;
+  if (std::regex_match(text, m, iterations)) return {0, std::stoi(m[1].str())};
+  return {parse_duration(text, option), 0};
+}
+
+train::Criteria parse_criteria(const std::string& text) {
+  train::Criteria c;
+  for (const std::string& item : CLI::detail::split(text, ',')) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    double value = 0;
+    try {
+      value = std::stod(item.substr(eq + 1));
+    } catch (const std::exception&) {
+      throw std::invalid_argument("--criteria " + item + ": expected burn-in=L1,final=L2");
+    }
+    if (eq == std::string::npos || (key != "burn-in" && key != "final"))
+      throw std::invalid_argument("--criteria " + item + ": expected burn-in=L1,final=L2");
+    (key == "burn-in" ? c.burn_in_loss : c.final_loss) = value;
+  }
+  return c;
+}
+
+train::Criteria criteria_from(const std::string& run, double margin, int default_burn_in,
+                              std::string& source) {
+  const fs::path dir(run);
+  const fs::path log = fs::is_directory(dir) ? dir / "loss.csv" : dir;
+  int burn_in = default_burn_in;
+  const fs::path run_json = log.parent_path() / "run.json";
+  if (fs::exists(run_json)) {
+    std::ifstream in(run_json);
+    const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+    if (!j.is_discarded()) burn_in = j.value("burn_in", burn_in);
+  }
+  const train::LossCurve curve = train::read_loss_curve(log.string());
+  try {
+    const train::Criteria c = train::criteria_from_run(curve, burn_in, margin);
+    char text[256];
+    std::snprintf(text, sizeof text, "%g x the known-good run %s (burn-in %d)", margin,
+                  log.string().c_str(), burn_in);
+    source = text;
+    return c;
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("--criteria-from " + log.string() + ": " + e.what());
+  }
+}
+
+}  // namespace xyolo::apps

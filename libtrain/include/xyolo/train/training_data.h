@@ -1,0 +1,49 @@
+// A Darknet dataset as training sees it: the train list for the loader, a validation part carved
+// from it by whole groups (like the dataset's own split), and the test list, both kept in memory at
+// network size for the evaluator.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "xyolo/dataset/loader.h"
+#include "xyolo/infer/detector.h"
+#include "xyolo/infer/evaluate.h"
+
+namespace xyolo::train {
+
+// An evaluation image stretched to the network input (8-bit RGB, interleaved) with its truths in
+// that image's pixels: mAP does not change under the stretch (IoU is invariant to scaling an axis).
+struct EvalImage {
+  std::string name;
+  std::vector<uint8_t> rgb;
+  int width = 0, height = 0;
+  std::vector<infer::Truth> truths;
+};
+
+struct TrainingData {
+  std::vector<dataset::LoaderItem> train;
+  std::vector<EvalImage> validation, test;
+  std::vector<std::string> class_names;
+  std::vector<std::string> validation_groups;
+};
+
+struct TrainingDataOptions {
+  double validation_fraction = 0.1;  // of the train list, by whole groups; 0: none
+  uint64_t seed = 1;
+  std::string group_by = "auto";  // as dataset::SplitOptions
+  int width = 256, height = 256;  // the network input
+  int threads = 2;                // decoding the evaluation images
+};
+
+// Reads obj.data's train and valid lists (dataset::read_darknet). Throws when the train list is
+// empty or a class id is beyond obj.names.
+TrainingData load_training_data(const std::string& dataset_path, const TrainingDataOptions& options);
+
+// mAP@0.5 and the rest with AlexeyAB's rules (detections above 0.005 after NMS 0.45) of
+// `detector` on `images`.
+infer::Evaluation evaluate_images(infer::Detector& detector, const std::vector<EvalImage>& images,
+                                  const std::vector<std::string>& class_names);
+
+}  // namespace xyolo::train

@@ -1,0 +1,545 @@
+#include "xyolo/train/trainer.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "xyolo/dataset/augment.h"
+#include "xyolo/dataset/dataset.h"
+#include "xyolo/dataset/draw.h"
+#include "xyolo/dataset/readers.h"
+#include "xyolo/dataset/schema.h"
+#include "xyolo/train/augment_from_cfg.h"
+#include "xyolo/train/charts.h"
+#include "xyolo/train/checkpoint.h"
+#include "xyolo/train/engine.h"
+#include "xyolo/train/init.h"
+#include "xyolo/train/optimizer.h"
+#include "xyolo/train/schedule.h"
+#include "xyolo/train/training_data.h"
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace xyolo::train {
+
+namespace {
+
+const char* const kLossHeader = "iteration,images,loss,avg_loss,lr,images_per_s,elapsed_s,map50";
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+nlohmann::json read_run_json(const fs::path& path) {
+  const nlohmann::json run = nlohmann::json::parse(read_text(path), nullptr, false);
+  if (run.is_discarded()) throw std::runtime_error(path.string() + ": not JSON");
+  const auto problems = dataset::validate_against_schema(run, "run.schema.json");
+  if (!problems.empty())
+    throw std::runtime_error(path.string() + ": not a run description: " +
+                             problems.front().message);
+  return run;
+}
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string duration_text(double seconds) {
+  const int s = int(std::max(0.0, seconds) + .5);
+  char text[32];
+  if (s >= 3600)
+    std::snprintf(text, sizeof text, "%dh%02dm", s / 3600, s / 60 % 60);
+  else
+    std::snprintf(text, sizeof text, "%dm%02ds", s / 60, s % 60);
+  return text;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// The run: its folder, data, network and loop. One object so each step below stays short.
+class Run {
+ public:
+  explicit Run(const TrainOptions& options) : o_(options), dir_(options.out) {}
+  TrainResult go();
+
+ private:
+  void open_folder();
+  void write_run_json();
+  void prepare_loss_log();
+  void log_row(float loss, float rate, double images_per_s, double map);
+  bool due(const Every& every, double last_s, int last_iteration) const;
+  void plan(double seconds_per_iteration);
+  double evaluate_validation();
+  void save_checkpoint_now();
+  bool check_early_abort();
+  void finish(TrainResult& result);
+  void draw_chart();
+  void show_progress(float loss, float rate, double images_per_s, bool final);
+  double elapsed() const { return state_.elapsed_s + seconds_since(start_); }
+  double time_left() const;
+
+  TrainOptions o_;
+  fs::path dir_;
+  nlohmann::json run_json_;
+  std::unique_ptr<infer::Network> net_;
+  std::unique_ptr<Engine> engine_;
+  std::unique_ptr<infer::Detector> detector_;
+  TrainingData data_;
+  infer::NetOptions schedule_;
+  RunState state_;
+  int fixed_iterations_ = 0;
+  Clock::time_point start_ = Clock::now();
+  std::ofstream loss_log_;
+  std::vector<int> iterations_;
+  std::vector<double> losses_, avg_losses_;
+  std::vector<double> step_seconds_;
+  double eval_seconds_ = 0, last_eval_s_ = 0, last_checkpoint_s_ = 0, last_draw_s_ = -1e9;
+  int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
+  bool terminal_ = false;
+  std::string abort_reason_;
+};
+
+void Run::open_folder() {
+  if (o_.resume) {
+    if (!fs::exists(dir_ / "run.json"))
+      throw std::runtime_error(dir_.string() + ": no run.json to resume");
+    run_json_ = read_run_json(dir_ / "run.json");
+    if (o_.dataset.empty()) o_.dataset = run_json_["dataset"];
+    o_.seed = run_json_["seed"];
+    o_.budget_s = run_json_.value("budget_s", 0.0);
+    o_.iterations = run_json_.value("iterations", 0);
+    o_.augment_config = run_json_.value("augment", std::string());
+    o_.cfg = (dir_ / "train.cfg").string();
+    return;
+  }
+  if (fs::exists(dir_) && !fs::is_empty(dir_))
+    throw std::runtime_error(dir_.string() +
+                             ": exists and is not empty (give --resume to continue that run, or "
+                             "another -o)");
+  if (o_.dataset.empty() || (o_.cfg.empty() && o_.cfg_text.empty()))
+    throw std::invalid_argument("a run needs a dataset and a cfg");
+  const std::string cfg_text = o_.cfg.empty() ? o_.cfg_text : read_text(o_.cfg);
+  fs::create_directories(dir_);
+  dataset::write_file_atomically((dir_ / "train.cfg").string(), cfg_text);
+  run_json_ = {{"version", 1},
+               {"xyolo_version", "0.1"},
+               {"dataset", o_.dataset},
+               {"cfg", "train.cfg"},
+               {"cfg_source", o_.cfg_source.empty() ? o_.cfg : o_.cfg_source},
+               {"cfg_sha256", dataset::sha256_file((dir_ / "train.cfg").string())},
+               {"init_from", o_.init_weights},
+               {"augment", o_.augment_config},
+               {"seed", o_.seed},
+               {"threads", o_.threads},
+               {"budget_s", o_.budget_s},
+               {"iterations", o_.iterations},
+               {"planned_iterations", 0},
+               {"burn_in", 0},
+               {"steps", nlohmann::json::array()}};
+  o_.cfg = (dir_ / "train.cfg").string();
+}
+
+void Run::write_run_json() {
+  run_json_["planned_iterations"] = state_.planned;
+  run_json_["burn_in"] = schedule_.burn_in;
+  run_json_["steps"] = schedule_.steps;
+  dataset::write_file_atomically((dir_ / "run.json").string(), run_json_.dump(2) + "\n");
+}
+
+void Run::prepare_loss_log() {
+  const fs::path path = dir_ / "loss.csv";
+  std::string kept = std::string(kLossHeader) + "\n";
+  if (o_.resume && fs::exists(path)) {  // rows after the checkpoint are redone
+    std::istringstream in(read_text(path));
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<double> f;
+      std::stringstream fields(line);
+      for (std::string cell; std::getline(fields, cell, ',');)
+        f.push_back(cell.empty() ? NAN : std::strtod(cell.c_str(), nullptr));
+      if (f.size() < 4 || f[0] > state_.iteration) break;
+      iterations_.push_back(int(f[0])), losses_.push_back(f[2]), avg_losses_.push_back(f[3]);
+      kept += line + "\n";
+    }
+  }
+  dataset::write_file_atomically(path.string(), kept);
+  loss_log_.open(path, std::ios::app);
+  if (!loss_log_) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+void Run::log_row(float loss, float rate, double images_per_s, double map) {
+  char row[256];
+  std::snprintf(row, sizeof row, "%d,%llu,%.6f,%.6f,%.8g,%.1f,%.2f,", state_.iteration,
+                (unsigned long long)state_.images, loss, state_.avg_loss, rate, images_per_s,
+                elapsed());
+  loss_log_ << row;
+  if (map >= 0) loss_log_ << map;
+  loss_log_ << "\n" << std::flush;
+  iterations_.push_back(state_.iteration), losses_.push_back(loss);
+  avg_losses_.push_back(state_.avg_loss);
+}
+
+bool Run::due(const Every& every, double last_s, int last_iteration) const {
+  if (every.iterations > 0) return state_.iteration - last_iteration >= every.iterations;
+  return elapsed() - last_s >= every.seconds;
+}
+
+double Run::time_left() const {
+  if (o_.budget_s > 0) return std::max(0.0, o_.budget_s - elapsed());
+  const double per = median(step_seconds_);
+  return per * std::max(0, state_.planned - state_.iteration);
+}
+
+// Iterations that fit what is left of the budget after the evaluations still to come and the final
+// one on the validation and test images.
+void Run::plan(double per_iteration) {
+  const double left = o_.budget_s - elapsed();
+  const double evaluations =
+      o_.evaluate_every.iterations > 0 ? left / per_iteration / o_.evaluate_every.iterations
+                                       : left / std::max(1.0, o_.evaluate_every.seconds);
+  const double per_image = eval_seconds_ / std::max<size_t>(1, data_.validation.size());
+  const double final_work = per_image * double(data_.validation.size() + data_.test.size()) + 1;
+  state_.planned = iterations_in_budget(left - evaluations * eval_seconds_ - final_work,
+                                        per_iteration, state_.iteration);
+  schedule_ = scale_schedule(net_->options(), state_.planned);
+  state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
+  write_run_json();
+}
+
+double Run::evaluate_validation() {
+  if (data_.validation.empty()) return -1;
+  const auto start = Clock::now();
+  copy_parameters(*net_, detector_->network());
+  const double map = evaluate_images(*detector_, data_.validation, data_.class_names).map;
+  eval_seconds_ = seconds_since(start);
+  state_.validation_maps.emplace_back(state_.iteration, map);
+  if (map > state_.best_map) {
+    state_.best_map = map, state_.best_iteration = state_.iteration;
+    net_->save_weights((dir_ / "best.weights").string());
+  }
+  last_eval_s_ = elapsed(), last_eval_iteration_ = state_.iteration;
+  return map;
+}
+
+void Run::save_checkpoint_now() {
+  state_.elapsed_s = elapsed();
+  start_ = Clock::now();
+  save_checkpoint((dir_ / "checkpoint.bin").string(), *engine_, state_);
+  net_->header().seen = state_.images;
+  net_->save_weights((dir_ / "last.weights").string());
+  last_checkpoint_s_ = elapsed(), last_checkpoint_iteration_ = state_.iteration;
+}
+
+// The loss-curve verdict after burn-in, and the validation mAP: still 0 at a third of the plan
+// after burn-in is a failure the loss cannot show.
+bool Run::check_early_abort() {
+  if (!o_.early_abort || state_.planned == 0 || state_.iteration <= schedule_.burn_in) return false;
+  LossCurve curve;
+  curve.iteration = iterations_, curve.loss = losses_, curve.avg_loss = avg_losses_;
+  curve.format = "xyolo";
+  const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria);
+  std::string reason;
+  if (v.verdict == "abort" && v.probability >= 0.95) reason = v.reason;
+  int zero_maps = 0;
+  bool any_positive = false;
+  for (const auto& [iteration, map] : state_.validation_maps)
+    if (iteration > schedule_.burn_in) map > 0 ? void(any_positive = true) : void(++zero_maps);
+  if (reason.empty() && !any_positive && zero_maps >= 2 &&
+      state_.iteration >= std::max(schedule_.burn_in, state_.planned / 3))
+    reason = "validation mAP@0.5 is still 0 at iteration " + std::to_string(state_.iteration) +
+             ", after burn-in: the network detects nothing";
+  if (reason.empty()) return false;
+  abort_reason_ = reason;
+  nlohmann::json verdict = {
+      {"verdict", "abort"},
+      {"probability", v.verdict == "abort" ? v.probability : 1.0},
+      {"loss_at_burn_in_end", v.loss_at_burn_in_end},
+      {"predicted_final_loss", {v.prediction.low, v.prediction.mid, v.prediction.high}},
+      {"iterations_seen", v.iterations_seen},
+      {"criteria", {{"burn_in", o_.criteria.burn_in_loss}, {"final", o_.criteria.final_loss}}},
+      {"criteria_source", o_.criteria_source},
+      {"reason", reason}};
+  dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
+  dataset::write_image_atomically(
+      (dir_ / "loss-check.png").string(),
+      loss_check_chart(curve, v, state_.planned, schedule_.burn_in, o_.criteria));
+  return true;
+}
+
+void Run::draw_chart() {
+  char title[200];
+  std::snprintf(title, sizeof title, "xyolo train: iteration %d of %d, avg loss %.3f, best mAP %.1f%%",
+                state_.iteration, state_.planned, state_.avg_loss,
+                100 * std::max(0.0, state_.best_map));
+  dataset::write_image_atomically(
+      (dir_ / "chart.png").string(),
+      training_chart(iterations_, losses_, avg_losses_, state_.validation_maps,
+                     std::max(state_.planned, state_.iteration), title));
+}
+
+void Run::show_progress(float loss, float rate, double images_per_s, bool final) {
+  if (!o_.progress) return;
+  const double now = elapsed();
+  if (!final && now - last_draw_s_ < (terminal_ ? 0.25 : 30)) return;
+  last_draw_s_ = now;
+  char line[256];
+  const std::string map = state_.validation_maps.empty()
+                              ? std::string("-")
+                              : cv::format("%.1f%%", 100 * state_.validation_maps.back().second);
+  std::snprintf(line, sizeof line,
+                "train: %d/%d  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left",
+                state_.iteration, state_.planned, loss, state_.avg_loss, rate, images_per_s,
+                map.c_str(), duration_text(time_left()).c_str());
+  if (terminal_)
+    *o_.progress << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
+  else
+    *o_.progress << line << "\n" << std::flush;
+}
+
+// Last checkpoint, validation and test evaluation with the best weights, the model folder.
+void Run::finish(TrainResult& result) {
+  save_checkpoint_now();
+  if (state_.validation_maps.empty() || state_.validation_maps.back().first != state_.iteration)
+    evaluate_validation();
+  if (!fs::exists(dir_ / "best.weights"))  // no validation images: the last weights are the best
+    fs::copy_file(dir_ / "last.weights", dir_ / "best.weights",
+                  fs::copy_options::overwrite_existing);
+  detector_->network().load_weights((dir_ / "best.weights").string());
+  nlohmann::json metrics;
+  if (!data_.test.empty()) {
+    const infer::Evaluation e = evaluate_images(*detector_, data_.test, data_.class_names);
+    result.test_map = e.map;
+    metrics = {{"split", "test"},     {"images", data_.test.size()}, {"map50", e.map},
+               {"precision", e.precision}, {"recall", e.recall},    {"f1", e.f1},
+               {"avg_iou", e.average_iou}, {"per_class", nlohmann::json::array()}};
+    for (const auto& c : e.per_class)
+      metrics["per_class"].push_back({{"name", c.name}, {"ap50", c.ap}, {"truths", c.truths}});
+  }
+  // The model folder, built beside and renamed into place.
+  const fs::path model = dir_ / "model", building = dir_ / "model.tmp";
+  fs::remove_all(building);
+  fs::create_directories(building);
+  fs::copy_file(dir_ / "train.cfg", building / "model.cfg");
+  fs::copy_file(dir_ / "best.weights", building / "model.weights");
+  std::string names;
+  for (const auto& n : data_.class_names) names += n + "\n";
+  dataset::write_file_atomically((building / "obj.names").string(), names);
+  std::vector<float> anchors;
+  for (const auto& layer : net_->layers())
+    if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get())) anchors = yolo->anchors;
+  nlohmann::json manifest = {
+      {"version", 1},
+      {"cfg", "model.cfg"},
+      {"weights", "model.weights"},
+      {"weights_sha256", dataset::sha256_file((building / "model.weights").string())},
+      {"classes", data_.class_names},
+      {"input",
+       {{"width", net_->options().width},
+        {"height", net_->options().height},
+        {"letterbox", net_->options().letter_box}}},
+      {"anchors", anchors},
+      {"thresholds", {{"confidence", .25}, {"nms", .45}}},
+      {"training",
+       {{"iterations", state_.iteration},
+        {"images", state_.images},
+        {"seconds", state_.elapsed_s},
+        {"best_iteration", state_.best_iteration},
+        {"validation_map50", state_.best_map},
+        {"dataset", o_.dataset},
+        {"seed", o_.seed}}}};
+  if (!metrics.is_null()) manifest["metrics"] = metrics;
+  dataset::write_file_atomically((building / "model.json").string(), manifest.dump(2) + "\n");
+  fs::remove_all(model);
+  fs::rename(building, model);
+  draw_chart();
+  result.iterations = state_.iteration, result.planned = state_.planned;
+  result.avg_loss = state_.avg_loss, result.best_map = state_.best_map;
+  result.elapsed_s = state_.elapsed_s;
+}
+
+TrainResult Run::go() {
+  terminal_ = o_.progress == &std::cerr && isatty(STDERR_FILENO);
+  open_folder();
+  net_ = std::make_unique<infer::Network>(infer::Network::from_cfg_file(o_.cfg));
+  const infer::NetOptions& cfg = net_->options();
+  if (cfg.batch % cfg.subdivisions)
+    throw std::invalid_argument(o_.cfg + ": batch must be a multiple of subdivisions");
+  const int mini_batch = cfg.batch / cfg.subdivisions;
+  initialize_like_darknet(*net_, o_.seed);
+  if (!o_.init_weights.empty() && !o_.resume) {
+    infer::Network old = infer::Network::from_cfg_file(o_.init_cfg);
+    old.load_weights(o_.init_weights);
+    const InitFromReport report = init_from(*net_, old);
+    if (o_.progress) *o_.progress << "init-from " << o_.init_weights << ": " << report.description << "\n";
+  }
+  engine_ = std::make_unique<Engine>(*net_, mini_batch);
+  detector_ = std::make_unique<infer::Detector>(infer::Network::from_cfg_file(o_.cfg));
+  if (o_.resume) state_ = load_checkpoint((dir_ / "checkpoint.bin").string(), *engine_);
+  fixed_iterations_ = o_.budget_s > 0 ? 0 : o_.iterations > 0 ? o_.iterations : cfg.max_batches;
+  if (o_.budget_s <= 0 && fixed_iterations_ <= 0)
+    throw std::invalid_argument(o_.cfg + ": no budget, no --iterations and no max_batches");
+  if (o_.evaluate_every.seconds <= 0 && o_.evaluate_every.iterations <= 0)
+    o_.evaluate_every.seconds = o_.budget_s > 0 ? std::clamp(o_.budget_s / 12, 30.0, 300.0) : 180;
+
+  TrainingDataOptions data_options;
+  data_options.validation_fraction = o_.validation_fraction;
+  data_options.seed = o_.seed;
+  data_options.width = cfg.width, data_options.height = cfg.height;
+  data_options.threads = o_.threads;
+  data_ = load_training_data(o_.dataset, data_options);
+  const int classes = [&] {
+    for (const auto& layer : net_->layers())
+      if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get())) return yolo->classes;
+    return 0;
+  }();
+  if (classes != int(data_.class_names.size()))
+    throw std::runtime_error(o_.cfg + ": the cfg has " + std::to_string(classes) +
+                             " classes, the dataset " + std::to_string(data_.class_names.size()) +
+                             " (xyolo init-cfg writes a cfg for the dataset)");
+  run_json_["images"] = {{"train", data_.train.size()},
+                         {"validation", data_.validation.size()},
+                         {"test", data_.test.size()}};
+  run_json_["validation_groups"] = data_.validation_groups;
+  run_json_["classes"] = data_.class_names;
+  run_json_["batch"] = cfg.batch, run_json_["subdivisions"] = cfg.subdivisions;
+  if (o_.early_abort)
+    run_json_["early_abort"] = {{"burn_in", o_.criteria.burn_in_loss},
+                                {"final", o_.criteria.final_loss},
+                                {"criteria_source", o_.criteria_source}};
+
+  if (state_.planned == 0 && fixed_iterations_ > 0) state_.planned = fixed_iterations_;
+  schedule_ = state_.planned ? scale_schedule(cfg, state_.planned) : cfg;
+  if (state_.planned && fixed_iterations_ == 0) {  // resumed: the plan stays as it was
+    schedule_.burn_in = state_.burn_in, schedule_.steps = state_.steps;
+  }
+  state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
+  write_run_json();
+  prepare_loss_log();
+
+  dataset::LoaderOptions loader_options;
+  loader_options.batch = mini_batch;
+  loader_options.workers = std::max(1, o_.threads);
+  loader_options.seed = o_.seed;
+  loader_options.first_batch = uint64_t(state_.iteration) * uint64_t(cfg.subdivisions);
+  loader_options.cache_bytes = o_.cache_bytes;
+  dataset::AugmentConfig augment;
+  if (!o_.augment_config.empty()) {
+    augment = dataset::read_augment_config(o_.augment_config);
+    augment.output.width = cfg.width, augment.output.height = cfg.height;
+  } else {
+    augment = augment_config_from(*net_);
+  }
+  loader_options.augment = augment;
+  dataset::BatchLoader loader(data_.train, loader_options);
+
+  start_ = Clock::now();
+  last_eval_s_ = last_checkpoint_s_ = elapsed();
+  last_eval_iteration_ = last_checkpoint_iteration_ = state_.iteration;
+  const int warmup_iterations = state_.iteration + 5;
+  std::vector<std::vector<TruthBox>> truths(static_cast<size_t>(mini_batch));
+  TrainResult result;
+  float loss = 0, rate = 0;
+  double images_per_s = 0;
+  for (;;) {
+    if (o_.stop && o_.stop->load()) {
+      result.outcome = "interrupted";
+      break;
+    }
+    if (state_.planned > 0 && state_.iteration >= state_.planned) {
+      result.outcome = "finished";
+      break;
+    }
+    if (o_.budget_s > 0 && state_.planned > 0 && time_left() <= 0) {
+      result.outcome = "budget";
+      break;
+    }
+    const auto step_start = Clock::now();
+    loss = 0;
+    for (int s = 0; s < cfg.subdivisions; ++s) {
+      const dataset::Batch& batch = loader.next();
+      for (int b = 0; b < mini_batch; ++b) {
+        truths[size_t(b)].clear();
+        for (const auto& box : batch.boxes[size_t(b)])
+          truths[size_t(b)].push_back(
+              {box.cls, float(box.cx), float(box.cy), float(box.w), float(box.h)});
+      }
+      loss += engine_->forward_backward(batch.images.data(), truths) / float(cfg.subdivisions);
+    }
+    ++state_.iteration;
+    state_.images += uint64_t(cfg.batch);
+    rate = learning_rate(schedule_, state_.iteration);
+    engine_->update(rate, cfg.batch);
+    if (!std::isfinite(loss) || loss > 1e6)
+      throw TrainingDiverged(
+          "the loss became " + std::string(std::isfinite(loss) ? "explosive (" + std::to_string(loss) + ")" : "NaN") +
+          " at iteration " + std::to_string(state_.iteration) + " (learning rate " +
+          cv::format("%.3g", rate) +
+          "): lower learning_rate or raise burn_in in the cfg, and check the labels (xyolo "
+          "validate); the last checkpoint in " + dir_.string() + " is kept");
+    state_.avg_loss = state_.avg_loss < 0 ? loss : state_.avg_loss * .9 + loss * .1;
+    const double step = seconds_since(step_start);
+    step_seconds_.push_back(step);
+    if (step_seconds_.size() > 50) step_seconds_.erase(step_seconds_.begin());
+    images_per_s = cfg.batch / median(step_seconds_);
+
+    double map = -1;
+    if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) map = evaluate_validation();
+    const bool warm = state_.iteration >= warmup_iterations &&
+                      seconds_since(start_) >= std::min(20.0, o_.budget_s * .03);
+    if (o_.budget_s > 0 && warm &&
+        (state_.planned == 0 || (map >= 0 && state_.iteration < state_.planned / 2))) {
+      if (eval_seconds_ == 0 && !data_.validation.empty()) map = evaluate_validation();
+      plan(median(step_seconds_));
+    }
+    log_row(loss, rate, images_per_s, map);
+    if (map >= 0) draw_chart();
+    if (due(o_.checkpoint_every, last_checkpoint_s_, last_checkpoint_iteration_))
+      save_checkpoint_now();
+    if (map >= 0 && check_early_abort()) {
+      result.outcome = "aborted";
+      break;
+    }
+    show_progress(loss, rate, images_per_s, false);
+  }
+  finish(result);
+  show_progress(loss, rate, images_per_s, true);
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "%s after %d of %d iterations in %s: avg loss %.3f, best validation mAP@0.5 %s, "
+                "test mAP@0.5 %s; model in %s",
+                result.outcome.c_str(), result.iterations, result.planned,
+                duration_text(result.elapsed_s).c_str(), result.avg_loss,
+                result.best_map < 0 ? "-" : cv::format("%.1f%%", 100 * result.best_map).c_str(),
+                result.test_map < 0 ? "-" : cv::format("%.1f%%", 100 * result.test_map).c_str(),
+                (dir_ / "model").c_str());
+  result.message = text;
+  if (!abort_reason_.empty()) result.message += "; early abort: " + abort_reason_;
+  return result;
+}
+
+}  // namespace
+
+TrainResult train(const TrainOptions& options) {
+  return Run(options).go();
+}
+
+}  // namespace xyolo::train

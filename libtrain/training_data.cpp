@@ -1,0 +1,119 @@
+#include "xyolo/train/training_data.h"
+
+#include <atomic>
+#include <stdexcept>
+#include <thread>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/dataset/split.h"
+
+namespace xyolo::train {
+
+namespace {
+
+std::string path_of(const dataset::ImageEntry& entry) {
+  return entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
+}
+
+EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names,
+                     int width, int height) {
+  const std::string path = path_of(entry);
+  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
+  if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
+  cv::resize(bgr, rgb, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
+  cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
+  EvalImage image{entry.name, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3), width,
+                  height, {}};
+  for (const dataset::LabelBox& b : dataset::boxes_of(entry, names))
+    image.truths.push_back({b.cls,
+                            {float((b.cx - b.w / 2) * width), float((b.cy - b.h / 2) * height),
+                             float((b.cx + b.w / 2) * width), float((b.cy + b.h / 2) * height)}});
+  return image;
+}
+
+std::vector<EvalImage> eval_images(const std::vector<const dataset::ImageEntry*>& entries,
+                                   const std::vector<std::string>& names,
+                                   const TrainingDataOptions& o) {
+  std::vector<EvalImage> images(entries.size());
+  std::atomic<size_t> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto work = [&] {
+    for (size_t i; (i = next++) < entries.size();) try {
+        images[i] = eval_image(*entries[i], names, o.width, o.height);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+      }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < o.threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+  return images;
+}
+
+}  // namespace
+
+TrainingData load_training_data(const std::string& path, const TrainingDataOptions& o) {
+  dataset::ReadOptions read;
+  read.darknet_lists = {"train"};
+  const dataset::Export train = dataset::read_darknet(path, read);
+  TrainingData data;
+  data.class_names = dataset::class_names_of(train);
+  if (train.images.empty())
+    throw std::runtime_error(path + ": the train list (train= in obj.data) is empty");
+
+  dataset::SplitOptions split_options;
+  split_options.test_fraction = o.validation_fraction;
+  split_options.seed = o.seed;
+  split_options.group_by = o.group_by;
+  std::vector<std::string> groups;
+  for (const auto& entry : train.images)
+    groups.push_back(dataset::group_of(entry.name, entry.imageset, split_options));
+  dataset::Split split;
+  if (o.validation_fraction > 0)
+    split = dataset::split_by_groups(groups, split_options);
+  else
+    for (size_t i = 0; i < groups.size(); ++i) split.train.push_back(int(i));
+  for (const auto& g : split.groups)
+    if (g.test) data.validation_groups.push_back(g.name);
+
+  for (int i : split.train) {
+    const auto& entry = train.images[size_t(i)];
+    dataset::LoaderItem item;
+    item.path = path_of(entry);
+    item.boxes = dataset::boxes_of(entry, data.class_names);
+    for (const auto& b : item.boxes)
+      if (b.cls < 0 || b.cls >= int(data.class_names.size()))
+        throw std::runtime_error(item.path + ": a box of a class not in obj.names");
+    data.train.push_back(std::move(item));
+  }
+  std::vector<const dataset::ImageEntry*> validation, test;
+  for (int i : split.test) validation.push_back(&train.images[size_t(i)]);
+  data.validation = eval_images(validation, data.class_names, o);
+
+  read.darknet_lists = {"valid"};
+  const dataset::Export test_list = dataset::read_darknet(path, read);
+  for (const auto& entry : test_list.images) test.push_back(&entry);
+  data.test = eval_images(test, data.class_names, o);
+  return data;
+}
+
+infer::Evaluation evaluate_images(infer::Detector& detector, const std::vector<EvalImage>& images,
+                                  const std::vector<std::string>& names) {
+  std::vector<infer::ImageEvaluation> results(images.size());
+  const infer::Thresholds scoring{.005f, .45f};
+  for (size_t i = 0; i < images.size(); ++i) {
+    results[i].detections =
+        detector.detect(images[i].rgb.data(), images[i].width, images[i].height, scoring);
+    results[i].truths = images[i].truths;
+  }
+  return infer::evaluate(results, names);
+}
+
+}  // namespace xyolo::train

@@ -1,0 +1,86 @@
+#include "xyolo/train/xyolo_cfg.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace xyolo::train {
+
+extern const char* const kXyoloExampleCfg;  // generated from examples/xyolo.cfg
+
+std::string_view xyolo_example_cfg() {
+  return kXyoloExampleCfg;
+}
+
+namespace {
+
+std::string trimmed_key(const std::string& line) {
+  const size_t eq = line.find('=');
+  if (eq == std::string::npos) return "";
+  std::string key = line.substr(0, eq);
+  key.erase(key.find_last_not_of(" \t") + 1);
+  return key;
+}
+
+std::string anchors_text(const std::vector<dataset::BoxSize>& anchors) {
+  std::string text;
+  for (const auto& a : anchors)
+    text += (text.empty() ? "" : ",  ") + std::to_string(std::max(1L, std::lround(a.w))) + "," +
+            std::to_string(std::max(1L, std::lround(a.h)));
+  return text;
+}
+
+void drop_xnor(std::vector<std::string>& lines) {
+  lines.erase(std::remove(lines.begin(), lines.end(), std::string("xnor=1")), lines.end());
+}
+
+}  // namespace
+
+std::string xyolo_cfg(const XyoloCfgOptions& o) {
+  if (o.classes < 1) throw std::invalid_argument("a cfg needs at least one class");
+  if (!o.anchors.empty() && o.anchors.size() != 6)
+    throw std::invalid_argument("xYOLO has 6 anchors (3 per head), got " +
+                                std::to_string(o.anchors.size()));
+  // Sections as lists of lines, so a head's output convolution can be found from its [yolo].
+  std::vector<std::vector<std::string>> sections(1);
+  std::istringstream in{std::string(xyolo_example_cfg())};
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] == '[') sections.emplace_back();
+    sections.back().push_back(line);
+  }
+  bool first_head = true;
+  for (size_t s = 0; s < sections.size(); ++s) {
+    auto& lines = sections[s];
+    if (lines.empty()) continue;
+    const std::string name = lines[0];
+    for (auto& line : lines) {
+      const std::string key = trimmed_key(line);
+      if (name == "[net]" && key == "width") line = "width=" + std::to_string(o.width);
+      if (name == "[net]" && key == "height") line = "height=" + std::to_string(o.height);
+      if (name == "[yolo]" && key == "classes") line = "classes=" + std::to_string(o.classes);
+      if (name == "[yolo]" && key == "anchors" && !o.anchors.empty())
+        line = "anchors = " + anchors_text(o.anchors);
+    }
+    if (name == "[convolutional]" && o.xnor == XnorLayers::kNone)
+      drop_xnor(lines);
+    if (name != "[yolo]") continue;
+    int masks = 0;
+    for (const auto& line : lines)
+      if (trimmed_key(line) == "mask")
+        masks = 1 + int(std::count(line.begin(), line.end(), ','));
+    size_t head = s;  // the convolution before the [yolo] (comment-only sections skipped)
+    while (head > 0 && sections[--head][0] != "[convolutional]") {
+    }
+    for (auto& line : sections[head])
+      if (trimmed_key(line) == "filters") line = "filters=" + std::to_string((o.classes + 5) * masks);
+    if (first_head && o.xnor == XnorLayers::kFloatP) drop_xnor(sections[head]);
+    first_head = false;
+  }
+  std::string text;
+  for (const auto& lines : sections)
+    for (const auto& line : lines) text += line + "\n";
+  return text;
+}
+
+}  // namespace xyolo::train
