@@ -12,8 +12,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "command.h"
-#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/augment.h"
+#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/dataset.h"
 #include "xyolo/dataset/draw.h"
 #include "xyolo/dataset/image_file.h"
@@ -111,7 +111,8 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
   auto work = [&] {
     for (size_t i; (i = next++) < train.images.size();) try {
         const auto& entry = train.images[i];
-        const dataset::Sample sample{read_image(entry), dataset::boxes_of(entry, loaded.class_names)};
+        const dataset::Sample sample{read_image(entry),
+                                     dataset::boxes_of(entry, loaded.class_names)};
         const cv::Scalar mean = cv::mean(sample.image);
         for (int k = 0; k < o.copies; ++k) {
           std::mt19937_64 rng = copy_rng(o.seed, i, k);

@@ -102,9 +102,10 @@ void add_loss_check(CLI::App& app, Run& run) {
   c->add_option("--cfg", o->cfg, "the run's Darknet cfg (max_batches, burn_in)");
   c->add_option("--criteria", o->criteria,
                 "burn-in=L1,final=L2 (default burn-in=6,final=1.5, the paper's)");
-  c->add_option("--criteria-from", o->criteria_from,
-                "a known-good run (folder or loss.csv): criteria = margin x its average loss at the "
-                "end of burn-in and at its end");
+  c->add_option(
+      "--criteria-from", o->criteria_from,
+      "a known-good run (folder or loss.csv): criteria = margin x its average loss at the "
+      "end of burn-in and at its end");
   c->add_option("--margin", o->margin, "margin for --criteria-from")->capture_default_str();
   c->add_flag("--json", o->json, "machine-readable output");
   c->add_option("--plot", o->plot, "write the curve, the fitted band and the criteria as a PNG");

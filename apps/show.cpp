@@ -31,7 +31,8 @@ static int run_show(const ShowOptions& o) {
     const fs::path source = fs::path(images[i].images_dir) / images[i].name;
     cv::Mat image = cv::imread(source.string());
     if (image.empty()) throw std::runtime_error(source.string() + ": image cannot be decoded");
-    dataset::draw_boxes(image, dataset::boxes_of(images[i], loaded.class_names), loaded.class_names);
+    dataset::draw_boxes(image, dataset::boxes_of(images[i], loaded.class_names),
+                        loaded.class_names);
     dataset::write_image_atomically(
         (fs::path(o.out) / fs::path(images[i].name).filename()).replace_extension(".jpg").string(),
         image);

@@ -27,8 +27,7 @@ LoadedDataset load_darknet_dataset(const std::string& path) {
   return loaded;
 }
 
-std::vector<LabelBox> boxes_of(const ImageEntry& image,
-                                        const std::vector<std::string>& names) {
+std::vector<LabelBox> boxes_of(const ImageEntry& image, const std::vector<std::string>& names) {
   std::vector<LabelBox> boxes;
   for (const auto& a : image.annotations) {
     const int cls = int(std::find(names.begin(), names.end(), a.type) - names.begin());

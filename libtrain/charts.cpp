@@ -44,8 +44,8 @@ cv::Mat training_chart(const std::vector<int>& iterations, const std::vector<dou
               cv::LINE_AA);
   for (int k = 0; k <= 4; ++k) {
     const double y = double(k) / 4;
-    cv::putText(image, cv::format("%.1f", y * y_max), {8, px(0, y).y + 4},
-                cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(200, 100, 0), 1);
+    cv::putText(image, cv::format("%.1f", y * y_max), {8, px(0, y).y + 4}, cv::FONT_HERSHEY_SIMPLEX,
+                0.4, cv::Scalar(200, 100, 0), 1);
     cv::putText(image, cv::format("%d%%", 25 * k), {W - right + 6, px(0, y).y + 4},
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 220), 1);
     const int t = planned * k / 4;

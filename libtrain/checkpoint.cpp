@@ -16,11 +16,11 @@ const char* const kMagic = "xyolo-checkpoint 1";
 nlohmann::json to_json(const RunState& s) {
   nlohmann::json maps = nlohmann::json::array();
   for (const auto& [iteration, map] : s.validation_maps) maps.push_back({iteration, map});
-  return {{"iteration", s.iteration},   {"images", s.images},
-          {"avg_loss", s.avg_loss},     {"elapsed_s", s.elapsed_s},
-          {"planned", s.planned},       {"burn_in", s.burn_in},
-          {"steps", s.steps},           {"best_map", s.best_map},
-          {"best_iteration", s.best_iteration}, {"validation_maps", maps}};
+  return {
+      {"iteration", s.iteration}, {"images", s.images},     {"avg_loss", s.avg_loss},
+      {"elapsed_s", s.elapsed_s}, {"planned", s.planned},   {"burn_in", s.burn_in},
+      {"steps", s.steps},         {"best_map", s.best_map}, {"best_iteration", s.best_iteration},
+      {"validation_maps", maps}};
 }
 
 RunState run_state_from_json(const nlohmann::json& j) {
@@ -43,7 +43,8 @@ void save_checkpoint(const std::string& path, Engine& engine, const RunState& st
   size_t floats = 0;
   const auto tensors = engine.state_tensors();
   for (const auto& t : tensors) {
-    header["tensors"].push_back({{"layer", t.layer}, {"name", t.name}, {"count", t.values->size()}});
+    header["tensors"].push_back(
+        {{"layer", t.layer}, {"name", t.name}, {"count", t.values->size()}});
     floats += t.values->size();
   }
   std::string bytes = std::string(kMagic) + "\n" + header.dump() + "\n";

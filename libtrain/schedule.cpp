@@ -16,8 +16,7 @@ infer::NetOptions scale_schedule(const infer::NetOptions& cfg, int planned) {
   o.max_batches = planned;
   o.burn_in = std::min(cfg.burn_in, planned / 6);
   if (cfg.max_batches > 0)
-    for (int& step : o.steps)
-      step = int(std::lround(double(step) / cfg.max_batches * planned));
+    for (int& step : o.steps) step = int(std::lround(double(step) / cfg.max_batches * planned));
   return o;
 }
 

@@ -49,8 +49,8 @@ nlohmann::json read_run_json(const fs::path& path) {
   if (run.is_discarded()) throw std::runtime_error(path.string() + ": not JSON");
   const auto problems = dataset::validate_against_schema(run, "run.schema.json");
   if (!problems.empty())
-    throw std::runtime_error(path.string() + ": not a run description: " +
-                             problems.front().message);
+    throw std::runtime_error(path.string() +
+                             ": not a run description: " + problems.front().message);
   return run;
 }
 
@@ -213,9 +213,9 @@ double Run::time_left() const {
 // one on the validation and test images.
 void Run::plan(double per_iteration) {
   const double left = o_.budget_s - elapsed();
-  const double evaluations =
-      o_.evaluate_every.iterations > 0 ? left / per_iteration / o_.evaluate_every.iterations
-                                       : left / std::max(1.0, o_.evaluate_every.seconds);
+  const double evaluations = o_.evaluate_every.iterations > 0
+                                 ? left / per_iteration / o_.evaluate_every.iterations
+                                 : left / std::max(1.0, o_.evaluate_every.seconds);
   const double per_image = eval_seconds_ / std::max<size_t>(1, data_.validation.size());
   const double final_work = per_image * double(data_.validation.size() + data_.test.size()) + 1;
   state_.planned = iterations_in_budget(left - evaluations * eval_seconds_ - final_work,
@@ -287,9 +287,9 @@ bool Run::check_early_abort() {
 
 void Run::draw_chart() {
   char title[200];
-  std::snprintf(title, sizeof title, "xyolo train: iteration %d of %d, avg loss %.3f, best mAP %.1f%%",
-                state_.iteration, state_.planned, state_.avg_loss,
-                100 * std::max(0.0, state_.best_map));
+  std::snprintf(title, sizeof title,
+                "xyolo train: iteration %d of %d, avg loss %.3f, best mAP %.1f%%", state_.iteration,
+                state_.planned, state_.avg_loss, 100 * std::max(0.0, state_.best_map));
   dataset::write_image_atomically(
       (dir_ / "chart.png").string(),
       training_chart(iterations_, losses_, avg_losses_, state_.validation_maps,
@@ -328,8 +328,9 @@ void Run::finish(TrainResult& result) {
   if (!data_.test.empty()) {
     const infer::Evaluation e = evaluate_images(*detector_, data_.test, data_.class_names);
     result.test_map = e.map;
-    metrics = {{"split", "test"},     {"images", data_.test.size()}, {"map50", e.map},
-               {"precision", e.precision}, {"recall", e.recall},    {"f1", e.f1},
+    metrics = {{"split", "test"},          {"images", data_.test.size()},
+               {"map50", e.map},           {"precision", e.precision},
+               {"recall", e.recall},       {"f1", e.f1},
                {"avg_iou", e.average_iou}, {"per_class", nlohmann::json::array()}};
     for (const auto& c : e.per_class)
       metrics["per_class"].push_back({{"name", c.name}, {"ap50", c.ap}, {"truths", c.truths}});
@@ -389,7 +390,8 @@ TrainResult Run::go() {
     infer::Network old = infer::Network::from_cfg_file(o_.init_cfg);
     old.load_weights(o_.init_weights);
     const InitFromReport report = init_from(*net_, old);
-    if (o_.progress) *o_.progress << "init-from " << o_.init_weights << ": " << report.description << "\n";
+    if (o_.progress)
+      *o_.progress << "init-from " << o_.init_weights << ": " << report.description << "\n";
   }
   engine_ = std::make_unique<Engine>(*net_, mini_batch);
   detector_ = std::make_unique<infer::Detector>(infer::Network::from_cfg_file(o_.cfg));
@@ -455,6 +457,7 @@ TrainResult Run::go() {
   last_eval_s_ = last_checkpoint_s_ = elapsed();
   last_eval_iteration_ = last_checkpoint_iteration_ = state_.iteration;
   const int warmup_iterations = state_.iteration + 5;
+  const Clock::time_point session_start = Clock::now();
   std::vector<std::vector<TruthBox>> truths(static_cast<size_t>(mini_batch));
   TrainResult result;
   float loss = 0, rate = 0;
@@ -468,7 +471,7 @@ TrainResult Run::go() {
       result.outcome = "finished";
       break;
     }
-    if (o_.budget_s > 0 && state_.planned > 0 && time_left() <= 0) {
+    if (o_.budget_s > 0 && time_left() <= 0) {
       result.outcome = "budget";
       break;
     }
@@ -490,11 +493,13 @@ TrainResult Run::go() {
     engine_->update(rate, cfg.batch);
     if (!std::isfinite(loss) || loss > 1e6)
       throw TrainingDiverged(
-          "the loss became " + std::string(std::isfinite(loss) ? "explosive (" + std::to_string(loss) + ")" : "NaN") +
+          "the loss became " +
+          std::string(std::isfinite(loss) ? "explosive (" + std::to_string(loss) + ")" : "NaN") +
           " at iteration " + std::to_string(state_.iteration) + " (learning rate " +
           cv::format("%.3g", rate) +
           "): lower learning_rate or raise burn_in in the cfg, and check the labels (xyolo "
-          "validate); the last checkpoint in " + dir_.string() + " is kept");
+          "validate); the last checkpoint in " +
+          dir_.string() + " is kept");
     state_.avg_loss = state_.avg_loss < 0 ? loss : state_.avg_loss * .9 + loss * .1;
     const double step = seconds_since(step_start);
     step_seconds_.push_back(step);
@@ -504,7 +509,7 @@ TrainResult Run::go() {
     double map = -1;
     if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) map = evaluate_validation();
     const bool warm = state_.iteration >= warmup_iterations &&
-                      seconds_since(start_) >= std::min(20.0, o_.budget_s * .03);
+                      seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
     if (o_.budget_s > 0 && warm &&
         (state_.planned == 0 || (map >= 0 && state_.iteration < state_.planned / 2))) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) map = evaluate_validation();

@@ -25,8 +25,8 @@ EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::st
   if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
   cv::resize(bgr, rgb, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
   cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
-  EvalImage image{entry.name, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3), width,
-                  height, {}};
+  EvalImage image{
+      entry.name, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3), width, height, {}};
   for (const dataset::LabelBox& b : dataset::boxes_of(entry, names))
     image.truths.push_back({b.cls,
                             {float((b.cx - b.w / 2) * width), float((b.cy - b.h / 2) * height),

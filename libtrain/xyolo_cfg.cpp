@@ -62,18 +62,17 @@ std::string xyolo_cfg(const XyoloCfgOptions& o) {
       if (name == "[yolo]" && key == "anchors" && !o.anchors.empty())
         line = "anchors = " + anchors_text(o.anchors);
     }
-    if (name == "[convolutional]" && o.xnor == XnorLayers::kNone)
-      drop_xnor(lines);
+    if (name == "[convolutional]" && o.xnor == XnorLayers::kNone) drop_xnor(lines);
     if (name != "[yolo]") continue;
     int masks = 0;
     for (const auto& line : lines)
-      if (trimmed_key(line) == "mask")
-        masks = 1 + int(std::count(line.begin(), line.end(), ','));
+      if (trimmed_key(line) == "mask") masks = 1 + int(std::count(line.begin(), line.end(), ','));
     size_t head = s;  // the convolution before the [yolo] (comment-only sections skipped)
     while (head > 0 && sections[--head][0] != "[convolutional]") {
     }
     for (auto& line : sections[head])
-      if (trimmed_key(line) == "filters") line = "filters=" + std::to_string((o.classes + 5) * masks);
+      if (trimmed_key(line) == "filters")
+        line = "filters=" + std::to_string((o.classes + 5) * masks);
     if (first_head && o.xnor == XnorLayers::kFloatP) drop_xnor(sections[head]);
     first_head = false;
   }

@@ -21,7 +21,6 @@ std::vector<std::string> class_names_of(const Export& data);
 LoadedDataset load_darknet_dataset(const std::string& path);
 
 // An image's annotations (2-point boxes with class-name types) back as normalised boxes.
-std::vector<LabelBox> boxes_of(const ImageEntry& image,
-                                        const std::vector<std::string>& names);
+std::vector<LabelBox> boxes_of(const ImageEntry& image, const std::vector<std::string>& names);
 
 }  // namespace xyolo::dataset

@@ -53,9 +53,10 @@ class BatchLoader {
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
 
-  // Batch first_batch, first_batch + 1, ... in order; blocks until ready. Image j of batch k is item
-  // order[(k * batch + j) mod N] of a seeded shuffle per epoch, augmented with its own generator,
-  // so the sequence depends on the seed only, not on the workers. Rethrows a worker's error.
+  // Batch first_batch, first_batch + 1, ... in order; blocks until ready. Image j of batch k is
+  // item order[(k * batch + j) mod N] of a seeded shuffle per epoch, augmented with its own
+  // generator, so the sequence depends on the seed only, not on the workers. Rethrows a worker's
+  // error.
   const Batch& next();
 
   size_t cached_images() const;

@@ -19,12 +19,12 @@ namespace xyolo::train {
 struct RunState {
   int iteration = 0;  // updates done
   uint64_t images = 0;
-  double avg_loss = -1;   // Darknet's running average; -1 before the first iteration
-  double elapsed_s = 0;   // training time so far, over every resumed piece
-  int planned = 0;        // 0 until the warm-up has planned the budget
+  double avg_loss = -1;  // Darknet's running average; -1 before the first iteration
+  double elapsed_s = 0;  // training time so far, over every resumed piece
+  int planned = 0;       // 0 until the warm-up has planned the budget
   int burn_in = 0;
   std::vector<int> steps;
-  double best_map = -1;   // best validation mAP@0.5 so far (-1: none evaluated)
+  double best_map = -1;  // best validation mAP@0.5 so far (-1: none evaluated)
   int best_iteration = 0;
   std::vector<std::pair<int, double>> validation_maps;  // (iteration, mAP@0.5)
 };

@@ -13,9 +13,10 @@ namespace xyolo::train {
 void initialize_like_darknet(infer::Network& network, uint64_t seed);
 
 struct InitFromReport {
-  int loaded = 0;           // convolutions whose shapes matched and were copied
-  int reinitialized = 0;    // convolutions left as initialised (shape differs or no counterpart)
-  std::string description;  // "loaded 11 of 13 convolutions; kept fresh: 15 (35x64 vs 21x64), 22 (...)"
+  int loaded = 0;         // convolutions whose shapes matched and were copied
+  int reinitialized = 0;  // convolutions left as initialised (shape differs or no counterpart)
+  std::string
+      description;  // "loaded 11 of 13 convolutions; kept fresh: 15 (35x64 vs 21x64), 22 (...)"
 };
 
 // Copies every convolution of `old_network` whose position, filter count, input channels, size and

@@ -37,7 +37,7 @@ struct TrainOptions {
   int iterations = 0;      // > 0 (without budget): this many; neither: the cfg's max_batches
   bool resume = false;     // continue the run in `out` (its run.json and checkpoint)
   std::string init_cfg, init_weights;  // --init-from: copy matching layers of this model
-  std::string augment_config;          // YAML (schemas/augment-config.schema.json), else the cfg's keys
+  std::string augment_config;  // YAML (schemas/augment-config.schema.json), else the cfg's keys
   uint64_t seed = 1;
   int threads = 2;
   Every checkpoint_every{120, 0};
@@ -45,8 +45,8 @@ struct TrainOptions {
   double validation_fraction = 0.1;
   size_t cache_bytes = size_t(1) << 30;
   bool early_abort = false;
-  Criteria criteria;             // for the early abort
-  std::string criteria_source;   // what run.json says the criteria came from
+  Criteria criteria;                        // for the early abort
+  std::string criteria_source;              // what run.json says the criteria came from
   std::ostream* progress = nullptr;         // the one-line progress display (nullptr: silent)
   const std::atomic<bool>* stop = nullptr;  // set (e.g. by Ctrl-C): checkpoint and return
 };

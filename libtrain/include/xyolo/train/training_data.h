@@ -39,7 +39,8 @@ struct TrainingDataOptions {
 
 // Reads obj.data's train and valid lists (dataset::read_darknet). Throws when the train list is
 // empty or a class id is beyond obj.names.
-TrainingData load_training_data(const std::string& dataset_path, const TrainingDataOptions& options);
+TrainingData load_training_data(const std::string& dataset_path,
+                                const TrainingDataOptions& options);
 
 // mAP@0.5 and the rest with AlexeyAB's rules (detections above 0.005 after NMS 0.45) of
 // `detector` on `images`.

@@ -1,0 +1,127 @@
+// The budget's plan, the cfg generator, anchors, initialisation and --init-from.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "xyolo/dataset/anchors.h"
+#include "xyolo/infer/cfg.h"
+#include "xyolo/train/init.h"
+#include "xyolo/train/loss_curve.h"
+#include "xyolo/train/schedule.h"
+#include "xyolo/train/xyolo_cfg.h"
+
+using namespace xyolo;
+using namespace xyolo::train;
+
+namespace {
+
+infer::Network network_of(const std::string& text) {
+  return infer::Network::from_cfg(infer::parse_cfg(text, "test.cfg"));
+}
+
+int count_of(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(Schedule, IterationsThatFit) {
+  EXPECT_EQ(iterations_in_budget(100, 0.1, 20), 1020);
+  EXPECT_EQ(iterations_in_budget(0.05, 0.1, 20), 21) << "always at least one more";
+  EXPECT_EQ(iterations_in_budget(-5, 0.1, 20), 21);
+}
+
+TEST(Schedule, ThePapersFractionsOnThePlan) {
+  infer::NetOptions cfg;
+  cfg.max_batches = 6000, cfg.burn_in = 1000, cfg.steps = {4800, 5400};
+  const infer::NetOptions plan = scale_schedule(cfg, 3000);
+  EXPECT_EQ(plan.max_batches, 3000);
+  EXPECT_EQ(plan.steps, (std::vector<int>{2400, 2700})) << "80% and 90%";
+  EXPECT_EQ(plan.burn_in, 500) << "burn-in capped at a sixth of the plan";
+  EXPECT_EQ(scale_schedule(cfg, 12000).burn_in, 1000) << "else kept as an iteration count";
+  EXPECT_EQ(scale_schedule(cfg, 12000).steps, (std::vector<int>{9600, 10800}));
+}
+
+TEST(XyoloCfg, ClassesFiltersAnchorsAndXnorLayers) {
+  XyoloCfgOptions o;
+  o.classes = 3;
+  o.width = o.height = 320;
+  o.anchors = {{2, 2}, {4, 3}, {8, 8}, {12, 20}, {30, 30}, {60, 90}};
+  const std::string text = xyolo_cfg(o);
+  infer::Network net = network_of(text);
+  EXPECT_EQ(net.options().width, 320);
+  int heads = 0;
+  for (size_t i = 0; i < net.layers().size(); ++i)
+    if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(net.layers()[i].get())) {
+      ++heads;
+      EXPECT_EQ(yolo->classes, 3);
+      EXPECT_EQ(yolo->anchors, (std::vector<float>{2, 2, 4, 3, 8, 8, 12, 20, 30, 30, 60, 90}));
+      EXPECT_EQ(yolo->in_shapes[0].c, (3 + 5) * 3) << "filters = (classes + 5) x masks";
+    }
+  EXPECT_EQ(heads, 2);
+  EXPECT_EQ(count_of(text, "xnor=1"), 4) << "the paper's m, n, o, p";
+  o.xnor = XnorLayers::kFloatP;
+  EXPECT_EQ(count_of(xyolo_cfg(o), "xnor=1"), 3);
+  o.xnor = XnorLayers::kNone;
+  EXPECT_EQ(count_of(xyolo_cfg(o), "xnor=1"), 0);
+  EXPECT_EQ(std::string(xyolo_cfg({})), std::string(xyolo_example_cfg()))
+      << "2 classes and the example's anchors give the example back";
+  o.anchors.pop_back();
+  EXPECT_THROW(xyolo_cfg(o), std::invalid_argument);
+}
+
+TEST(Anchors, KMeansFindsTheClusters) {
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> jitter(1, .05);
+  const std::vector<dataset::BoxSize> truth = {{4, 4}, {10, 20}, {40, 30}};
+  std::vector<dataset::BoxSize> sizes;
+  for (int i = 0; i < 300; ++i) {
+    const auto t = truth[size_t(i % 3)];
+    sizes.push_back({t.w * jitter(rng), t.h * jitter(rng)});
+  }
+  const dataset::Anchors a = dataset::kmeans_anchors(sizes, 3);
+  ASSERT_EQ(a.anchors.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_NEAR(a.anchors[k].w, truth[k].w, truth[k].w * .05) << k;
+    EXPECT_NEAR(a.anchors[k].h, truth[k].h, truth[k].h * .05) << k;
+  }
+  EXPECT_GT(a.average_iou, .85);
+  EXPECT_NEAR(dataset::shape_iou({2, 2}, {4, 4}), .25, 1e-12);
+  EXPECT_THROW(dataset::kmeans_anchors({{1, 1}}, 2), std::invalid_argument);
+  EXPECT_THROW(dataset::kmeans_anchors({{1, 1}, {0, 1}}, 1), std::invalid_argument);
+}
+
+TEST(Init, DarknetsInitialisationAndInitFrom) {
+  infer::Network net = network_of(xyolo_cfg({}));
+  initialize_like_darknet(net, 7);
+  auto* first = dynamic_cast<infer::ConvolutionalLayer*>(net.layers()[0].get());
+  double squares = 0;
+  for (float w : first->weights) squares += double(w) * w;
+  // 2 filters x 27 weights, sqrt(2/27) x N(0,1): mean square 2/27, loosely.
+  EXPECT_NEAR(squares / double(first->weights.size()), 2.0 / 27, 0.05);
+  EXPECT_EQ(first->scales, (std::vector<float>{1, 1}));
+  EXPECT_EQ(first->biases, (std::vector<float>{0, 0}));
+
+  XyoloCfgOptions three;
+  three.classes = 3;
+  infer::Network target = network_of(xyolo_cfg(three));
+  initialize_like_darknet(target, 8);
+  const InitFromReport report = init_from(target, net);
+  EXPECT_EQ(report.loaded, 11) << report.description;
+  EXPECT_EQ(report.reinitialized, 2) << "the two heads' output layers have other shapes";
+  auto* copied = dynamic_cast<infer::ConvolutionalLayer*>(target.layers()[0].get());
+  EXPECT_EQ(copied->weights, first->weights);
+  EXPECT_NE(report.description.find("(24x"), std::string::npos) << report.description;
+}
+
+TEST(Criteria, FromAKnownGoodRun) {
+  LossCurve good;
+  for (int i = 1; i <= 100; ++i)
+    good.iteration.push_back(i), good.loss.push_back(10.0 / i), good.avg_loss.push_back(10.0 / i);
+  const Criteria c = criteria_from_run(good, 20, 1.1);
+  EXPECT_NEAR(c.burn_in_loss, 1.1 * 10.0 / 20, 1e-12);
+  EXPECT_NEAR(c.final_loss, 1.1 * 10.0 / 100, 1e-12);
+  EXPECT_THROW(criteria_from_run(good, 200, 1.1), std::runtime_error);
+}

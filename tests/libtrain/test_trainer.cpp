@@ -1,0 +1,204 @@
+// Training runs end to end on a small synthetic dataset the project makes itself: the run folder,
+// exact resumption, the budget, divergence, checkpoints of another network.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "test_support.h"
+#include "xyolo/dataset/schema.h"
+#include "xyolo/infer/detector.h"
+#include "xyolo/train/checkpoint.h"
+#include "xyolo/train/trainer.h"
+#include "xyolo/train/xyolo_cfg.h"
+
+namespace fs = std::filesystem;
+using namespace xyolo;
+using namespace xyolo::testing;
+
+namespace {
+
+// 60 synthetic scenes at 128x128 and the paper's network at that size, batch 8.
+class TrainerTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    folder_ = new TempDir("xyolo-trainer");
+    const CommandResult synth = run_xyolo("synth -n 60 --seed 2 -o " + folder_->str("synth"));
+    ASSERT_EQ(synth.exit_code, 0) << synth.output;
+    const CommandResult convert = run_xyolo("convert " + folder_->str("synth/annotations.yaml") +
+                                            " --images " + folder_->str("synth/images") + " -o " +
+                                            folder_->str("data") + " --resize 128x128");
+    ASSERT_EQ(convert.exit_code, 0) << convert.output;
+  }
+  static void TearDownTestSuite() { delete folder_; }
+
+  static std::string cfg_text(const std::string& extra_net = "") {
+    train::XyoloCfgOptions o;
+    o.width = o.height = 128;
+    std::string text = train::xyolo_cfg(o);
+    text.replace(text.find("batch=64"), 8, "batch=8");
+    if (!extra_net.empty()) text.replace(text.find("[net]\n"), 6, "[net]\n" + extra_net + "\n");
+    return text;
+  }
+  train::TrainOptions options(const std::string& out) const {
+    train::TrainOptions o;
+    o.dataset = folder_->str("data");
+    o.cfg_text = cfg_text();
+    o.out = out;
+    o.iterations = 8;
+    o.evaluate_every = {0, 4};
+    o.checkpoint_every = {0, 2};
+    o.threads = 2;
+    return o;
+  }
+  static TempDir* folder_;
+};
+TempDir* TrainerTest::folder_ = nullptr;
+
+std::vector<std::string> lines_of(const fs::path& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+nlohmann::json json_of(const fs::path& path) {
+  return nlohmann::json::parse(read_text(path));
+}
+
+// The columns of loss.csv that do not depend on time: iteration, images, loss, avg_loss, lr.
+std::vector<std::string> deterministic_columns(const fs::path& path) {
+  std::vector<std::string> rows;
+  for (const std::string& line : lines_of(path)) {
+    size_t at = 0;
+    for (int k = 0; k < 5 && at != std::string::npos; ++k) at = line.find(',', at + 1);
+    rows.push_back(line.substr(0, at));
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_F(TrainerTest, TheRunFolderHoldsEverythingItPromises) {
+  TempDir run("xyolo-run");
+  const train::TrainResult r = train::train(options(run.str("r")));
+  EXPECT_EQ(r.outcome, "finished");
+  EXPECT_EQ(r.iterations, 8);
+  const fs::path dir = run.str("r");
+  for (const char* file : {"train.cfg", "run.json", "loss.csv", "chart.png", "checkpoint.bin",
+                           "last.weights", "best.weights", "model/model.cfg", "model/model.weights",
+                           "model/model.json", "model/obj.names"})
+    EXPECT_TRUE(fs::exists(dir / file)) << file;
+  const auto rows = lines_of(dir / "loss.csv");
+  ASSERT_EQ(rows.size(), 9u);
+  EXPECT_EQ(rows[0], "iteration,images,loss,avg_loss,lr,images_per_s,elapsed_s,map50");
+  EXPECT_EQ(rows[1].substr(0, 4), "1,8,") << "iteration 1, 8 images";
+  EXPECT_EQ(rows[1].back(), ',') << "no mAP between evaluations";
+  EXPECT_NE(rows[4].back(), ',') << "mAP every 4 iterations";
+  EXPECT_TRUE(
+      dataset::validate_against_schema(json_of(dir / "run.json"), "run.schema.json").empty());
+  const nlohmann::json model = json_of(dir / "model/model.json");
+  EXPECT_TRUE(dataset::validate_against_schema(model, "model.schema.json").empty()) << model.dump();
+  EXPECT_EQ(model["metrics"]["split"], "test");
+  EXPECT_EQ(model["training"]["iterations"], 8);
+  EXPECT_FALSE(cv::imread((dir / "chart.png").string()).empty());
+  // The exported model runs in the runtime.
+  infer::Detector detector((dir / "model/model.cfg").string(),
+                           (dir / "model/model.weights").string());
+  std::vector<uint8_t> grey(128 * 128 * 3, 128);
+  EXPECT_NO_THROW(detector.detect(grey.data(), 128, 128));
+}
+
+TEST_F(TrainerTest, ResumeContinuesExactlyWhereTheRunStopped) {
+  TempDir run("xyolo-run");
+  train::train(options(run.str("straight")));
+
+  // Stopped as Ctrl-C stops it, after some iterations, then resumed.
+  std::atomic<bool> stop{false};
+  train::TrainOptions o = options(run.str("pieces"));
+  o.stop = &stop;
+  std::thread stopper([&] {
+    while (lines_of(fs::path(run.str("pieces")) / "loss.csv").size() < 4)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    stop = true;
+  });
+  const train::TrainResult first = train::train(o);
+  stopper.join();
+  EXPECT_EQ(first.outcome, "interrupted");
+  EXPECT_LT(first.iterations, 8);
+  train::TrainOptions resume;
+  resume.out = run.str("pieces");
+  resume.resume = true;
+  resume.evaluate_every = {0, 4};
+  resume.checkpoint_every = {0, 2};
+  const train::TrainResult second = train::train(resume);
+  EXPECT_EQ(second.outcome, "finished");
+  EXPECT_EQ(second.iterations, 8);
+  EXPECT_EQ(read_text(fs::path(run.str("pieces")) / "last.weights"),
+            read_text(fs::path(run.str("straight")) / "last.weights"))
+      << "same weights, byte for byte, as without the stop";
+  EXPECT_EQ(deterministic_columns(fs::path(run.str("pieces")) / "loss.csv"),
+            deterministic_columns(fs::path(run.str("straight")) / "loss.csv"));
+}
+
+TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.iterations = 0;
+  o.budget_s = 12;
+  o.evaluate_every = {};
+  const auto start = std::chrono::steady_clock::now();
+  const train::TrainResult r = train::train(o);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_TRUE(r.outcome == "finished" || r.outcome == "budget") << r.outcome;
+  EXPECT_LT(seconds, 12 + 4) << "data loading and the final export included";
+  EXPECT_GT(r.iterations, 5);
+  const nlohmann::json j = json_of(fs::path(run.str("r")) / "run.json");
+  const int planned = j["planned_iterations"];
+  EXPECT_GE(planned, r.iterations);
+  EXPECT_NEAR(r.iterations, planned, planned * 0.35 + 2) << "the plan fits the budget";
+  EXPECT_LE(j["burn_in"].get<int>(), planned / 6);
+  const auto steps = j["steps"].get<std::vector<int>>();
+  ASSERT_EQ(steps.size(), 2u);
+  EXPECT_NEAR(steps[0], 0.8 * planned, 1);
+  EXPECT_NEAR(steps[1], 0.9 * planned, 1);
+}
+
+TEST_F(TrainerTest, ADivergingLossStopsAtOnceWithADiagnosis) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.cfg_text = cfg_text("learning_rate=1000\nburn_in=0");
+  o.cfg_text.replace(o.cfg_text.find("learning_rate=0.001"), 19, "");
+  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "");
+  o.iterations = 50;
+  const std::string message = message_of<train::TrainingDiverged>([&] { train::train(o); });
+  EXPECT_NE(message.find("learning rate"), std::string::npos) << message;
+  EXPECT_NE(message.find("labels"), std::string::npos) << message;
+}
+
+TEST_F(TrainerTest, ANonEmptyFolderIsNotOverwritten) {
+  TempDir run("xyolo-run");
+  write_text(run.path() / "r" / "notes.txt", "mine");
+  const std::string message =
+      message_of<std::runtime_error>([&] { train::train(options(run.str("r"))); });
+  EXPECT_NE(message.find("--resume"), std::string::npos) << message;
+  EXPECT_EQ(read_text(run.path() / "r" / "notes.txt"), "mine");
+}
+
+TEST_F(TrainerTest, ACheckpointOfAnotherNetworkIsRefused) {
+  TempDir run("xyolo-run");
+  train::train(options(run.str("r")));
+  train::XyoloCfgOptions three;
+  three.classes = 3;
+  infer::Network other = infer::Network::from_cfg(infer::parse_cfg(train::xyolo_cfg(three), "x"));
+  train::Engine engine(other, 1);
+  const std::string message = message_of<std::runtime_error>(
+      [&] { train::load_checkpoint(run.str("r/checkpoint.bin"), engine); });
+  EXPECT_NE(message.find("another network"), std::string::npos) << message;
+}
