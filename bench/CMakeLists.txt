@@ -22,3 +22,6 @@ endif()
 
 add_executable(bench_loader bench_loader.cpp)
 target_link_libraries(bench_loader PRIVATE xyolo_dataset)
+
+add_executable(bench_train bench_train.cpp)
+target_link_libraries(bench_train PRIVATE xyolo_train)

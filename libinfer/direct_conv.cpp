@@ -16,7 +16,7 @@
 #include <sys/auxv.h>
 #endif
 
-#include "direct_conv.h"
+#include "xyolo/infer/kernels.h"
 #include "xyolo/infer/kernels.h"
 
 namespace xyolo::infer::kernels {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "direct_conv.h"
+#include "xyolo/infer/kernels.h"
 #include "xyolo/infer/error.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/infer/layer.h"

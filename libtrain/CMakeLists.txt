@@ -1,6 +1,8 @@
 # libtrain: the training engine. Depends on libinfer (layers, shapes) and libdataset (loader).
 add_library(xyolo_train STATIC
   kernels.cpp
+  fast_conv.cpp
+  fast_norm.cpp
   schedule.cpp
   init.cpp
   checkpoint.cpp
@@ -16,7 +18,13 @@ add_library(xyolo_train STATIC
 )
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)
-target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset PRIVATE Ceres::ceres)
+find_package(OpenMP REQUIRED)  # the training kernels' parallel loops
+# oneDNN (libdnnl-dev): Debian's dnnl-config.cmake insists on OpenCL, so the library is found directly.
+find_library(DNNL_LIBRARY dnnl REQUIRED)
+find_path(DNNL_INCLUDE_DIR dnnl.h REQUIRED)
+target_include_directories(xyolo_train PRIVATE ${DNNL_INCLUDE_DIR})
+target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset OpenMP::OpenMP_CXX
+  PRIVATE Ceres::ceres ${DNNL_LIBRARY})
 target_compile_options(xyolo_train PRIVATE -Wall -Wextra)
 
 # examples/xyolo.cfg built in: `xyolo init-cfg` and `xyolo train` without --cfg start from it.

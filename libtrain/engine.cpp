@@ -1,6 +1,7 @@
 #include "xyolo/train/engine.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstring>
 
 #include "xyolo/train/optimizer.h"
@@ -15,7 +16,11 @@ using infer::UpsampleLayer;
 using infer::YoloLayer;
 
 Engine::Engine(infer::Network& net, int batch)
-    : net_(net), batch_(batch), layers_(net.layers().size()) {
+    : net_(net),
+      batch_(batch),
+      layers_(net.layers().size()),
+      forward_seconds_(layers_.size(), 0.0),
+      backward_seconds_(layers_.size(), 0.0) {
   for (size_t i = 0; i < layers_.size(); ++i) {
     const infer::Layer& l = *net.layers()[i];
     LayerState& s = layers_[i];
@@ -24,7 +29,7 @@ Engine::Engine(infer::Network& net, int batch)
     s.d_output.assign(out, 0.f);
     if (auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l)) {
       if (conv->batch_normalize) {
-        s.pre_norm.resize(out), s.normalized.resize(out);
+        s.pre_norm.resize(out);
         s.mean.resize(conv->filters), s.variance.resize(conv->filters);
         s.d_scales.assign(conv->filters, 0.f);
       }
@@ -61,18 +66,19 @@ void Engine::forward_layer(size_t i, const float* images) {
     if (conv->xnor) {
       binarize_input(s.binary_input, x, size_t(batch_) * in.size());
       binarize_weights(s.binary_weights, conv->weights, conv->filters);
-      conv2d_forward(y, s.binary_input.data(), s.binary_weights.data(), cs, columns_);
+      conv2d_forward_fast(y, s.binary_input.data(), s.binary_weights.data(), cs, workspace_);
     } else {
-      conv2d_forward(y, x, conv->weights.data(), cs, columns_);
+      conv2d_forward_fast(y, x, conv->weights.data(), cs, workspace_);
     }
-    if (conv->batch_normalize)
-      batchnorm_forward_train(s.output.data(), s.normalized.data(), s.mean.data(),
-                              s.variance.data(), s.pre_norm.data(), conv->scales.data(),
-                              conv->biases.data(), conv->rolling_mean.data(),
-                              conv->rolling_variance.data(), batch_, conv->filters, spatial);
-    else
+    if (conv->batch_normalize) {
+      batchnorm_activation_forward(s.output.data(), s.mean.data(), s.variance.data(),
+                                   s.pre_norm.data(), conv->scales.data(), conv->biases.data(),
+                                   conv->rolling_mean.data(), conv->rolling_variance.data(), batch_,
+                                   conv->filters, spatial, conv->activation);
+    } else {
       bias_forward(s.output.data(), conv->biases.data(), batch_, conv->filters, spatial);
-    activation_forward(s.output.data(), s.output.size(), conv->activation);
+      activation_forward(s.output.data(), s.output.size(), conv->activation);
+    }
   } else if (auto* pool = dynamic_cast<MaxpoolLayer*>(&layer)) {
     maxpool_forward(s.output.data(), s.argmax.data(), input_of(i, 0, images), batch_, in, out,
                     pool->size, pool->stride, pool->padding);
@@ -97,32 +103,34 @@ void Engine::backward_layer(size_t i, const float* images) {
   const Shape in = layer.in_shapes[0], out = layer.out_shape;
   const int spatial = out.h * out.w;
   if (auto* conv = dynamic_cast<ConvolutionalLayer*>(&layer)) {
-    // dL/d(pre-activation) = dL/dy * f'(y), into scratch_ so d_output stays as the consumers left
-    // it.
-    scratch_.assign(s.d_output.size(), 0.f);
-    activation_backward(scratch_.data(), s.d_output.data(), s.output.data(), s.output.size(),
-                        conv->activation);
-    const float* d_conv = scratch_.data();
+    const float* d_conv = nullptr;
     if (conv->batch_normalize) {
-      pre_norm_gradient_.assign(scratch_.size(), 0.f);
-      batchnorm_backward(pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(),
-                         scratch_.data(), s.pre_norm.data(), s.normalized.data(), s.mean.data(),
-                         s.variance.data(), conv->scales.data(), batch_, conv->filters, spatial);
+      pre_norm_gradient_.resize(s.d_output.size());
+      batchnorm_activation_backward(pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(),
+                                    s.d_output.data(), s.output.data(), s.pre_norm.data(),
+                                    s.mean.data(), s.variance.data(), conv->scales.data(), batch_,
+                                    conv->filters, spatial, conv->activation);
       d_conv = pre_norm_gradient_.data();
     } else {
+      // dL/d(pre-activation) = dL/dy * f'(y), into scratch_ so d_output stays as the consumers
+      // left it.
+      scratch_.assign(s.d_output.size(), 0.f);
+      activation_backward(scratch_.data(), s.d_output.data(), s.output.data(), s.output.size(),
+                          conv->activation);
       bias_backward(s.d_biases.data(), scratch_.data(), batch_, conv->filters, spatial);
+      d_conv = scratch_.data();
     }
     ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
     float* d_in = input_gradient_of(i, 0);
     if (conv->xnor)
       xnor_conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images), s.binary_input,
-                           s.binary_weights, cs, columns_);
+                           s.binary_weights, cs, workspace_);
     else
-      conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
-                      conv->weights.data(), cs, columns_);
+      conv2d_backward_fast(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
+                           conv->weights.data(), cs, workspace_);
   } else if (dynamic_cast<MaxpoolLayer*>(&layer)) {
     if (float* d_in = input_gradient_of(i, 0))
-      maxpool_backward(d_in, s.d_output.data(), s.argmax.data(), s.output.size());
+      maxpool_backward_batched(d_in, s.d_output.data(), s.argmax.data(), batch_, out.size());
   } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
     if (float* d_in = input_gradient_of(i, 0))
       upsample_backward(d_in, s.d_output.data(), batch_, in, up->stride, up->scale);
@@ -138,19 +146,38 @@ void Engine::backward_layer(size_t i, const float* images) {
 
 float Engine::forward_backward(const float* images,
                                const std::vector<std::vector<TruthBox>>& truths) {
-  for (LayerState& s : layers_) std::fill(s.d_output.begin(), s.d_output.end(), 0.f);
-  for (size_t i = 0; i < layers_.size(); ++i) forward_layer(i, images);
+  for (LayerState& s : layers_) {
+    float* d = s.d_output.data();
+    const long n = long(s.d_output.size());
+#pragma omp parallel for schedule(static) if (n > 100000)
+    for (long k = 0; k < n; ++k) d[k] = 0.f;
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    const auto start = Clock::now();
+    forward_layer(i, images);
+    forward_seconds_[i] += since(start);
+  }
   yolo_stats_.clear();
   double cost = 0;
   const infer::NetOptions& o = net_.options();
   for (size_t i = 0; i < layers_.size(); ++i)
     if (auto* yolo = dynamic_cast<YoloLayer*>(net_.layers()[i].get())) {
+      const auto start = Clock::now();
       float* d_in = input_gradient_of(i, 0);
       yolo_stats_.push_back(
           yolo_loss(*yolo, layers_[i].output.data(), batch_, truths, o.width, o.height, d_in));
       cost += yolo_stats_.back().cost;
+      backward_seconds_[i] += since(start);
     }
-  for (size_t i = layers_.size(); i-- > 0;) backward_layer(i, images);
+  for (size_t i = layers_.size(); i-- > 0;) {
+    const auto start = Clock::now();
+    backward_layer(i, images);
+    backward_seconds_[i] += since(start);
+  }
   return yolo_stats_.empty() ? 0.f : float(cost / double(yolo_stats_.size()) / batch_);
 }
 

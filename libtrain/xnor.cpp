@@ -35,4 +35,19 @@ void xnor_conv2d_backward(float* d_in, float* d_weights, const float* d_out, con
     if (std::fabs(x[i]) < 1) d_in[i] += d_binary[i];  // straight through, clipped as hardtanh
 }
 
+void xnor_conv2d_backward(float* d_in, float* d_weights, const float* d_out, const float* x,
+                          const std::vector<float>& binary_input,
+                          const std::vector<float>& binary_weights, const ConvShape& s,
+                          Workspace& ws) {
+  const size_t in_count = size_t(s.batch) * s.in.size();
+  if (d_in) ws.binary_gradient.assign(in_count, 0.f);
+  conv2d_backward_fast(d_in ? ws.binary_gradient.data() : nullptr, d_weights, d_out,
+                       binary_input.data(), binary_weights.data(), s, ws);
+  if (!d_in) return;
+  const float* d_binary = ws.binary_gradient.data();
+#pragma omp parallel for schedule(static)
+  for (size_t i = 0; i < in_count; ++i)
+    if (std::fabs(x[i]) < 1) d_in[i] += d_binary[i];  // straight through, clipped as hardtanh
+}
+
 }  // namespace xyolo::train

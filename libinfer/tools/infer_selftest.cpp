@@ -10,7 +10,7 @@
 #include <sstream>
 #include <string>
 
-#include "../direct_conv.h"
+#include "xyolo/infer/kernels.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/infer/network.h"
 

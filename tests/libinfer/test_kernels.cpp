@@ -3,7 +3,7 @@
 
 #include <gtest/gtest.h>
 
-#include "../../libinfer/direct_conv.h"
+#include "xyolo/infer/kernels.h"
 #include "infer_support.h"
 #include "xyolo/infer/kernels.h"
 

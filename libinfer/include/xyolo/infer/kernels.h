@@ -34,4 +34,12 @@ void pack_signs(const float* in, Shape shape, int words, uint64_t* packed);
 void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_bits, int filters,
                  int size, int stride, int padding, int words, float* out, Shape out_shape);
 
+// The runtime's fast direct convolution (libinfer/direct_conv.cpp; training's forward uses it too):
+// out[f] = act(conv(in, w[f]) * scale[f] + shift[f]) for stride 1. `padded` is scratch for the
+// zero-padded input. Runs the variant active_kernel() names.
+void conv2d_stride1_fused(const float* in, Shape in_shape, const float* weights, int filters,
+                          int size, int padding, const float* scale, const float* shift,
+                          Activation activation, float* out, Shape out_shape,
+                          std::vector<float>& padded);
+
 }  // namespace xyolo::infer::kernels

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "xyolo/infer/network.h"
+#include "xyolo/train/fast_kernels.h"
 #include "xyolo/train/kernels.h"
 #include "xyolo/train/yolo_loss.h"
 
@@ -41,6 +42,11 @@ class Engine {
   const std::vector<float>& scale_gradient(size_t layer) const { return layers_[layer].d_scales; }
   const std::vector<YoloStats>& yolo_stats() const { return yolo_stats_; }
 
+  // Wall seconds spent per layer in forward and backward since construction (the loss counts in
+  // its [yolo] layer's backward), for benchmarks and `xyolo train --profile`.
+  const std::vector<double>& forward_seconds() const { return forward_seconds_; }
+  const std::vector<double>& backward_seconds() const { return backward_seconds_; }
+
   // Every tensor a checkpoint must hold to continue exactly: per convolution, Darknet's parameter
   // order (biases, scales, rolling mean, rolling variance, weights), then their momentum buffers.
   struct StateTensor {
@@ -52,9 +58,9 @@ class Engine {
 
  private:
   struct LayerState {
-    std::vector<float> output, d_output;      // [batch x out]
-    std::vector<float> pre_norm, normalized;  // batch-norm: conv output and its normalisation
-    std::vector<float> mean, variance;        // batch statistics
+    std::vector<float> output, d_output;              // [batch x out]
+    std::vector<float> pre_norm;                      // batch-norm: the convolution's output
+    std::vector<float> mean, variance;                // batch statistics
     std::vector<float> binary_input, binary_weights;  // XNOR
     std::vector<int32_t> argmax;                      // max-pool
     std::vector<float> d_weights, d_biases, d_scales;
@@ -68,8 +74,10 @@ class Engine {
   infer::Network& net_;
   int batch_;
   std::vector<LayerState> layers_;
-  std::vector<float> columns_, scratch_, pre_norm_gradient_;  // reused by every layer, every step
+  Workspace workspace_;                             // the kernels' scratch
+  std::vector<float> scratch_, pre_norm_gradient_;  // reused by every layer, every step
   std::vector<YoloStats> yolo_stats_;
+  std::vector<double> forward_seconds_, backward_seconds_;
 };
 
 }  // namespace xyolo::train

@@ -6,6 +6,7 @@
 
 #include <vector>
 
+#include "xyolo/train/fast_kernels.h"
 #include "xyolo/train/kernels.h"
 
 namespace xyolo::train {
@@ -22,5 +23,10 @@ void xnor_conv2d_backward(float* d_in, float* d_weights, const float* d_out, con
                           const std::vector<float>& binary_input,
                           const std::vector<float>& binary_weights, const ConvShape& s,
                           std::vector<float>& columns);
+// The same on the fast kernels.
+void xnor_conv2d_backward(float* d_in, float* d_weights, const float* d_out, const float* x,
+                          const std::vector<float>& binary_input,
+                          const std::vector<float>& binary_weights, const ConvShape& s,
+                          Workspace& ws);
 
 }  // namespace xyolo::train

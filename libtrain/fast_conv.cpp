@@ -1,0 +1,185 @@
+#include <omp.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include <dnnl.h>
+
+#include "xyolo/infer/kernels.h"
+#include "xyolo/train/fast_kernels.h"
+
+namespace xyolo::train {
+
+namespace {
+
+std::vector<float>& slot(std::vector<std::vector<float>>& slots, size_t size) {
+  const size_t t = size_t(omp_get_thread_num());
+  std::vector<float>& v = slots[t];
+  if (v.size() < size) v.resize(size);
+  return v;
+}
+
+void prepare_slots(std::vector<std::vector<float>>& slots) {
+  const size_t threads = size_t(omp_get_max_threads());
+  if (slots.size() < threads) slots.resize(threads);
+}
+
+// Row-major C = alpha op(A) op(B) + beta C with oneDNN's sgemm (sequential inside our parallel
+// loops: oneDNN does not nest its OpenMP regions).
+void sgemm(char ta, char tb, int m, int n, int k, const float* a, int lda, const float* b, int ldb,
+           float beta, float* c, int ldc) {
+  dnnl_sgemm(ta, tb, m, n, k, 1.f, a, lda, b, ldb, beta, c, ldc);
+}
+
+void col2im_add(const float* columns, Shape s, int size, int stride, int padding, Shape o,
+                float* d_in) {
+  const int spatial = o.h * o.w;
+  for (int c = 0; c < s.c; ++c)
+    for (int i = 0; i < size; ++i)
+      for (int j = 0; j < size; ++j) {
+        const float* row = columns + size_t((c * size + i) * size + j) * spatial;
+        for (int y = 0; y < o.h; ++y) {
+          const int iy = y * stride - padding + i;
+          if (iy < 0 || iy >= s.h) continue;
+          float* dst = d_in + (size_t(c) * s.h + iy) * s.w;
+          const float* src = row + y * o.w;
+          const int x0 = std::max(0, (padding - j + stride - 1) / stride);
+          const int x1 = std::min(o.w, (s.w + padding - j + stride - 1) / stride);
+          if (stride == 1)
+            for (int x = x0; x < x1; ++x) dst[x - padding + j] += src[x];
+          else
+            for (int x = x0; x < x1; ++x) dst[x * stride - padding + j] += src[x];
+        }
+      }
+}
+
+// dW[f][c][i][j] += sum_{y,x} d_out[f][y][x] * in[c][y - p + i][x - p + j] for one image, stride
+// 1: each input row is read once per (c, i) while it is in L1, for every filter and tap.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+direct_weight_gradient(const float* d_out, const float* in, Shape s, Shape o, int size, int padding,
+                       double* dw) {
+  const int filters = o.c;
+  for (int y = 0; y < o.h; ++y)
+    for (int c = 0; c < s.c; ++c)
+      for (int i = 0; i < size; ++i) {
+        const int iy = y - padding + i;
+        if (iy < 0 || iy >= s.h) continue;
+        const float* row = in + (size_t(c) * s.h + iy) * s.w;
+        for (int j = 0; j < size; ++j) {
+          const int x0 = std::max(0, padding - j), x1 = std::min(o.w, s.w + padding - j);
+          const float* shifted = row - padding + j;
+          for (int f = 0; f < filters; ++f) {
+            const float* g = d_out + (size_t(f) * o.h + y) * o.w;
+            float sum = 0;
+#pragma omp simd reduction(+ : sum)
+            for (int x = x0; x < x1; ++x) sum += g[x] * shifted[x];
+            dw[((size_t(f) * s.c + c) * size + i) * size + j] += sum;
+          }
+        }
+      }
+}
+
+}  // namespace
+
+void set_training_threads(int threads) {
+  if (threads > 0) omp_set_num_threads(threads);
+}
+
+ConvPath conv_path(const ConvShape& s) {
+  // Measured (bench_train, docs/benchmarks.md): direct wins while the input has few channels and a
+  // large plane; GEMM once im2col's copies are small against the multiply.
+  return s.stride == 1 && s.in.c <= 4 && s.size % 2 == 1 && s.padding == s.size / 2
+             ? ConvPath::kDirect
+             : ConvPath::kGemm;
+}
+
+void conv2d_forward_fast(float* out, const float* in, const float* weights, const ConvShape& s,
+                         Workspace& ws) {
+  prepare_slots(ws.per_thread);
+  const int spatial = s.out.h * s.out.w, k = s.patch(), filters = s.out.c;
+  if (conv_path(s) == ConvPath::kDirect) {
+    const std::vector<float> ones(size_t(filters), 1.f), zeros(size_t(filters), 0.f);
+#pragma omp parallel for schedule(static)
+    for (int n = 0; n < s.batch; ++n)
+      infer::kernels::conv2d_stride1_fused(
+          in + size_t(n) * s.in.size(), s.in, weights, filters, s.size, s.padding, ones.data(),
+          zeros.data(), infer::Activation::kLinear, out + size_t(n) * s.out.size(), s.out,
+          slot(ws.per_thread, 0));
+    return;
+  }
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < s.batch; ++n) {
+    std::vector<float>& columns = slot(ws.per_thread, size_t(k) * spatial);
+    infer::kernels::im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out,
+                           columns.data());
+    sgemm('N', 'N', filters, spatial, k, weights, k, columns.data(), spatial, 0.f,
+          out + size_t(n) * s.out.size(), spatial);
+  }
+}
+
+void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, const float* in,
+                          const float* weights, const ConvShape& s, Workspace& ws) {
+  prepare_slots(ws.per_thread);
+  prepare_slots(ws.gradients);
+  const int spatial = s.out.h * s.out.w, k = s.patch(), filters = s.out.c;
+  const size_t nw = size_t(filters) * k;
+  const int threads = omp_get_max_threads();
+  if (conv_path(s) == ConvPath::kDirect) {
+    // Input gradient: the convolution of d_out with the flipped, transposed weights (stride 1,
+    // odd size, same padding), computed by the direct forward into a buffer, then added.
+    if (d_in) {
+      ws.transposed.resize(nw);
+      const int taps = s.size * s.size;
+      for (int f = 0; f < filters; ++f)
+        for (int c = 0; c < s.in.c; ++c)
+          for (int t = 0; t < taps; ++t)
+            ws.transposed[(size_t(c) * filters + f) * taps + (taps - 1 - t)] =
+                weights[(size_t(f) * s.in.c + c) * taps + t];
+      ws.input_gradient.resize(size_t(s.batch) * s.in.size());
+    }
+    std::vector<std::vector<double>> partial(size_t(threads), std::vector<double>(nw, 0.0));
+    const std::vector<float> ones(size_t(s.in.c), 1.f), zeros(size_t(s.in.c), 0.f);
+    const Shape d_out_shape{filters, s.out.h, s.out.w};
+#pragma omp parallel for schedule(static)
+    for (int n = 0; n < s.batch; ++n) {
+      const float* g = d_out + size_t(n) * s.out.size();
+      direct_weight_gradient(g, in + size_t(n) * s.in.size(), s.in, s.out, s.size, s.padding,
+                             partial[size_t(omp_get_thread_num())].data());
+      if (!d_in) continue;
+      float* dx = ws.input_gradient.data() + size_t(n) * s.in.size();
+      infer::kernels::conv2d_stride1_fused(
+          g, d_out_shape, ws.transposed.data(), s.in.c, s.size, s.padding, ones.data(),
+          zeros.data(), infer::Activation::kLinear, dx, s.in, slot(ws.per_thread, 0));
+      float* target = d_in + size_t(n) * s.in.size();
+      for (size_t i = 0; i < s.in.size(); ++i) target[i] += dx[i];
+    }
+    for (const auto& p : partial)
+      for (size_t i = 0; i < nw; ++i) d_weights[i] += float(p[i]);
+    return;
+  }
+  for (int t = 0; t < threads; ++t) {
+    std::vector<float>& g = ws.gradients[size_t(t)];
+    g.assign(nw, 0.f);
+  }
+#pragma omp parallel
+  {
+    const int t = omp_get_thread_num();
+    std::vector<float>& columns = slot(ws.per_thread, size_t(k) * spatial);
+    float* dw = ws.gradients[size_t(t)].data();
+#pragma omp for schedule(static)
+    for (int n = 0; n < s.batch; ++n) {
+      const float* g = d_out + size_t(n) * s.out.size();
+      infer::kernels::im2col(in + size_t(n) * s.in.size(), s.in, s.size, s.stride, s.padding, s.out,
+                             columns.data());
+      sgemm('N', 'T', filters, k, spatial, g, spatial, columns.data(), spatial, 1.f, dw, k);
+      if (!d_in) continue;
+      sgemm('T', 'N', k, spatial, filters, weights, k, g, spatial, 0.f, columns.data(), spatial);
+      col2im_add(columns.data(), s.in, s.size, s.stride, s.padding, s.out,
+                 d_in + size_t(n) * s.in.size());
+    }
+  }
+  for (int t = 0; t < threads; ++t)
+    for (size_t i = 0; i < nw; ++i) d_weights[i] += ws.gradients[size_t(t)][i];
+}
+
+}  // namespace xyolo::train

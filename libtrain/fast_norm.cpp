@@ -1,0 +1,149 @@
+#include <omp.h>
+
+#include <cmath>
+#include <vector>
+
+#include "xyolo/train/fast_kernels.h"
+
+namespace xyolo::train {
+
+namespace {
+
+inline float activate(float v, infer::Activation a) {
+  if (a == infer::Activation::kLeaky) return v > 0 ? v : float(.1 * v);
+  if (a == infer::Activation::kLogistic) return float(1. / (1. + std::exp(double(-v))));
+  return v;
+}
+
+inline float slope(float y, infer::Activation a) {
+  if (a == infer::Activation::kLeaky) return y > 0 ? 1.f : .1f;
+  if (a == infer::Activation::kLogistic) return y * (1 - y);
+  return 1.f;
+}
+
+// Per-channel sums over the batch, reduced over threads: sums[k][c] for k < count.
+template <typename PerImage>
+std::vector<double> channel_sums(int batch, int channels, int count, PerImage per_image) {
+  const int threads = omp_get_max_threads();
+  std::vector<double> partial(size_t(threads) * count * channels, 0.0);
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < batch; ++n)
+    per_image(n, partial.data() + size_t(omp_get_thread_num()) * count * channels);
+  std::vector<double> sums(size_t(count) * channels, 0.0);
+  for (int t = 0; t < threads; ++t)
+    for (size_t i = 0; i < sums.size(); ++i) sums[i] += partial[size_t(t) * sums.size() + i];
+  return sums;
+}
+
+}  // namespace
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+batchnorm_activation_forward(float* out, float* mean, float* variance, const float* x,
+                             const float* scale, const float* bias, float* rolling_mean,
+                             float* rolling_variance, int batch, int channels, int spatial,
+                             infer::Activation activation) {
+  const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
+    for (int c = 0; c < channels; ++c) {
+      const float* p = x + (size_t(n) * channels + c) * spatial;
+      double sum = 0, squares = 0;
+#pragma omp simd reduction(+ : sum, squares)
+      for (int i = 0; i < spatial; ++i) sum += p[i], squares += double(p[i]) * p[i];
+      s[c] += sum, s[channels + c] += squares;
+    }
+  });
+  const double m = double(batch) * spatial;
+  std::vector<float> a(static_cast<size_t>(channels)), b(static_cast<size_t>(channels));
+  for (int c = 0; c < channels; ++c) {
+    const double mu = sums[size_t(c)] / m;
+    mean[c] = float(mu);
+    variance[c] = float(std::max(0.0, (sums[size_t(channels + c)] - m * mu * mu) / (m - 1)));
+    const double denominator = std::sqrt(double(variance[c])) + .000001f;
+    a[size_t(c)] = float(scale[c] / denominator);  // out = act(x * a + b)
+    b[size_t(c)] = float(bias[c] - mean[c] * scale[c] / denominator);
+    if (rolling_mean) rolling_mean[c] = .99f * rolling_mean[c] + .01f * mean[c];
+    if (rolling_variance) rolling_variance[c] = .99f * rolling_variance[c] + .01f * variance[c];
+  }
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < channels; ++c) {
+      const size_t at = (size_t(n) * channels + c) * spatial;
+      const float ac = a[size_t(c)], bc = b[size_t(c)];
+      if (activation == infer::Activation::kLeaky) {
+#pragma omp simd
+        for (int i = 0; i < spatial; ++i) {
+          const float v = x[at + i] * ac + bc;
+          out[at + i] = v > 0 ? v : .1f * v;
+        }
+      } else {
+        for (int i = 0; i < spatial; ++i) out[at + i] = activate(x[at + i] * ac + bc, activation);
+      }
+    }
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
+                              const float* y, const float* x, const float* mean,
+                              const float* variance, const float* scale, int batch, int channels,
+                              int spatial, infer::Activation activation) {
+  // S0 = sum d, S1 = sum d (x - mean), with d = dL/d(pre-activation); sum d * normalized is
+  // S1 / (sqrt(variance) + .000001f).
+  const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
+    for (int c = 0; c < channels; ++c) {
+      const size_t at = (size_t(n) * channels + c) * spatial;
+      const float mu = mean[c];
+      double s0 = 0, s1 = 0;
+      if (activation == infer::Activation::kLeaky) {
+#pragma omp simd reduction(+ : s0, s1)
+        for (int i = 0; i < spatial; ++i) {
+          const float d = d_out[at + i] * (y[at + i] > 0 ? 1.f : .1f);
+          s0 += d, s1 += d * (x[at + i] - mu);
+        }
+      } else {
+        for (int i = 0; i < spatial; ++i) {
+          const float d = d_out[at + i] * slope(y[at + i], activation);
+          s0 += d, s1 += d * (x[at + i] - mu);
+        }
+      }
+      s[c] += s0, s[channels + c] += s1;
+    }
+  });
+  const double count = double(batch) * spatial;
+  const size_t n_channels = static_cast<size_t>(channels);
+  std::vector<float> ka(n_channels), kb(n_channels), kc(n_channels);
+  for (int c = 0; c < channels; ++c) {
+    const double s0 = sums[size_t(c)], s1 = sums[size_t(channels + c)];
+    d_bias[c] += float(s0);
+    d_scale[c] += float(s1 / (std::sqrt(double(variance[c])) + .000001f));
+    const double v = double(variance[c] + .00001f);
+    const double mean_delta = scale[c] * s0 * (-1. / std::sqrt(v));
+    const double variance_delta = scale[c] * s1 * -.5 * std::pow(v, -1.5);
+    // d_x = d * scale / sqrt(v) + variance_delta * 2 (x - mean) / count + mean_delta / count
+    ka[size_t(c)] = float(scale[c] / std::sqrt(v));
+    kb[size_t(c)] = float(variance_delta * 2 / count);
+    kc[size_t(c)] = float(mean_delta / count - variance_delta * 2 * mean[c] / count);
+  }
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < batch; ++n)
+    for (int c = 0; c < channels; ++c) {
+      const size_t at = (size_t(n) * channels + c) * spatial;
+      const float a = ka[size_t(c)], b = kb[size_t(c)], k = kc[size_t(c)];
+      if (activation == infer::Activation::kLeaky) {
+#pragma omp simd
+        for (int i = 0; i < spatial; ++i)
+          d_x[at + i] = d_out[at + i] * (y[at + i] > 0 ? 1.f : .1f) * a + x[at + i] * b + k;
+      } else {
+        for (int i = 0; i < spatial; ++i)
+          d_x[at + i] = d_out[at + i] * slope(y[at + i], activation) * a + x[at + i] * b + k;
+      }
+    }
+}
+
+void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* argmax, int batch,
+                              size_t per_image) {
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < batch; ++n)
+    for (size_t k = size_t(n) * per_image; k < size_t(n + 1) * per_image; ++k)
+      if (argmax[k] >= 0) d_in[argmax[k]] += d_out[k];
+}
+
+}  // namespace xyolo::train

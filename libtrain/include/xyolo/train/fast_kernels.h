@@ -1,0 +1,67 @@
+// The training kernels the engine runs: the same contracts as the reference pairs of kernels.h
+// (and checked against them in tests/libtrain), parallel over the batch with OpenMP.
+//
+// Convolutions take one of two paths, chosen per layer by its shape:
+// - direct, for the wide layers with few channels (xYOLO's first layers, 3 -> 2 and 2 -> 4
+//   channels at 256 and 128 px): the runtime's register-blocked direct convolution forward, and
+//   direct weight-gradient and input-gradient loops, no im2col. There oneDNN pads to 16-channel
+//   blocks and im2col writes 9 x C copies of the image: see docs/benchmarks.md for the measured
+//   comparison.
+// - GEMM, for the rest: im2col per image and oneDNN's sgemm (dnnl_sgemm) for the forward, the
+//   weight gradient and the column gradient.
+#pragma once
+
+#include <vector>
+
+#include "xyolo/train/kernels.h"
+
+namespace xyolo::train {
+
+// Scratch the fast kernels reuse across layers and steps (per thread).
+struct Workspace {
+  std::vector<std::vector<float>> per_thread;  // im2col columns / padded inputs
+  std::vector<std::vector<float>> gradients;   // per-thread weight-gradient partial sums
+  std::vector<float> transposed;               // flipped, transposed weights
+  std::vector<float> input_gradient;           // the direct input gradient before it is added
+  std::vector<float> binary_gradient;          // XNOR: the gradient at the binarised input
+};
+
+enum class ConvPath { kDirect, kGemm };
+ConvPath conv_path(const ConvShape& s);
+
+// As conv2d_forward.
+void conv2d_forward_fast(float* out, const float* in, const float* weights, const ConvShape& s,
+                         Workspace& ws);
+// As conv2d_backward (accumulates; d_in may be null).
+void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, const float* in,
+                          const float* weights, const ConvShape& s, Workspace& ws);
+
+// Threads the kernels use (OpenMP); 0 leaves OpenMP's default (OMP_NUM_THREADS or all cores).
+void set_training_threads(int threads);
+
+}  // namespace xyolo::train
+
+namespace xyolo::train {
+
+// Batch-norm in training mode fused with the activation, in two passes over x: per-channel sums
+// (double) for the mean and the unbiased variance, then out = act((x - mean) / (sqrt(variance) +
+// .000001f) * scale + bias). Rolling statistics as batchnorm_forward_train. Darknet's formulas;
+// the sums' order differs (parallel), so results agree with the reference to rounding.
+void batchnorm_activation_forward(float* out, float* mean, float* variance, const float* x,
+                                  const float* scale, const float* bias, float* rolling_mean,
+                                  float* rolling_variance, int batch, int channels, int spatial,
+                                  infer::Activation activation);
+
+// The backward of that pair, as activation_backward then batchnorm_backward (Darknet's gradient),
+// in two passes: per-channel sums, then d_x (overwritten, not accumulated). Accumulates d_scale and
+// d_bias. y is the forward's output; the normalised value is recomputed from x.
+void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
+                                   const float* y, const float* x, const float* mean,
+                                   const float* variance, const float* scale, int batch,
+                                   int channels, int spatial, infer::Activation activation);
+
+// Max-pool backward per image in parallel (windows may overlap within an image, never across).
+void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* argmax, int batch,
+                              size_t out_per_image);
+
+}  // namespace xyolo::train

@@ -1,0 +1,137 @@
+// The engine's fast kernels against the reference pairs (themselves checked against finite
+// differences in test_gradients.cpp), on both convolution paths and odd shapes.
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "xyolo/train/fast_kernels.h"
+#include "xyolo/train/kernels.h"
+
+using namespace xyolo::train;
+using xyolo::infer::Activation;
+
+namespace {
+
+std::vector<float> random_vector(size_t n, std::mt19937& rng, float lo = -1, float hi = 1) {
+  std::uniform_real_distribution<float> u(lo, hi);
+  std::vector<float> v(n);
+  for (float& e : v) e = u(rng);
+  return v;
+}
+
+void expect_close(const std::vector<float>& fast, const std::vector<float>& reference,
+                  double tolerance, const std::string& what) {
+  ASSERT_EQ(fast.size(), reference.size()) << what;
+  double scale = 0;
+  for (float r : reference) scale = std::max(scale, double(std::fabs(r)));
+  for (size_t i = 0; i < fast.size(); ++i)
+    ASSERT_NEAR(fast[i], reference[i], tolerance * (1 + scale)) << what << " at " << i;
+}
+
+struct Case {
+  int batch, channels, height, width, filters, size, stride, padding;
+};
+
+}  // namespace
+
+TEST(FastKernels, ConvolutionForwardAndBackwardOnBothPaths) {
+  std::mt19937 rng(5);
+  for (const Case& c : {Case{3, 3, 37, 29, 2, 3, 1, 1},   // direct: the first layer's shape
+                        Case{2, 2, 16, 70, 4, 3, 1, 1},   // direct, wider than a register block
+                        Case{2, 4, 9, 9, 8, 1, 1, 0},     // direct, 1x1
+                        Case{3, 8, 11, 13, 16, 3, 1, 1},  // GEMM
+                        Case{2, 16, 8, 8, 5, 1, 1, 0},    // GEMM, 1x1
+                        Case{2, 5, 12, 10, 6, 3, 2, 1}})  // GEMM, stride 2
+  {
+    ConvShape s;
+    s.batch = c.batch, s.in = {c.channels, c.height, c.width};
+    s.size = c.size, s.stride = c.stride, s.padding = c.padding;
+    s.out = {c.filters, (c.height + 2 * c.padding - c.size) / c.stride + 1,
+             (c.width + 2 * c.padding - c.size) / c.stride + 1};
+    const std::string what = std::to_string(c.channels) + "->" + std::to_string(c.filters) +
+                             (conv_path(s) == ConvPath::kDirect ? " direct" : " gemm");
+    const std::vector<float> in = random_vector(size_t(s.batch) * s.in.size(), rng),
+                             w = random_vector(size_t(c.filters) * s.patch(), rng),
+                             d_out = random_vector(size_t(s.batch) * s.out.size(), rng);
+    std::vector<float> out_ref(d_out.size()), out_fast(d_out.size()), columns;
+    Workspace ws;
+    conv2d_forward(out_ref.data(), in.data(), w.data(), s, columns);
+    conv2d_forward_fast(out_fast.data(), in.data(), w.data(), s, ws);
+    expect_close(out_fast, out_ref, 1e-5, what + " forward");
+
+    // Accumulating: both start from the same non-zero gradients.
+    std::vector<float> d_in_ref = random_vector(in.size(), rng), d_in_fast = d_in_ref;
+    std::vector<float> d_w_ref = random_vector(w.size(), rng), d_w_fast = d_w_ref;
+    conv2d_backward(d_in_ref.data(), d_w_ref.data(), d_out.data(), in.data(), w.data(), s, columns);
+    conv2d_backward_fast(d_in_fast.data(), d_w_fast.data(), d_out.data(), in.data(), w.data(), s,
+                         ws);
+    expect_close(d_in_fast, d_in_ref, 1e-5, what + " input gradient");
+    expect_close(d_w_fast, d_w_ref, 1e-5, what + " weight gradient");
+    // Without an input gradient (the image).
+    std::vector<float> d_w_only = random_vector(w.size(), rng), d_w_only_ref = d_w_only;
+    conv2d_backward(nullptr, d_w_only_ref.data(), d_out.data(), in.data(), w.data(), s, columns);
+    conv2d_backward_fast(nullptr, d_w_only.data(), d_out.data(), in.data(), w.data(), s, ws);
+    expect_close(d_w_only, d_w_only_ref, 1e-5, what + " weights only");
+  }
+  ConvShape first;
+  first.in = {3, 256, 256}, first.out = {2, 256, 256};
+  EXPECT_EQ(conv_path(first), ConvPath::kDirect);
+  first.in.c = 64;
+  EXPECT_EQ(conv_path(first), ConvPath::kGemm);
+}
+
+TEST(FastKernels, BatchNormFusedWithTheActivation) {
+  std::mt19937 rng(6);
+  const int batch = 3, channels = 4, spatial = 50;
+  for (Activation a : {Activation::kLeaky, Activation::kLinear, Activation::kLogistic}) {
+    const std::vector<float> x = random_vector(size_t(batch) * channels * spatial, rng, -2, 3),
+                             scale = random_vector(channels, rng, .5f, 1.5f),
+                             bias = random_vector(channels, rng),
+                             d_out = random_vector(x.size(), rng);
+    std::vector<float> out_ref(x.size()), normalized(x.size()), mean_ref(channels),
+        var_ref(channels), rm_ref(channels, .1f), rv_ref(channels, .2f);
+    batchnorm_forward_train(out_ref.data(), normalized.data(), mean_ref.data(), var_ref.data(),
+                            x.data(), scale.data(), bias.data(), rm_ref.data(), rv_ref.data(),
+                            batch, channels, spatial);
+    activation_forward(out_ref.data(), out_ref.size(), a);
+    std::vector<float> out(x.size()), mean(channels), var(channels), rm(channels, .1f),
+        rv(channels, .2f);
+    batchnorm_activation_forward(out.data(), mean.data(), var.data(), x.data(), scale.data(),
+                                 bias.data(), rm.data(), rv.data(), batch, channels, spatial, a);
+    expect_close(out, out_ref, 1e-5, "forward");
+    expect_close(mean, mean_ref, 1e-6, "mean");
+    expect_close(var, var_ref, 1e-5, "variance");
+    expect_close(rm, rm_ref, 1e-6, "rolling mean");
+    expect_close(rv, rv_ref, 1e-6, "rolling variance");
+
+    std::vector<float> pre(x.size(), 0.f), d_x_ref(x.size(), 0.f);
+    std::vector<float> d_scale_ref(channels, .3f), d_bias_ref(channels, -.2f);
+    activation_backward(pre.data(), d_out.data(), out_ref.data(), x.size(), a);
+    batchnorm_backward(d_x_ref.data(), d_scale_ref.data(), d_bias_ref.data(), pre.data(), x.data(),
+                       normalized.data(), mean_ref.data(), var_ref.data(), scale.data(), batch,
+                       channels, spatial);
+    std::vector<float> d_x(x.size(), 123.f), d_scale(channels, .3f), d_bias(channels, -.2f);
+    batchnorm_activation_backward(d_x.data(), d_scale.data(), d_bias.data(), d_out.data(),
+                                  out.data(), x.data(), mean.data(), var.data(), scale.data(),
+                                  batch, channels, spatial, a);
+    expect_close(d_x, d_x_ref, 1e-5, "d_x (overwritten)");
+    expect_close(d_scale, d_scale_ref, 1e-5, "d_scale (accumulated)");
+    expect_close(d_bias, d_bias_ref, 1e-5, "d_bias (accumulated)");
+  }
+}
+
+TEST(FastKernels, MaxPoolBackwardPerImage) {
+  std::mt19937 rng(7);
+  const int batch = 4;
+  const xyolo::infer::Shape in{3, 9, 9}, out{3, 9, 9};  // 2x2 stride 1: overlapping windows
+  const std::vector<float> x = random_vector(size_t(batch) * in.size(), rng),
+                           d_out = random_vector(size_t(batch) * out.size(), rng);
+  std::vector<float> y(d_out.size());
+  std::vector<int32_t> argmax(d_out.size());
+  maxpool_forward(y.data(), argmax.data(), x.data(), batch, in, out, 2, 1, 1);
+  std::vector<float> ref(x.size(), .5f), fast(x.size(), .5f);
+  maxpool_backward(ref.data(), d_out.data(), argmax.data(), d_out.size());
+  maxpool_backward_batched(fast.data(), d_out.data(), argmax.data(), batch, out.size());
+  EXPECT_EQ(fast, ref);
+}
