@@ -28,19 +28,21 @@ int main(int argc, char** argv) {
     engine.forward_backward(images.data(), truths);
     engine.update(1e-4f, batch);
   };
-  const double ms = bench::median_ms(step, runs, 1);
-  const int total_runs = runs + 1;
+  step();  // first touch of every buffer, oneDNN's JIT: not counted
+  const std::vector<double> f0 = engine.forward_seconds(), b0 = engine.backward_seconds();
+  const double ms = bench::median_ms(step, runs, 0);
+  const int total_runs = runs;
   std::printf("batch %d: %.1f ms per iteration (median of %d), %.0f images/s\n", batch, ms, runs,
               batch / ms * 1000);
   std::printf("%5s %-28s %10s %10s\n", "layer", "", "fwd ms", "bwd ms");
   double f = 0, b = 0;
   for (size_t i = 0; i < net.layers().size(); ++i) {
-    const double fi = engine.forward_seconds()[i] * 1000 / total_runs,
-                 bi = engine.backward_seconds()[i] * 1000 / total_runs;
+    const double fi = (engine.forward_seconds()[i] - f0[i]) * 1000 / total_runs,
+                 bi = (engine.backward_seconds()[i] - b0[i]) * 1000 / total_runs;
     f += fi, b += bi;
     std::printf("%5zu %-28.28s %10.2f %10.2f\n", i, net.layers()[i]->summary().c_str(), fi, bi);
   }
-  std::printf("%5s %-28s %10.2f %10.2f (means over all %d iterations)\n", "", "total", f, b,
+  std::printf("%5s %-28s %10.2f %10.2f (means over the %d timed iterations)\n", "", "total", f, b,
               total_runs);
   return 0;
 }

@@ -1,6 +1,11 @@
 #include "xyolo/dataset/loader.h"
 
 #include <algorithm>
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 #include <random>
 
 #include <opencv2/imgcodecs.hpp>
@@ -105,6 +110,10 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
 }
 
 void BatchLoader::work() {
+#ifdef __linux__
+  if (options_.worker_nice > 0)  // this thread only: Linux gives each thread its own nice value
+    setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), options_.worker_nice);
+#endif
   for (;;) {
     uint64_t index;
     {

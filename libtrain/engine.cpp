@@ -80,8 +80,8 @@ void Engine::forward_layer(size_t i, const float* images) {
       activation_forward(s.output.data(), s.output.size(), conv->activation);
     }
   } else if (auto* pool = dynamic_cast<MaxpoolLayer*>(&layer)) {
-    maxpool_forward(s.output.data(), s.argmax.data(), input_of(i, 0, images), batch_, in, out,
-                    pool->size, pool->stride, pool->padding);
+    maxpool_forward_fast(s.output.data(), s.argmax.data(), input_of(i, 0, images), batch_, in, out,
+                         pool->size, pool->stride, pool->padding);
   } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
     upsample_forward(s.output.data(), input_of(i, 0, images), batch_, in, up->stride, up->scale);
   } else if (dynamic_cast<RouteLayer*>(&layer)) {

@@ -53,30 +53,54 @@ void col2im_add(const float* columns, Shape s, int size, int stride, int padding
       }
 }
 
-// dW[f][c][i][j] += sum_{y,x} d_out[f][y][x] * in[c][y - p + i][x - p + j] for one image, stride
-// 1: each input row is read once per (c, i) while it is in L1, for every filter and tap.
+// dW[f][c][i][j] += sum_{y,x} d_out[f][y][x] * padded[c][y + i][x + j] for one image, stride 1,
+// on the zero-padded input (row stride pw): for 3x3 kernels one pass over a row pair gives the
+// three taps of two filters at once (6 multiply-adds per 5 loads; the pass per tap and filter it
+// replaced did 1 per 2 and took 2.2x as long on xYOLO's first layer).
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
-direct_weight_gradient(const float* d_out, const float* in, Shape s, Shape o, int size, int padding,
-                       double* dw) {
-  const int filters = o.c;
-  for (int y = 0; y < o.h; ++y)
-    for (int c = 0; c < s.c; ++c)
-      for (int i = 0; i < size; ++i) {
-        const int iy = y - padding + i;
-        if (iy < 0 || iy >= s.h) continue;
-        const float* row = in + (size_t(c) * s.h + iy) * s.w;
-        for (int j = 0; j < size; ++j) {
-          const int x0 = std::max(0, padding - j), x1 = std::min(o.w, s.w + padding - j);
-          const float* shifted = row - padding + j;
-          for (int f = 0; f < filters; ++f) {
-            const float* g = d_out + (size_t(f) * o.h + y) * o.w;
+direct_weight_gradient(const float* d_out, const float* padded, int channels, int pw, Shape o,
+                       int size, double* dw) {
+  const int filters = o.c, w = o.w;
+  for (int c = 0; c < channels; ++c)
+    for (int i = 0; i < size; ++i)
+      for (int y = 0; y < o.h; ++y) {
+        const float* row = padded + (size_t(c) * (o.h + size - 1) + y + i) * pw;
+        int f = 0;
+        if (size == 3)
+          for (; f + 1 < filters; f += 2) {
+            const float* g0 = d_out + (size_t(f) * o.h + y) * w;
+            const float* g1 = g0 + size_t(o.h) * w;
+            float a0 = 0, a1 = 0, a2 = 0, b0 = 0, b1 = 0, b2 = 0;
+#pragma omp simd reduction(+ : a0, a1, a2, b0, b1, b2)
+            for (int x = 0; x < w; ++x) {
+              const float p0 = row[x], p1 = row[x + 1], p2 = row[x + 2];
+              a0 += g0[x] * p0, a1 += g0[x] * p1, a2 += g0[x] * p2;
+              b0 += g1[x] * p0, b1 += g1[x] * p1, b2 += g1[x] * p2;
+            }
+            double* d0 = dw + ((size_t(f) * channels + c) * 3 + i) * 3;
+            double* d1 = dw + ((size_t(f + 1) * channels + c) * 3 + i) * 3;
+            d0[0] += a0, d0[1] += a1, d0[2] += a2, d1[0] += b0, d1[1] += b1, d1[2] += b2;
+          }
+        for (; f < filters; ++f) {
+          const float* g = d_out + (size_t(f) * o.h + y) * w;
+          for (int j = 0; j < size; ++j) {
             float sum = 0;
 #pragma omp simd reduction(+ : sum)
-            for (int x = x0; x < x1; ++x) sum += g[x] * shifted[x];
-            dw[((size_t(f) * s.c + c) * size + i) * size + j] += sum;
+            for (int x = 0; x < w; ++x) sum += g[x] * row[x + j];
+            dw[((size_t(f) * channels + c) * size + i) * size + j] += sum;
           }
         }
       }
+}
+
+// The input zero-padded by `padding` on every side: channels x (h + 2p) x (w + 2p).
+void pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
+  const int ph = s.h + 2 * padding, pw = s.w + 2 * padding;
+  padded.assign(size_t(s.c) * ph * pw, 0.f);
+  for (int c = 0; c < s.c; ++c)
+    for (int y = 0; y < s.h; ++y)
+      std::memcpy(padded.data() + (size_t(c) * ph + y + padding) * pw + padding,
+                  in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
 }
 
 }  // namespace
@@ -138,12 +162,15 @@ void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, con
       ws.input_gradient.resize(size_t(s.batch) * s.in.size());
     }
     std::vector<std::vector<double>> partial(size_t(threads), std::vector<double>(nw, 0.0));
+    prepare_slots(ws.gradients);
     const std::vector<float> ones(size_t(s.in.c), 1.f), zeros(size_t(s.in.c), 0.f);
     const Shape d_out_shape{filters, s.out.h, s.out.w};
 #pragma omp parallel for schedule(static)
     for (int n = 0; n < s.batch; ++n) {
       const float* g = d_out + size_t(n) * s.out.size();
-      direct_weight_gradient(g, in + size_t(n) * s.in.size(), s.in, s.out, s.size, s.padding,
+      std::vector<float>& padded = ws.gradients[size_t(omp_get_thread_num())];
+      pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
+      direct_weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
                              partial[size_t(omp_get_thread_num())].data());
       if (!d_in) continue;
       float* dx = ws.input_gradient.data() + size_t(n) * s.in.size();

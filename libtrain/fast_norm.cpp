@@ -1,5 +1,6 @@
 #include <omp.h>
 
+#include <cfloat>
 #include <cmath>
 #include <vector>
 
@@ -144,6 +145,45 @@ void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* ar
   for (int n = 0; n < batch; ++n)
     for (size_t k = size_t(n) * per_image; k < size_t(n + 1) * per_image; ++k)
       if (argmax[k] >= 0) d_in[argmax[k]] += d_out[k];
+}
+
+}  // namespace xyolo::train
+
+namespace xyolo::train {
+
+void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batch, infer::Shape s,
+                          infer::Shape o, int size, int stride, int padding) {
+  const int offset = -padding / 2;
+  const bool two_by_two =
+      size == 2 && stride == 2 && offset == 0 && 2 * o.h <= s.h && 2 * o.w <= s.w;
+#pragma omp parallel for schedule(static)
+  for (int nc = 0; nc < batch * o.c; ++nc) {
+    const size_t in_base = size_t(nc) * s.h * s.w, out_base = size_t(nc) * o.h * o.w;
+    for (int y = 0; y < o.h; ++y)
+      for (int x = 0; x < o.w; ++x) {
+        float best;
+        int32_t where;
+        if (two_by_two) {  // Darknet's order: the first of equal values wins
+          const int32_t a = int32_t(in_base + size_t(2 * y) * s.w + 2 * x), b = a + 1, c = a + s.w,
+                        d = c + 1;
+          best = in[a], where = a;
+          if (in[b] > best) best = in[b], where = b;
+          if (in[c] > best) best = in[c], where = c;
+          if (in[d] > best) best = in[d], where = d;
+        } else {
+          best = -FLT_MAX, where = -1;
+          for (int i = 0; i < size; ++i)
+            for (int j = 0; j < size; ++j) {
+              const int iy = offset + y * stride + i, ix = offset + x * stride + j;
+              if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
+              const int32_t index = int32_t(in_base + size_t(iy) * s.w + ix);
+              if (in[index] > best) best = in[index], where = index;
+            }
+        }
+        out[out_base + size_t(y) * o.w + x] = best;
+        argmax[out_base + size_t(y) * o.w + x] = where;
+      }
+  }
 }
 
 }  // namespace xyolo::train

@@ -22,6 +22,7 @@
 #include "xyolo/train/charts.h"
 #include "xyolo/train/checkpoint.h"
 #include "xyolo/train/engine.h"
+#include "xyolo/train/fast_kernels.h"
 #include "xyolo/train/init.h"
 #include "xyolo/train/optimizer.h"
 #include "xyolo/train/schedule.h"
@@ -218,9 +219,12 @@ void Run::plan(double per_iteration) {
                                  : left / std::max(1.0, o_.evaluate_every.seconds);
   const double per_image = eval_seconds_ / std::max<size_t>(1, data_.validation.size());
   const double final_work = per_image * double(data_.validation.size() + data_.test.size()) + 1;
+  const bool burnt_in = state_.iteration >= schedule_.burn_in;
+  const int burn_in = schedule_.burn_in;
   state_.planned = iterations_in_budget(left - evaluations * eval_seconds_ - final_work,
                                         per_iteration, state_.iteration);
   schedule_ = scale_schedule(net_->options(), state_.planned);
+  if (burnt_in) schedule_.burn_in = burn_in;  // a longer plan must not bring burn-in back
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
   write_run_json();
 }
@@ -305,10 +309,10 @@ void Run::show_progress(float loss, float rate, double images_per_s, bool final)
   const std::string map = state_.validation_maps.empty()
                               ? std::string("-")
                               : cv::format("%.1f%%", 100 * state_.validation_maps.back().second);
-  std::snprintf(line, sizeof line,
-                "train: %d/%d  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left",
-                state_.iteration, state_.planned, loss, state_.avg_loss, rate, images_per_s,
-                map.c_str(), duration_text(time_left()).c_str());
+  std::snprintf(
+      line, sizeof line, "train: %d/%s  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left",
+      state_.iteration, state_.planned ? std::to_string(state_.planned).c_str() : "(planning)",
+      loss, state_.avg_loss, rate, images_per_s, map.c_str(), duration_text(time_left()).c_str());
   if (terminal_)
     *o_.progress << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
   else
@@ -379,6 +383,7 @@ void Run::finish(TrainResult& result) {
 
 TrainResult Run::go() {
   terminal_ = o_.progress == &std::cerr && isatty(STDERR_FILENO);
+  set_training_threads(o_.threads);
   open_folder();
   net_ = std::make_unique<infer::Network>(infer::Network::from_cfg_file(o_.cfg));
   const infer::NetOptions& cfg = net_->options();
@@ -443,6 +448,7 @@ TrainResult Run::go() {
   loader_options.seed = o_.seed;
   loader_options.first_batch = uint64_t(state_.iteration) * uint64_t(cfg.subdivisions);
   loader_options.cache_bytes = o_.cache_bytes;
+  loader_options.worker_nice = 5;  // the step's OpenMP threads first; the workers fill its gaps
   dataset::AugmentConfig augment;
   if (!o_.augment_config.empty()) {
     augment = dataset::read_augment_config(o_.augment_config);
@@ -510,8 +516,11 @@ TrainResult Run::go() {
     if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) map = evaluate_validation();
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
+    // Planned after the warm-up, and again at each evaluation until the first learning-rate step
+    // (the machine's speed changes: other work, the first epoch's decoding).
+    const int first_step = schedule_.steps.empty() ? state_.planned * 4 / 5 : schedule_.steps[0];
     if (o_.budget_s > 0 && warm &&
-        (state_.planned == 0 || (map >= 0 && state_.iteration < state_.planned / 2))) {
+        (state_.planned == 0 || (map >= 0 && state_.iteration < first_step))) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) map = evaluate_validation();
       plan(median(step_seconds_));
     }

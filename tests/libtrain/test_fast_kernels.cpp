@@ -121,6 +121,24 @@ TEST(FastKernels, BatchNormFusedWithTheActivation) {
   }
 }
 
+TEST(FastKernels, MaxPoolForward) {
+  std::mt19937 rng(8);
+  for (auto [size, stride, padding, h] : {std::tuple{2, 2, 1, 10}, std::tuple{2, 2, 1, 9},
+                                          std::tuple{2, 1, 1, 7}, std::tuple{3, 2, 2, 8}}) {
+    const xyolo::infer::Shape in{3, h, h + 1};
+    const xyolo::infer::Shape out{3, (h + padding - size) / stride + 1,
+                                  (h + 1 + padding - size) / stride + 1};
+    std::vector<float> x = random_vector(size_t(2) * in.size(), rng);
+    x[5] = x[6];  // a tie: the first wins in both
+    std::vector<float> y_ref(size_t(2) * out.size()), y(y_ref.size());
+    std::vector<int32_t> a_ref(y.size()), a(y.size());
+    maxpool_forward(y_ref.data(), a_ref.data(), x.data(), 2, in, out, size, stride, padding);
+    maxpool_forward_fast(y.data(), a.data(), x.data(), 2, in, out, size, stride, padding);
+    EXPECT_EQ(y, y_ref) << size << " " << stride << " " << h;
+    EXPECT_EQ(a, a_ref) << size << " " << stride << " " << h;
+  }
+}
+
 TEST(FastKernels, MaxPoolBackwardPerImage) {
   std::mt19937 rng(7);
   const int batch = 4;

@@ -65,3 +65,12 @@ void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* ar
                               size_t out_per_image);
 
 }  // namespace xyolo::train
+
+namespace xyolo::train {
+
+// As maxpool_forward, per image in parallel, with the 2x2 stride-2 window unrolled.
+void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batch,
+                          infer::Shape in_shape, infer::Shape out_shape, int size, int stride,
+                          int padding);
+
+}  // namespace xyolo::train

@@ -1,0 +1,96 @@
+// xyolo init-cfg, anchors and train as a user runs them: a cfg for the dataset, a short run whose
+// model folder `xyolo eval` reads, Ctrl-C, bad options. Data: the project's synthetic scenes.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+using namespace xyolo::testing;
+
+namespace {
+
+class TrainCommand : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("xyolo-train-command");
+    ASSERT_EQ(run_xyolo("synth -n 40 --seed 4 --quiet -o " + dir_->str("synth")).exit_code, 0);
+    const CommandResult convert = run_xyolo("convert " + dir_->str("synth/annotations.yaml") +
+                                            " --images " + dir_->str("synth/images") + " -o " +
+                                            dir_->str("data") + " --resize 128x128 --quiet");
+    ASSERT_EQ(convert.exit_code, 0) << convert.output;
+    const CommandResult init =
+        run_xyolo("init-cfg " + dir_->str("data") + " --size 128x128 -o " + dir_->str("x.cfg"));
+    ASSERT_EQ(init.exit_code, 0) << init.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+};
+TempDir* TrainCommand::dir_ = nullptr;
+
+}  // namespace
+
+TEST_F(TrainCommand, AnchorsAndInitCfg) {
+  const CommandResult anchors = run_xyolo("anchors " + dir_->str("data") + " -n 6 --size 128x128");
+  EXPECT_EQ(anchors.exit_code, 0) << anchors.output;
+  EXPECT_NE(anchors.output.find("anchors = "), std::string::npos) << anchors.output;
+  EXPECT_NE(anchors.output.find("average IoU = "), std::string::npos) << anchors.output;
+  const std::string cfg = read_text(dir_->path() / "x.cfg");
+  EXPECT_NE(cfg.find("width=128"), std::string::npos);
+  EXPECT_NE(cfg.find("classes=2"), std::string::npos);
+  const CommandResult bad = run_xyolo("anchors " + dir_->str("data") + " --size 128");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("WIDTHxHEIGHT"), std::string::npos) << bad.output;
+}
+
+TEST_F(TrainCommand, AShortRunGivesAModelEvalReads) {
+  const CommandResult train =
+      run_xyolo("train " + dir_->str("data") + " --cfg " + dir_->str("x.cfg") + " -o " +
+                dir_->str("run") + " --iterations 4 --eval-every 2it --quiet");
+  ASSERT_EQ(train.exit_code, 0) << train.output;
+  EXPECT_NE(train.output.find("finished after 4 of 4 iterations"), std::string::npos)
+      << train.output;
+  const CommandResult eval = run_xyolo("eval " + dir_->str("run/model") + " " + dir_->str("data"));
+  EXPECT_EQ(eval.exit_code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("mAP@0.5 = "), std::string::npos) << eval.output;
+  const CommandResult check = run_xyolo("loss-check " + dir_->str("run/loss.csv") + " --json");
+  EXPECT_EQ(check.exit_code, 0) << check.output;
+  // run.json says 4 planned iterations and burn-in 0 (a sixth of 4): the loss after 4 iterations
+  // is far above the paper's 6, so the verdict is abort.
+  const nlohmann::json verdict = nlohmann::json::parse(check.output);
+  EXPECT_EQ(verdict["planned"], 4) << check.output;
+  EXPECT_EQ(verdict["verdict"], "abort") << check.output;
+  EXPECT_NE(verdict["reason"].get<std::string>().find("burn-in"), std::string::npos);
+  const CommandResult again =
+      run_xyolo("train " + dir_->str("data") + " --cfg " + dir_->str("x.cfg") + " -o " +
+                dir_->str("run") + " --iterations 4 --quiet");
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+}
+
+TEST_F(TrainCommand, CtrlCSavesAndExitsCleanly) {
+  const CommandResult r = run_shell("timeout --preserve-status -s INT 5 '" XYOLO_BINARY "' train " +
+                                    dir_->str("data") + " --cfg " + dir_->str("x.cfg") + " -o " +
+                                    dir_->str("stopped") + " --iterations 1000000 --quiet 2>&1");
+  EXPECT_EQ(r.exit_code, 130) << r.output;
+  EXPECT_NE(r.output.find("xyolo train --resume -o"), std::string::npos) << r.output;
+  for (const char* file : {"checkpoint.bin", "last.weights", "model/model.json", "loss.csv"})
+    EXPECT_TRUE(fs::exists(dir_->path() / "stopped" / file)) << file;
+  EXPECT_FALSE(fs::exists(dir_->path() / "stopped" / "model.tmp"));
+}
+
+TEST_F(TrainCommand, BadOptionsNameThemselves) {
+  const CommandResult budget =
+      run_xyolo("train " + dir_->str("data") + " -o " + dir_->str("bad") + " --budget 45x");
+  EXPECT_EQ(budget.exit_code, 1);
+  EXPECT_NE(budget.output.find("--budget 45x"), std::string::npos) << budget.output;
+  const CommandResult both = run_xyolo("train " + dir_->str("data") + " -o " + dir_->str("bad") +
+                                       " --budget 1m --iterations 5");
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.output.find("not both"), std::string::npos) << both.output;
+  const CommandResult resume = run_xyolo("train --resume -o " + dir_->str("nothing-here"));
+  EXPECT_EQ(resume.exit_code, 1);
+  EXPECT_NE(resume.output.find("run.json"), std::string::npos) << resume.output;
+}
