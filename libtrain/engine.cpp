@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
 
 #include "xyolo/train/optimizer.h"
@@ -15,12 +16,14 @@ using infer::RouteLayer;
 using infer::UpsampleLayer;
 using infer::YoloLayer;
 
-Engine::Engine(infer::Network& net, int batch)
+Engine::Engine(infer::Network& net, int batch, Kernels kernels)
     : net_(net),
       batch_(batch),
       layers_(net.layers().size()),
       forward_seconds_(layers_.size(), 0.0),
       backward_seconds_(layers_.size(), 0.0) {
+  const char* choice = std::getenv("XYOLO_TRAIN_KERNELS");
+  reference_ = kernels == Kernels::kReference || (choice && std::string(choice) == "reference");
   for (size_t i = 0; i < layers_.size(); ++i) {
     const infer::Layer& l = *net.layers()[i];
     LayerState& s = layers_[i];
@@ -30,6 +33,7 @@ Engine::Engine(infer::Network& net, int batch)
     if (auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l)) {
       if (conv->batch_normalize) {
         s.pre_norm.resize(out);
+        if (reference_) s.normalized.resize(out);
         s.mean.resize(conv->filters), s.variance.resize(conv->filters);
         s.d_scales.assign(conv->filters, 0.f);
       }
@@ -42,6 +46,21 @@ Engine::Engine(infer::Network& net, int batch)
       s.argmax.resize(out);
     }
   }
+}
+
+void Engine::conv_forward(float* y, const float* x, const float* w, const ConvShape& cs) {
+  if (reference_)
+    conv2d_forward(y, x, w, cs, columns_);
+  else
+    conv2d_forward_fast(y, x, w, cs, workspace_);
+}
+
+void Engine::conv_backward(float* d_in, float* d_w, const float* d_y, const float* x,
+                           const float* w, const ConvShape& cs) {
+  if (reference_)
+    conv2d_backward(d_in, d_w, d_y, x, w, cs, columns_);
+  else
+    conv2d_backward_fast(d_in, d_w, d_y, x, w, cs, workspace_);
 }
 
 const float* Engine::input_of(size_t i, size_t k, const float* images) const {
@@ -66,11 +85,17 @@ void Engine::forward_layer(size_t i, const float* images) {
     if (conv->xnor) {
       binarize_input(s.binary_input, x, size_t(batch_) * in.size());
       binarize_weights(s.binary_weights, conv->weights, conv->filters);
-      conv2d_forward_fast(y, s.binary_input.data(), s.binary_weights.data(), cs, workspace_);
+      conv_forward(y, s.binary_input.data(), s.binary_weights.data(), cs);
     } else {
-      conv2d_forward_fast(y, x, conv->weights.data(), cs, workspace_);
+      conv_forward(y, x, conv->weights.data(), cs);
     }
-    if (conv->batch_normalize) {
+    if (conv->batch_normalize && reference_) {
+      batchnorm_forward_train(s.output.data(), s.normalized.data(), s.mean.data(),
+                              s.variance.data(), s.pre_norm.data(), conv->scales.data(),
+                              conv->biases.data(), conv->rolling_mean.data(),
+                              conv->rolling_variance.data(), batch_, conv->filters, spatial);
+      activation_forward(s.output.data(), s.output.size(), conv->activation);
+    } else if (conv->batch_normalize) {
       batchnorm_activation_forward(s.output.data(), s.mean.data(), s.variance.data(),
                                    s.pre_norm.data(), conv->scales.data(), conv->biases.data(),
                                    conv->rolling_mean.data(), conv->rolling_variance.data(), batch_,
@@ -80,8 +105,9 @@ void Engine::forward_layer(size_t i, const float* images) {
       activation_forward(s.output.data(), s.output.size(), conv->activation);
     }
   } else if (auto* pool = dynamic_cast<MaxpoolLayer*>(&layer)) {
-    maxpool_forward_fast(s.output.data(), s.argmax.data(), input_of(i, 0, images), batch_, in, out,
-                         pool->size, pool->stride, pool->padding);
+    (reference_ ? maxpool_forward : maxpool_forward_fast)(s.output.data(), s.argmax.data(),
+                                                          input_of(i, 0, images), batch_, in, out,
+                                                          pool->size, pool->stride, pool->padding);
   } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
     upsample_forward(s.output.data(), input_of(i, 0, images), batch_, in, up->stride, up->scale);
   } else if (dynamic_cast<RouteLayer*>(&layer)) {
@@ -104,12 +130,21 @@ void Engine::backward_layer(size_t i, const float* images) {
   const int spatial = out.h * out.w;
   if (auto* conv = dynamic_cast<ConvolutionalLayer*>(&layer)) {
     const float* d_conv = nullptr;
-    if (conv->batch_normalize) {
+    if (conv->batch_normalize && reference_) {
+      scratch_.assign(s.d_output.size(), 0.f);
+      activation_backward(scratch_.data(), s.d_output.data(), s.output.data(), s.output.size(),
+                          conv->activation);
+      pre_norm_gradient_.assign(scratch_.size(), 0.f);
+      batchnorm_backward(pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(),
+                         scratch_.data(), s.pre_norm.data(), s.normalized.data(), s.mean.data(),
+                         s.variance.data(), conv->scales.data(), batch_, conv->filters, spatial);
+      d_conv = pre_norm_gradient_.data();
+    } else if (conv->batch_normalize) {
       pre_norm_gradient_.resize(s.d_output.size());
-      batchnorm_activation_backward(pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(),
-                                    s.d_output.data(), s.output.data(), s.pre_norm.data(),
-                                    s.mean.data(), s.variance.data(), conv->scales.data(), batch_,
-                                    conv->filters, spatial, conv->activation);
+      batchnorm_activation_backward(
+          pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(), s.d_output.data(),
+          s.output.data(), s.pre_norm.data(), s.mean.data(), s.variance.data(), conv->scales.data(),
+          conv->biases.data(), batch_, conv->filters, spatial, conv->activation);
       d_conv = pre_norm_gradient_.data();
     } else {
       // dL/d(pre-activation) = dL/dy * f'(y), into scratch_ so d_output stays as the consumers
@@ -123,11 +158,13 @@ void Engine::backward_layer(size_t i, const float* images) {
     ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
     float* d_in = input_gradient_of(i, 0);
     if (conv->xnor)
-      xnor_conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images), s.binary_input,
-                           s.binary_weights, cs, workspace_);
+      reference_ ? xnor_conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
+                                        s.binary_input, s.binary_weights, cs, columns_)
+                 : xnor_conv2d_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
+                                        s.binary_input, s.binary_weights, cs, workspace_);
     else
-      conv2d_backward_fast(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images),
-                           conv->weights.data(), cs, workspace_);
+      conv_backward(d_in, s.d_weights.data(), d_conv, input_of(i, 0, images), conv->weights.data(),
+                    cs);
   } else if (dynamic_cast<MaxpoolLayer*>(&layer)) {
     if (float* d_in = input_gradient_of(i, 0))
       maxpool_backward_batched(d_in, s.d_output.data(), s.argmax.data(), batch_, out.size());

@@ -36,6 +36,15 @@ std::vector<double> channel_sums(int batch, int channels, int count, PerImage pe
   return sums;
 }
 
+// The forward's per-channel affine map, out = act(x * a + b); the backward recomputes it so that
+// leaky's side of 0 is read from x (the same float operations give the same sign) instead of
+// from y: one tensor fewer to stream twice.
+void bn_affine(float scale, float bias, float mean, float variance, float& a, float& b) {
+  const double denominator = std::sqrt(double(variance)) + .000001f;
+  a = float(scale / denominator);
+  b = float(bias - mean * scale / denominator);
+}
+
 }  // namespace
 
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
@@ -58,9 +67,7 @@ batchnorm_activation_forward(float* out, float* mean, float* variance, const flo
     const double mu = sums[size_t(c)] / m;
     mean[c] = float(mu);
     variance[c] = float(std::max(0.0, (sums[size_t(channels + c)] - m * mu * mu) / (m - 1)));
-    const double denominator = std::sqrt(double(variance[c])) + .000001f;
-    a[size_t(c)] = float(scale[c] / denominator);  // out = act(x * a + b)
-    b[size_t(c)] = float(bias[c] - mean[c] * scale[c] / denominator);
+    bn_affine(scale[c], bias[c], mean[c], variance[c], a[size_t(c)], b[size_t(c)]);
     if (rolling_mean) rolling_mean[c] = .99f * rolling_mean[c] + .01f * mean[c];
     if (rolling_variance) rolling_variance[c] = .99f * rolling_variance[c] + .01f * variance[c];
   }
@@ -84,19 +91,23 @@ batchnorm_activation_forward(float* out, float* mean, float* variance, const flo
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
 batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
                               const float* y, const float* x, const float* mean,
-                              const float* variance, const float* scale, int batch, int channels,
-                              int spatial, infer::Activation activation) {
+                              const float* variance, const float* scale, const float* bias,
+                              int batch, int channels, int spatial, infer::Activation activation) {
+  const size_t n_channels = static_cast<size_t>(channels);
+  std::vector<float> fa(n_channels), fb(n_channels);
+  for (int c = 0; c < channels; ++c)
+    bn_affine(scale[c], bias[c], mean[c], variance[c], fa[size_t(c)], fb[size_t(c)]);
   // S0 = sum d, S1 = sum d (x - mean), with d = dL/d(pre-activation); sum d * normalized is
   // S1 / (sqrt(variance) + .000001f).
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
     for (int c = 0; c < channels; ++c) {
       const size_t at = (size_t(n) * channels + c) * spatial;
-      const float mu = mean[c];
+      const float mu = mean[c], a = fa[size_t(c)], b = fb[size_t(c)];
       double s0 = 0, s1 = 0;
       if (activation == infer::Activation::kLeaky) {
 #pragma omp simd reduction(+ : s0, s1)
         for (int i = 0; i < spatial; ++i) {
-          const float d = d_out[at + i] * (y[at + i] > 0 ? 1.f : .1f);
+          const float d = d_out[at + i] * (x[at + i] * a + b > 0 ? 1.f : .1f);
           s0 += d, s1 += d * (x[at + i] - mu);
         }
       } else {
@@ -109,7 +120,6 @@ batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const f
     }
   });
   const double count = double(batch) * spatial;
-  const size_t n_channels = static_cast<size_t>(channels);
   std::vector<float> ka(n_channels), kb(n_channels), kc(n_channels);
   for (int c = 0; c < channels; ++c) {
     const double s0 = sums[size_t(c)], s1 = sums[size_t(channels + c)];
@@ -128,10 +138,12 @@ batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const f
     for (int c = 0; c < channels; ++c) {
       const size_t at = (size_t(n) * channels + c) * spatial;
       const float a = ka[size_t(c)], b = kb[size_t(c)], k = kc[size_t(c)];
+      const float forward_a = fa[size_t(c)], forward_b = fb[size_t(c)];
       if (activation == infer::Activation::kLeaky) {
 #pragma omp simd
         for (int i = 0; i < spatial; ++i)
-          d_x[at + i] = d_out[at + i] * (y[at + i] > 0 ? 1.f : .1f) * a + x[at + i] * b + k;
+          d_x[at + i] = d_out[at + i] * (x[at + i] * forward_a + forward_b > 0 ? 1.f : .1f) * a +
+                        x[at + i] * b + k;
       } else {
         for (int i = 0; i < spatial; ++i)
           d_x[at + i] = d_out[at + i] * slope(y[at + i], activation) * a + x[at + i] * b + k;

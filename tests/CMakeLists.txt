@@ -4,10 +4,16 @@ include(GoogleTest)
 # Tests read the real data of ../shared/data in place and skip with a message when it is absent.
 get_filename_component(XYOLO_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
 
+# xyolo_test(NAME [SERIAL] SOURCES...): SERIAL tests run alone (they time themselves).
 function(xyolo_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "SERIAL" "" "")
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest_main xyolo_test_support)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(arg_SERIAL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES RUN_SERIAL TRUE)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 add_library(xyolo_test_support STATIC support/test_support.cpp)
@@ -82,11 +88,13 @@ foreach(arch aarch64 armhf)
   set_tests_properties(libinfer_cross_${arch} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
 
-xyolo_test(test_train libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
+# SERIAL: the budget test measures its own speed, other tests beside it would move the plan.
+xyolo_test(test_train SERIAL libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
   libtrain/test_loss_curve.cpp libtrain/test_schedule_cfg.cpp libtrain/test_trainer.cpp
   libtrain/test_fast_kernels.cpp)
 target_link_libraries(test_train PRIVATE xyolo_train)
 add_dependencies(test_train xyolo)
+
 
 xyolo_test(test_golden_darknet_train libtrain/test_golden_darknet_train.cpp)
 target_link_libraries(test_golden_darknet_train PRIVATE xyolo_train xyolo_infer_test_support ${CMAKE_DL_LIBS})

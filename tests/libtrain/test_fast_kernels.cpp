@@ -5,8 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include "xyolo/infer/cfg.h"
+#include "xyolo/train/engine.h"
 #include "xyolo/train/fast_kernels.h"
+#include "xyolo/train/init.h"
 #include "xyolo/train/kernels.h"
+#include "xyolo/train/xyolo_cfg.h"
 
 using namespace xyolo::train;
 using xyolo::infer::Activation;
@@ -39,6 +43,7 @@ TEST(FastKernels, ConvolutionForwardAndBackwardOnBothPaths) {
   std::mt19937 rng(5);
   for (const Case& c : {Case{3, 3, 37, 29, 2, 3, 1, 1},   // direct: the first layer's shape
                         Case{2, 2, 16, 70, 4, 3, 1, 1},   // direct, wider than a register block
+                        Case{2, 3, 6, 256, 2, 3, 1, 1},   // direct, the first layer's width
                         Case{2, 4, 9, 9, 8, 1, 1, 0},     // direct, 1x1
                         Case{3, 8, 11, 13, 16, 3, 1, 1},  // GEMM
                         Case{2, 16, 8, 8, 5, 1, 1, 0},    // GEMM, 1x1
@@ -114,7 +119,7 @@ TEST(FastKernels, BatchNormFusedWithTheActivation) {
     std::vector<float> d_x(x.size(), 123.f), d_scale(channels, .3f), d_bias(channels, -.2f);
     batchnorm_activation_backward(d_x.data(), d_scale.data(), d_bias.data(), d_out.data(),
                                   out.data(), x.data(), mean.data(), var.data(), scale.data(),
-                                  batch, channels, spatial, a);
+                                  bias.data(), batch, channels, spatial, a);
     expect_close(d_x, d_x_ref, 1e-5, "d_x (overwritten)");
     expect_close(d_scale, d_scale_ref, 1e-5, "d_scale (accumulated)");
     expect_close(d_bias, d_bias_ref, 1e-5, "d_bias (accumulated)");
@@ -152,4 +157,46 @@ TEST(FastKernels, MaxPoolBackwardPerImage) {
   maxpool_backward(ref.data(), d_out.data(), argmax.data(), d_out.size());
   maxpool_backward_batched(fast.data(), d_out.data(), argmax.data(), batch, out.size());
   EXPECT_EQ(fast, ref);
+}
+
+// The whole engine, fast against reference (the one golden-tested against libdarknet.so), on the
+// float xYOLO at 96x96: the first step's loss and every weight gradient agree to rounding; the loss
+// stays close over three steps at a high rate (burn-in 0, rate .01: later steps amplify rounding
+// differences in batch-norm's sums, as two Darknet builds would differ). The float variant: in
+// XNOR layers a rounding difference near 0 flips an input's sign, which is another network.
+TEST(FastKernels, TheEngineAgreesWithTheReference) {
+  XyoloCfgOptions o;
+  o.width = o.height = 96;
+  o.xnor = XnorLayers::kNone;
+  std::string text = xyolo_cfg(o);
+  text.replace(text.find("burn_in=1000"), 12, "burn_in=0");
+  auto make = [&] {
+    xyolo::infer::Network net = xyolo::infer::Network::from_cfg(xyolo::infer::parse_cfg(text, "t"));
+    initialize_like_darknet(net, 11);
+    return net;
+  };
+  xyolo::infer::Network fast_net = make(), reference_net = make();
+  const int batch = 4;
+  Engine fast(fast_net, batch), reference(reference_net, batch, Kernels::kReference);
+  std::mt19937 rng(12);
+  const std::vector<float> images = random_vector(size_t(batch) * 3 * 96 * 96, rng, 0, 1);
+  const std::vector<std::vector<TruthBox>> truths(
+      batch, {{0, .4f, .5f, .1f, .12f}, {1, .7f, .6f, .05f, .05f}});
+  for (int step = 1; step <= 3; ++step) {
+    const float a = fast.forward_backward(images.data(), truths);
+    const float b = reference.forward_backward(images.data(), truths);
+    EXPECT_NEAR(a, b, (step == 1 ? 1e-5 : 1e-3) * b) << "step " << step;
+    for (size_t i = 0; step == 1 && i < fast_net.layers().size(); ++i) {
+      const auto& x = fast.weight_gradient(i);
+      const auto& y = reference.weight_gradient(i);
+      double worst = 0, scale = 0;
+      for (size_t k = 0; k < x.size(); ++k) {
+        worst = std::max(worst, double(std::fabs(x[k] - y[k])));
+        scale = std::max(scale, double(std::fabs(y[k])));
+      }
+      EXPECT_LE(worst, 1e-4 * scale) << "weight gradient of layer " << i;
+    }
+    fast.update(.01f, batch);
+    reference.update(.01f, batch);
+  }
 }

@@ -88,7 +88,8 @@ TEST(GoldenDarknetTraining, ThreeStepsOfTheFloatNetwork) {
       box[3] = truths[b][t].h;
       box[4] = float(truths[b][t].cls);
     }
-  Engine engine(ours, batch);
+  Engine engine(ours, batch, Kernels::kReference);  // Darknet's arithmetic; fast vs reference:
+                                                    // test_fast_kernels.cpp
   // Float sums over thousands of terms in slightly different orders leave differences of up to
   // 1e-3 relative in the lower layers' gradients after one step (abs 1e-5 + rel 1e-3); they
   // compound through the updates, to 5e-3 after three (abs 5e-5 + rel 5e-3).

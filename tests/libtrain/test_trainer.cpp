@@ -151,7 +151,7 @@ TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   train::TrainOptions o = options(run.str("r"));
   o.iterations = 0;
   o.budget_s = 12;
-  o.evaluate_every = {};
+  o.evaluate_every = {2, 0};  // re-planned at each evaluation
   const auto start = std::chrono::steady_clock::now();
   const train::TrainResult r = train::train(o);
   const double seconds =
@@ -163,7 +163,9 @@ TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   const int planned = j["planned_iterations"];
   EXPECT_GE(planned, r.iterations);
   EXPECT_NEAR(r.iterations, planned, planned * 0.35 + 2) << "the plan fits the budget";
-  EXPECT_LE(j["burn_in"].get<int>(), planned / 6);
+  // A sixth of the plan when it was set; a plan that shrinks after burn-in keeps the burn-in that
+  // ran.
+  EXPECT_LE(j["burn_in"].get<int>(), planned / 5);
   const auto steps = j["steps"].get<std::vector<int>>();
   ASSERT_EQ(steps.size(), 2u);
   EXPECT_NEAR(steps[0], 0.8 * planned, 1);

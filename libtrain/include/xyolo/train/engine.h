@@ -19,9 +19,16 @@
 
 namespace xyolo::train {
 
+// kFast: the kernels of fast_kernels.h (OpenMP, oneDNN). kReference: the portable pairs of
+// kernels.h in Darknet's own float arithmetic and order, what the golden test against
+// libdarknet.so runs; the fast ones sum in another order (and batch-norm's statistics in double),
+// so they agree with Darknet to rounding, not bit for bit. XYOLO_TRAIN_KERNELS=reference in the
+// environment forces kReference.
+enum class Kernels { kFast, kReference };
+
 class Engine {
  public:
-  Engine(infer::Network& network, int batch);
+  Engine(infer::Network& network, int batch, Kernels kernels = Kernels::kFast);
 
   // Forward in training mode (batch statistics, rolling statistics updated as Darknet does), the
   // YOLO losses, and the backward pass accumulating every parameter's gradient. Returns Darknet's
@@ -58,9 +65,10 @@ class Engine {
 
  private:
   struct LayerState {
-    std::vector<float> output, d_output;              // [batch x out]
-    std::vector<float> pre_norm;                      // batch-norm: the convolution's output
-    std::vector<float> mean, variance;                // batch statistics
+    std::vector<float> output, d_output;  // [batch x out]
+    std::vector<float> pre_norm;          // batch-norm: the convolution's output
+    std::vector<float> normalized;        // the reference batch-norm's normalised values
+    std::vector<float> mean, variance;    // batch statistics
     std::vector<float> binary_input, binary_weights;  // XNOR
     std::vector<int32_t> argmax;                      // max-pool
     std::vector<float> d_weights, d_biases, d_scales;
@@ -69,12 +77,17 @@ class Engine {
   void forward_layer(size_t i, const float* images);
   void backward_layer(size_t i, const float* images);
   const float* input_of(size_t i, size_t k, const float* images) const;
+  void conv_forward(float* y, const float* x, const float* w, const ConvShape& cs);
+  void conv_backward(float* d_in, float* d_w, const float* d_y, const float* x, const float* w,
+                     const ConvShape& cs);
   float* input_gradient_of(size_t i, size_t k);
 
   infer::Network& net_;
   int batch_;
   std::vector<LayerState> layers_;
-  Workspace workspace_;                             // the kernels' scratch
+  Workspace workspace_;         // the fast kernels' scratch
+  std::vector<float> columns_;  // the reference kernels' scratch
+  bool reference_ = false;
   std::vector<float> scratch_, pre_norm_gradient_;  // reused by every layer, every step
   std::vector<YoloStats> yolo_stats_;
   std::vector<double> forward_seconds_, backward_seconds_;

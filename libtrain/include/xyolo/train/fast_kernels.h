@@ -54,11 +54,13 @@ void batchnorm_activation_forward(float* out, float* mean, float* variance, cons
 
 // The backward of that pair, as activation_backward then batchnorm_backward (Darknet's gradient),
 // in two passes: per-channel sums, then d_x (overwritten, not accumulated). Accumulates d_scale and
-// d_bias. y is the forward's output; the normalised value is recomputed from x.
+// d_bias. y is the forward's output (not read for leaky: its side of 0 is recomputed from x, scale
+// and bias, which must be the forward's); the normalised value is recomputed from x.
 void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
                                    const float* y, const float* x, const float* mean,
-                                   const float* variance, const float* scale, int batch,
-                                   int channels, int spatial, infer::Activation activation);
+                                   const float* variance, const float* scale, const float* bias,
+                                   int batch, int channels, int spatial,
+                                   infer::Activation activation);
 
 // Max-pool backward per image in parallel (windows may overlap within an image, never across).
 void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* argmax, int batch,
