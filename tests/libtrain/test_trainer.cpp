@@ -204,3 +204,23 @@ TEST_F(TrainerTest, ACheckpointOfAnotherNetworkIsRefused) {
       [&] { train::load_checkpoint(run.str("r/checkpoint.bin"), engine); });
   EXPECT_NE(message.find("another network"), std::string::npos) << message;
 }
+
+TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.iterations = 40;  // burn-in: a sixth of the plan, 6 iterations
+  o.early_abort = true;
+  o.criteria = {1e-3, 1e-3};  // out of reach: the verdict must be abort
+  o.criteria_source = "--criteria";
+  const train::TrainResult r = train::train(o);
+  EXPECT_EQ(r.outcome, "aborted");
+  EXPECT_EQ(r.iterations, 8) << "the first evaluation after burn-in (every 4 iterations)";
+  const fs::path dir = run.str("r");
+  const nlohmann::json verdict = json_of(dir / "verdict.json");
+  EXPECT_EQ(verdict["verdict"], "abort");
+  EXPECT_GT(verdict["iterations_seen"].get<int>(), 6) << "never during burn-in";
+  EXPECT_EQ(verdict["criteria_source"], "--criteria");
+  EXPECT_FALSE(cv::imread((dir / "loss-check.png").string()).empty());
+  EXPECT_TRUE(fs::exists(dir / "model/model.json")) << "an aborted run still leaves its model";
+  EXPECT_NE(r.message.find("early abort"), std::string::npos) << r.message;
+}
