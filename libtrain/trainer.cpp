@@ -263,14 +263,17 @@ bool Run::check_early_abort() {
   const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria);
   std::string reason;
   if (v.verdict == "abort" && v.probability >= 0.95) reason = v.reason;
+  // "Zero" is below 0.1%: an untrained detector's boxes hit a truth now and then by chance.
+  const double no_detection = 1e-3;
   int zero_maps = 0;
   bool any_positive = false;
   for (const auto& [iteration, map] : state_.validation_maps)
-    if (iteration > schedule_.burn_in) map > 0 ? void(any_positive = true) : void(++zero_maps);
+    if (iteration > schedule_.burn_in)
+      map >= no_detection ? void(any_positive = true) : void(++zero_maps);
   if (reason.empty() && !any_positive && zero_maps >= 2 &&
       state_.iteration >= std::max(schedule_.burn_in, state_.planned / 3))
-    reason = "validation mAP@0.5 is still 0 at iteration " + std::to_string(state_.iteration) +
-             ", after burn-in: the network detects nothing";
+    reason = "validation mAP@0.5 is still below 0.1% at iteration " +
+             std::to_string(state_.iteration) + ", after burn-in: the network detects nothing";
   if (reason.empty()) return false;
   abort_reason_ = reason;
   nlohmann::json verdict = {

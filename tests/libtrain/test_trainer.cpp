@@ -224,3 +224,17 @@ TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
   EXPECT_TRUE(fs::exists(dir / "model/model.json")) << "an aborted run still leaves its model";
   EXPECT_NE(r.message.find("early abort"), std::string::npos) << r.message;
 }
+
+TEST_F(TrainerTest, AValidationMapStuckAtZeroAbortsWhereTheLossCannotTell) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.iterations = 40;
+  o.early_abort = true;
+  o.criteria = {1e9, 1e9};  // the loss passes: only the mAP can abort
+  const train::TrainResult r = train::train(o);
+  ASSERT_EQ(r.outcome, "aborted") << r.message;
+  // After burn-in (6), two evaluations below 0.1%, and at least a third of the plan (13).
+  EXPECT_EQ(r.iterations, 16);
+  const nlohmann::json verdict = json_of(fs::path(run.str("r")) / "verdict.json");
+  EXPECT_NE(verdict["reason"].get<std::string>().find("mAP"), std::string::npos) << verdict;
+}
