@@ -55,7 +55,15 @@ size_t BatchLoader::item_of(uint64_t position) {
     std::mt19937_64 rng(options_.seed * 7919u + epoch);
     for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng() % i]);
     it = orders_.emplace(epoch, std::move(order)).first;
-    while (orders_.size() > 4) orders_.erase(orders_.begin());  // batches span at most two epochs
+    // The batches being made span this many epochs at most (more than a few when there are fewer
+    // images than a batch holds); older permutations go, never the one just made.
+    const size_t keep = 4 + size_t(options_.batch) *
+                                size_t(options_.workers + options_.prefetch + 1) / items_.size();
+    while (orders_.size() > keep) {
+      auto oldest = orders_.begin();
+      if (oldest->first == epoch) ++oldest;
+      orders_.erase(oldest);
+    }
   }
   return it->second[position % items_.size()];
 }

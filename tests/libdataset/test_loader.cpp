@@ -83,3 +83,24 @@ TEST(BatchLoader, CacheIsBoundedAndErrorsReachTheConsumer) {
   EXPECT_THROW(failing.next(), std::runtime_error);
   EXPECT_THROW(BatchLoader({}, quiet_options(2, 1)), std::invalid_argument);
 }
+
+// Fewer images than a batch holds (a tiny dataset at batch 64): each batch spans many epochs and
+// the workers make several at once; the sequence is the one worker's, each image once per epoch.
+TEST(BatchLoader, BatchesLargerThanTheDataset) {
+  LoaderOptions one = quiet_options(64, 1), two = quiet_options(64, 2);
+  two.prefetch = 3;
+  BatchLoader a(items(5), one), b(items(5), two);
+  std::vector<int> sequence;  // boxes tell the items apart: cx = 0.1 + 0.16 i
+  for (int k = 0; k < 6; ++k) {
+    const Batch x = a.next();
+    const Batch& y = b.next();
+    EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
+    for (const auto& boxes : x.boxes)
+      sequence.push_back(int(std::lround((boxes[0].cx - 0.1) / 0.16)));
+  }
+  for (size_t epoch = 0; epoch + 1 < sequence.size() / 5; ++epoch) {
+    std::vector<int> seen(5, 0);
+    for (size_t j = 0; j < 5; ++j) ++seen[size_t(sequence[epoch * 5 + j])];
+    EXPECT_EQ(seen, std::vector<int>(5, 1)) << "epoch " << epoch;
+  }
+}

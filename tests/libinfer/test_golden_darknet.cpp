@@ -5,8 +5,15 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include "infer_support.h"
 #include "test_support.h"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "xyolo/infer/detector.h"
 #include "xyolo/infer/network.h"
 
 using namespace xyolo::testing;
@@ -25,6 +32,9 @@ struct Darknet {
   decltype(&::set_batch_network) set_batch_network;
   decltype(&::network_predict) network_predict;
   decltype(&::free_network) free_network;
+  decltype(&::get_network_boxes) get_network_boxes;
+  decltype(&::do_nms_sort) do_nms_sort;
+  decltype(&::free_detections) free_detections;
 
   static const Darknet* get() {
     static const Darknet* loaded = []() -> const Darknet* {
@@ -39,8 +49,13 @@ struct Darknet {
       d.network_predict =
           reinterpret_cast<decltype(d.network_predict)>(dlsym(so, "network_predict"));
       d.free_network = reinterpret_cast<decltype(d.free_network)>(dlsym(so, "free_network"));
+      d.get_network_boxes =
+          reinterpret_cast<decltype(d.get_network_boxes)>(dlsym(so, "get_network_boxes"));
+      d.do_nms_sort = reinterpret_cast<decltype(d.do_nms_sort)>(dlsym(so, "do_nms_sort"));
+      d.free_detections =
+          reinterpret_cast<decltype(d.free_detections)>(dlsym(so, "free_detections"));
       return d.parse_network_cfg && d.load_weights && d.set_batch_network && d.network_predict &&
-                     d.free_network
+                     d.free_network && d.get_network_boxes && d.do_nms_sort && d.free_detections
                  ? &d
                  : nullptr;
     }();
@@ -90,6 +105,64 @@ void expect_same_as_darknet(bool float_variant) {
 }
 
 }  // namespace
+
+// Weights `xyolo train` wrote (the paper's network, 30 iterations on synthetic scenes) load in
+// Debian's darknet and give the same detections as our runtime on network-sized images (stretch and
+// Darknet's letterbox coincide there): classes, probabilities and boxes after NMS.
+TEST(GoldenDarknet, WeightsXyoloTrainsGiveDarknetsDetections) {
+  const Darknet* dn = Darknet::get();
+  if (!dn) GTEST_SKIP() << "Debian's libdarknet.so is absent: golden test skipped";
+  TempDir dir{"xyolo-golden-trained"};
+  ASSERT_EQ(run_xyolo("synth -n 24 --seed 6 --quiet -o " + dir.str("synth")).exit_code, 0);
+  ASSERT_EQ(
+      run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
+                dir.str("synth/images") + " -o " + dir.str("data") + " --resize 256x256 --quiet")
+          .exit_code,
+      0);
+  const CommandResult trained = run_xyolo("train " + dir.str("data") + " -o " + dir.str("run") +
+                                          " --iterations 30 --eval-every 1000it --quiet");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  std::string cfg = dir.str("run/model/model.cfg"), weights = dir.str("run/model/model.weights");
+  network* theirs = dn->parse_network_cfg(cfg.data());
+  dn->load_weights(theirs, weights.data());
+  dn->set_batch_network(theirs, 1);
+  xyolo::infer::Detector ours(cfg, weights);
+  const float thresh = .1f;
+  int compared = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path() / "data" / "images")) {
+    if (entry.path().extension() != ".jpg" || compared >= 4) continue;
+    const cv::Mat bgr = cv::imread(entry.path().string());
+    ASSERT_EQ(bgr.cols, 256);
+    cv::Mat rgb;
+    cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+    std::vector<float> input(3 * 256 * 256);
+    xyolo::infer::prepare_input(rgb.data, 256, 256, 256, 256, false, input.data());
+    const auto mine = ours.detect_input(input.data(), 256, 256, {thresh, .45f});
+    dn->network_predict(theirs, input.data());
+    int n = 0;
+    detection* dets = dn->get_network_boxes(theirs, 256, 256, thresh, .5f, nullptr, 1, &n);
+    dn->do_nms_sort(dets, n, 2, .45f);
+    std::vector<std::array<float, 6>> a, b;  // class, probability, x1, y1, x2, y2
+    for (const auto& d : mine)
+      a.push_back({float(d.cls), d.confidence, d.box.x1, d.box.y1, d.box.x2, d.box.y2});
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < dets[i].classes; ++j)
+        if (dets[i].prob[j] > thresh) {
+          const box& r = dets[i].bbox;
+          b.push_back({float(j), dets[i].prob[j], (r.x - r.w / 2) * 256, (r.y - r.h / 2) * 256,
+                       (r.x + r.w / 2) * 256, (r.y + r.h / 2) * 256});
+        }
+    dn->free_detections(dets, n);
+    std::sort(a.begin(), a.end()), std::sort(b.begin(), b.end());
+    ASSERT_EQ(a.size(), b.size()) << entry.path();
+    for (size_t k = 0; k < a.size(); ++k)
+      for (int f = 0; f < 6; ++f)
+        EXPECT_NEAR(a[k][f], b[k][f], f < 2 ? 1e-4 : 1e-2) << entry.path() << " detection " << k;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 4);
+  dn->free_network(theirs);
+}
 
 TEST(GoldenDarknet, XyoloFloatEveryLayer) {
   expect_same_as_darknet(true);

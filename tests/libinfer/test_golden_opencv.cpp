@@ -27,6 +27,63 @@ std::string opencv_name(const Layer& layer, size_t i) {
 
 }  // namespace
 
+// Our forward and OpenCV's on the same files: every layer OpenCV names.
+void expect_same_as_opencv(const std::string& cfg, const std::string& weights, uint64_t seed,
+                           double abs, double rel) {
+  Network ours = Network::from_cfg_file(cfg);
+  ours.load_weights(weights);
+  std::vector<float> image = random_image(ours.input_shape(), seed);
+  ours.forward(image.data());
+  cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  const int shape[] = {1, 3, ours.options().height, ours.options().width};
+  net.setInput(cv::Mat(4, shape, CV_32F, image.data()));
+  std::vector<std::string> names;
+  std::vector<size_t> layers;
+  for (size_t i = 0; i < ours.layers().size(); ++i) {
+    const std::string name = opencv_name(*ours.layers()[i], i);
+    if (!name.empty()) names.push_back(name), layers.push_back(i);
+  }
+  std::vector<cv::Mat> outputs;
+  net.forward(outputs, names);
+  ASSERT_EQ(outputs.size(), names.size());
+  for (size_t k = 0; k < names.size(); ++k) {
+    const size_t i = layers[k];
+    ASSERT_EQ(outputs[k].total(), ours.layers()[i]->out_shape.size()) << names[k];
+    const Mismatch m =
+        compare(ours.output(i), outputs[k].ptr<float>(), outputs[k].total(), abs, rel);
+    EXPECT_LE(m.worst, 1.0) << "layer " << i << " (" << names[k] << "): at " << m.index << " ours "
+                            << m.ours << " opencv " << m.reference;
+  }
+  EXPECT_GE(names.size(), 20u);
+}
+
+// Weights `xyolo train` wrote for the float variant (init-cfg --xnor none; OpenCV ignores xnor=1)
+// load in OpenCV DNN and give every layer's output, the YOLO heads' inputs included, so the same
+// detections after Darknet's decoding. Within 1e-3 + 3%, not the 1e-4 of random weights: OpenCV
+// normalises by sqrt(variance + 1e-6) where Darknet (and we) use sqrt(variance) + 1e-6, which
+// differs where trained rolling variances are small (0.05% at layer 4 after 20 iterations, 1.3% at
+// layer 21).
+TEST(GoldenOpenCV, WeightsXyoloTrainsLoadInOpenCv) {
+  TempDir dir{"xyolo-golden-cv-trained"};
+  ASSERT_EQ(run_xyolo("synth -n 24 --seed 7 --quiet -o " + dir.str("synth")).exit_code, 0);
+  ASSERT_EQ(
+      run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
+                dir.str("synth/images") + " -o " + dir.str("data") + " --resize 256x256 --quiet")
+          .exit_code,
+      0);
+  ASSERT_EQ(run_xyolo("init-cfg " + dir.str("data") + " --xnor none --default-anchors -o " +
+                      dir.str("float.cfg"))
+                .exit_code,
+            0);
+  const CommandResult trained =
+      run_xyolo("train " + dir.str("data") + " --cfg " + dir.str("float.cfg") + " -o " +
+                dir.str("run") + " --iterations 20 --eval-every 1000it --quiet");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  expect_same_as_opencv(dir.str("run/model/model.cfg"), dir.str("run/model/model.weights"), 13,
+                        1e-3, 3e-2);
+}
+
 TEST(GoldenOpenCV, XyoloFloatEveryLayer) {
   TempDir dir{"xyolo-golden-cv"};
   write_text(dir.path() / "model.cfg", xyolo_cfg_text(true));

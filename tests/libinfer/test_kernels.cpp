@@ -3,7 +3,6 @@
 
 #include <gtest/gtest.h>
 
-#include "xyolo/infer/kernels.h"
 #include "infer_support.h"
 #include "xyolo/infer/kernels.h"
 
