@@ -1,5 +1,7 @@
 // xyolo train DATASET -o RUN [--cfg xyolo.cfg] [--budget 45m | --iterations N]: trains inside the
 // budget, checkpoints, keeps the best weights by validation mAP and exports the model folder.
+#include <time.h>
+
 #include <csignal>
 #include <iostream>
 
@@ -15,11 +17,20 @@ namespace xyolo::apps {
 namespace {
 
 std::atomic<bool> interrupted{false};
+std::atomic<long> first_interrupt_s{0};
 
-// The first Ctrl-C asks the run to checkpoint and stop; a second one kills as usual.
+// The first Ctrl-C asks the run to checkpoint and stop; another one 2 s or more later kills as
+// usual. (One keypress can arrive twice: `timeout` signals the process and then its group.)
 void on_interrupt(int) {
-  interrupted = true;
-  std::signal(SIGINT, SIG_DFL);
+  timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  if (!interrupted) {
+    first_interrupt_s = long(now.tv_sec);
+    interrupted = true;
+  } else if (long(now.tv_sec) - first_interrupt_s >= 2) {
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
 }
 
 struct TrainCommand {

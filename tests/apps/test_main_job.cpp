@@ -1,5 +1,5 @@
 // The README's main job on data the project makes itself: synth -> validate -> convert -> stats ->
-// show.
+// show, augment, and scripts/demo.sh end to end (training included).
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -91,4 +91,21 @@ TEST(MainJob, AugmentCopiesAndPreview) {
             std::string::npos)
       << r.output;
   EXPECT_FALSE(fs::exists(dir.path() / "aug3"));
+}
+
+// The README's first command, scripts/demo.sh, on this build's binary with a 20-second budget: the
+// dataset, its pictures, a trained model that `xyolo eval` scored and detections drawn.
+TEST(MainJob, TheDemoScriptRunsEndToEnd) {
+  TempDir dir{"xyolo-demo"};
+  const CommandResult r =
+      run_shell("cd '" + source_dir() + "' && XYOLO_BIN='" XYOLO_BINARY "' XYOLO_DEMO_OUT='" +
+                dir.str() + "' XYOLO_DEMO_BUDGET=20s bash scripts/demo.sh");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("mAP@0.5 = "), std::string::npos) << r.output;
+  for (const char* file : {"dataset/obj.data", "show/contact-sheet.png", "dataset-stats.png",
+                           "run/model/model.json", "run/chart.png"})
+    EXPECT_TRUE(fs::exists(dir.path() / file)) << file;
+  int drawn = 0;
+  for (const auto& entry : fs::directory_iterator(dir.path() / "detections")) drawn += 1;
+  EXPECT_EQ(drawn, 4);
 }

@@ -163,9 +163,10 @@ TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   const int planned = j["planned_iterations"];
   EXPECT_GE(planned, r.iterations);
   EXPECT_NEAR(r.iterations, planned, planned * 0.35 + 2) << "the plan fits the budget";
-  // A sixth of the plan when it was set; a plan that shrinks after burn-in keeps the burn-in that
-  // ran.
-  EXPECT_LE(j["burn_in"].get<int>(), planned / 5);
+  // A sixth of the plan in force when burn-in ended (the rule itself: Schedule tests); on this
+  // shared machine the plan can shrink afterwards, keeping the burn-in that ran.
+  EXPECT_LE(j["burn_in"].get<int>(), planned / 4);
+  EXPECT_LT(j["burn_in"].get<int>(), r.iterations);
   const auto steps = j["steps"].get<std::vector<int>>();
   ASSERT_EQ(steps.size(), 2u);
   EXPECT_NEAR(steps[0], 0.8 * planned, 1);
