@@ -31,28 +31,6 @@ void sgemm(char ta, char tb, int m, int n, int k, const float* a, int lda, const
   dnnl_sgemm(ta, tb, m, n, k, 1.f, a, lda, b, ldb, beta, c, ldc);
 }
 
-void col2im_add(const float* columns, Shape s, int size, int stride, int padding, Shape o,
-                float* d_in) {
-  const int spatial = o.h * o.w;
-  for (int c = 0; c < s.c; ++c)
-    for (int i = 0; i < size; ++i)
-      for (int j = 0; j < size; ++j) {
-        const float* row = columns + size_t((c * size + i) * size + j) * spatial;
-        for (int y = 0; y < o.h; ++y) {
-          const int iy = y * stride - padding + i;
-          if (iy < 0 || iy >= s.h) continue;
-          float* dst = d_in + (size_t(c) * s.h + iy) * s.w;
-          const float* src = row + y * o.w;
-          const int x0 = std::max(0, (padding - j + stride - 1) / stride);
-          const int x1 = std::min(o.w, (s.w + padding - j + stride - 1) / stride);
-          if (stride == 1)
-            for (int x = x0; x < x1; ++x) dst[x - padding + j] += src[x];
-          else
-            for (int x = x0; x < x1; ++x) dst[x * stride - padding + j] += src[x];
-        }
-      }
-}
-
 // dW[f][c][i][j] += sum_{y,x} d_out[f][y][x] * padded[c][y + i][x + j] for one image, stride 1,
 // on the zero-padded input (row stride pw): for 3x3 kernels one pass over a row pair gives the
 // three taps of two filters at once (6 multiply-adds per 5 loads; the pass per tap and filter it

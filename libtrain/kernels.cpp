@@ -10,8 +10,9 @@
 #include <cstring>
 
 namespace xyolo::train {
-namespace {
 
+// Each column's entry added to the input pixel it was copied from; x restricted to the columns
+// whose pixel lies inside the input, so the inner loop has no test.
 void col2im_add(const float* columns, Shape s, int size, int stride, int padding, Shape o,
                 float* d_in) {
   const int spatial = o.h * o.w;
@@ -22,15 +23,17 @@ void col2im_add(const float* columns, Shape s, int size, int stride, int padding
         for (int y = 0; y < o.h; ++y) {
           const int iy = y * stride - padding + i;
           if (iy < 0 || iy >= s.h) continue;
-          for (int x = 0; x < o.w; ++x) {
-            const int ix = x * stride - padding + j;
-            if (ix >= 0 && ix < s.w) d_in[(size_t(c) * s.h + iy) * s.w + ix] += row[y * o.w + x];
-          }
+          float* dst = d_in + (size_t(c) * s.h + iy) * s.w;
+          const float* src = row + y * o.w;
+          const int x0 = std::max(0, (padding - j + stride - 1) / stride);
+          const int x1 = std::min(o.w, (s.w + padding - j + stride - 1) / stride);
+          if (stride == 1)
+            for (int x = x0; x < x1; ++x) dst[x - padding + j] += src[x];
+          else
+            for (int x = x0; x < x1; ++x) dst[x * stride - padding + j] += src[x];
         }
       }
 }
-
-}  // namespace
 
 void conv2d_forward(float* out, const float* in, const float* weights, const ConvShape& s,
                     std::vector<float>& columns) {

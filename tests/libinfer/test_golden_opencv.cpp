@@ -90,29 +90,5 @@ TEST(GoldenOpenCV, XyoloFloatEveryLayer) {
   Network ours = Network::from_cfg_file(dir.str("model.cfg"));
   randomize(ours, 31);
   ours.save_weights(dir.str("model.weights"));
-  std::vector<float> image = random_image(ours.input_shape(), 9);
-  ours.forward(image.data());
-
-  cv::dnn::Net net = cv::dnn::readNetFromDarknet(dir.str("model.cfg"), dir.str("model.weights"));
-  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-  const int shape[] = {1, 3, 256, 256};
-  net.setInput(cv::Mat(4, shape, CV_32F, image.data()));
-  std::vector<std::string> names;
-  std::vector<size_t> layers;
-  for (size_t i = 0; i < ours.layers().size(); ++i) {
-    const std::string name = opencv_name(*ours.layers()[i], i);
-    if (!name.empty()) names.push_back(name), layers.push_back(i);
-  }
-  std::vector<cv::Mat> outputs;
-  net.forward(outputs, names);
-  ASSERT_EQ(outputs.size(), names.size());
-  for (size_t k = 0; k < names.size(); ++k) {
-    const size_t i = layers[k];
-    ASSERT_EQ(outputs[k].total(), ours.layers()[i]->out_shape.size()) << names[k];
-    const Mismatch m =
-        compare(ours.output(i), outputs[k].ptr<float>(), outputs[k].total(), 1e-5, 1e-4);
-    EXPECT_LE(m.worst, 1.0) << "layer " << i << " (" << names[k] << "): at " << m.index << " ours "
-                            << m.ours << " opencv " << m.reference;
-  }
-  EXPECT_GE(names.size(), 20u);
+  expect_same_as_opencv(dir.str("model.cfg"), dir.str("model.weights"), 9, 1e-5, 1e-4);
 }

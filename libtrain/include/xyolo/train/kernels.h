@@ -25,6 +25,11 @@ struct ConvShape {
 void conv2d_forward(float* out, const float* in, const float* weights, const ConvShape& s,
                     std::vector<float>& columns);
 
+// The transpose of im2col for one image: d_in[c][y*stride - padding + i][x*stride - padding + j] +=
+// columns[(c*size + i)*size + j][y*out.w + x] for every tap inside the input.
+void col2im_add(const float* columns, Shape in_shape, int size, int stride, int padding,
+                Shape out_shape, float* d_in);
+
 // d_weights += sum_n d_out[n] (x) columns(in[n]); d_in += col2im(weights^T d_out[n]) (d_in may be
 // null when the input needs no gradient, e.g. the image).
 void conv2d_backward(float* d_in, float* d_weights, const float* d_out, const float* in,
