@@ -45,6 +45,38 @@ void bn_affine(float scale, float bias, float mean, float variance, float& a, fl
   b = float(bias - mean * scale / denominator);
 }
 
+// sum += p[i], squares += p[i]^2 over a channel's plane, in double.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void add_moments(
+    const float* p, int spatial, double& sum, double& squares) {
+  double s = 0, q = 0;
+#pragma omp simd reduction(+ : s, q)
+  for (int i = 0; i < spatial; ++i) s += p[i], q += double(p[i]) * p[i];
+  sum += s, squares += q;
+}
+
+// s0 += sum d, s1 += sum d (x - mu) over a channel's plane, d = d_out * f'(pre-activation). The
+// leaky slope is a select on x * a + b (branch-free: the sign is random, and the branch this
+// replaced mispredicted half the time, 15x slower than the vector loop); local pointers, not the
+// caller's captures, so the loop vectorises.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+add_gradient_sums(const float* d_out, const float* x, const float* y, int spatial, float a, float b,
+                  float mu, infer::Activation activation, double& sum, double& dot) {
+  double s0 = 0, s1 = 0;
+  if (activation == infer::Activation::kLeaky) {
+#pragma omp simd reduction(+ : s0, s1)
+    for (int i = 0; i < spatial; ++i) {
+      const float d = d_out[i] * (x[i] * a + b > 0 ? 1.f : .1f);
+      s0 += d, s1 += d * (x[i] - mu);
+    }
+  } else {
+    for (int i = 0; i < spatial; ++i) {
+      const float d = d_out[i] * slope(y[i], activation);
+      s0 += d, s1 += d * (x[i] - mu);
+    }
+  }
+  sum += s0, dot += s1;
+}
+
 }  // namespace
 
 __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
@@ -53,13 +85,8 @@ batchnorm_activation_forward(float* out, float* mean, float* variance, const flo
                              float* rolling_variance, int batch, int channels, int spatial,
                              infer::Activation activation) {
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
-    for (int c = 0; c < channels; ++c) {
-      const float* p = x + (size_t(n) * channels + c) * spatial;
-      double sum = 0, squares = 0;
-#pragma omp simd reduction(+ : sum, squares)
-      for (int i = 0; i < spatial; ++i) sum += p[i], squares += double(p[i]) * p[i];
-      s[c] += sum, s[channels + c] += squares;
-    }
+    for (int c = 0; c < channels; ++c)
+      add_moments(x + (size_t(n) * channels + c) * spatial, spatial, s[c], s[channels + c]);
   });
   const double m = double(batch) * spatial;
   std::vector<float> a(static_cast<size_t>(channels)), b(static_cast<size_t>(channels));
@@ -102,21 +129,8 @@ batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const f
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
     for (int c = 0; c < channels; ++c) {
       const size_t at = (size_t(n) * channels + c) * spatial;
-      const float mu = mean[c], a = fa[size_t(c)], b = fb[size_t(c)];
-      double s0 = 0, s1 = 0;
-      if (activation == infer::Activation::kLeaky) {
-#pragma omp simd reduction(+ : s0, s1)
-        for (int i = 0; i < spatial; ++i) {
-          const float d = d_out[at + i] * (x[at + i] * a + b > 0 ? 1.f : .1f);
-          s0 += d, s1 += d * (x[at + i] - mu);
-        }
-      } else {
-        for (int i = 0; i < spatial; ++i) {
-          const float d = d_out[at + i] * slope(y[at + i], activation);
-          s0 += d, s1 += d * (x[at + i] - mu);
-        }
-      }
-      s[c] += s0, s[channels + c] += s1;
+      add_gradient_sums(d_out + at, x + at, y + at, spatial, fa[size_t(c)], fb[size_t(c)], mean[c],
+                        activation, s[c], s[channels + c]);
     }
   });
   const double count = double(batch) * spatial;
@@ -163,6 +177,29 @@ void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* ar
 
 namespace xyolo::train {
 
+namespace {
+
+// One output row of a 2x2 stride-2 max-pool: selects, not branches (which side wins is data, and
+// the branches mispredicted: 18 ms for xYOLO's first pool at batch 64, one thread, before this).
+// Darknet's order: the first of equal values wins.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void maxpool2x2_row(
+    const float* top, const float* bottom, int32_t top_index, int32_t row_stride, int width,
+    float* out, int32_t* argmax) {
+#pragma omp simd
+  for (int x = 0; x < width; ++x) {
+    const float a = top[2 * x], b = top[2 * x + 1], c = bottom[2 * x], d = bottom[2 * x + 1];
+    const int32_t at = top_index + 2 * x;
+    float best = a;
+    int32_t where = at;
+    where = b > best ? at + 1 : where, best = b > best ? b : best;
+    where = c > best ? at + row_stride : where, best = c > best ? c : best;
+    where = d > best ? at + row_stride + 1 : where, best = d > best ? d : best;
+    out[x] = best, argmax[x] = where;
+  }
+}
+
+}  // namespace
+
 void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batch, infer::Shape s,
                           infer::Shape o, int size, int stride, int padding) {
   const int offset = -padding / 2;
@@ -171,30 +208,27 @@ void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batc
 #pragma omp parallel for schedule(static)
   for (int nc = 0; nc < batch * o.c; ++nc) {
     const size_t in_base = size_t(nc) * s.h * s.w, out_base = size_t(nc) * o.h * o.w;
-    for (int y = 0; y < o.h; ++y)
+    for (int y = 0; y < o.h; ++y) {
+      if (two_by_two) {
+        const size_t top = in_base + size_t(2 * y) * s.w;
+        maxpool2x2_row(in + top, in + top + s.w, int32_t(top), s.w, o.w,
+                       out + out_base + size_t(y) * o.w, argmax + out_base + size_t(y) * o.w);
+        continue;
+      }
       for (int x = 0; x < o.w; ++x) {
-        float best;
-        int32_t where;
-        if (two_by_two) {  // Darknet's order: the first of equal values wins
-          const int32_t a = int32_t(in_base + size_t(2 * y) * s.w + 2 * x), b = a + 1, c = a + s.w,
-                        d = c + 1;
-          best = in[a], where = a;
-          if (in[b] > best) best = in[b], where = b;
-          if (in[c] > best) best = in[c], where = c;
-          if (in[d] > best) best = in[d], where = d;
-        } else {
-          best = -FLT_MAX, where = -1;
-          for (int i = 0; i < size; ++i)
-            for (int j = 0; j < size; ++j) {
-              const int iy = offset + y * stride + i, ix = offset + x * stride + j;
-              if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
-              const int32_t index = int32_t(in_base + size_t(iy) * s.w + ix);
-              if (in[index] > best) best = in[index], where = index;
-            }
-        }
+        float best = -FLT_MAX;
+        int32_t where = -1;
+        for (int i = 0; i < size; ++i)
+          for (int j = 0; j < size; ++j) {
+            const int iy = offset + y * stride + i, ix = offset + x * stride + j;
+            if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
+            const int32_t index = int32_t(in_base + size_t(iy) * s.w + ix);
+            if (in[index] > best) best = in[index], where = index;
+          }
         out[out_base + size_t(y) * o.w + x] = best;
         argmax[out_base + size_t(y) * o.w + x] = where;
       }
+    }
   }
 }
 
