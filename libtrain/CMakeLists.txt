@@ -3,6 +3,7 @@ add_library(xyolo_train STATIC
   kernels.cpp
   fast_conv.cpp
   fast_norm.cpp
+  onednn_conv.cpp
   schedule.cpp
   init.cpp
   checkpoint.cpp

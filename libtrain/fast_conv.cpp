@@ -1,10 +1,14 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 
 #include <dnnl.h>
 
+#include "onednn_conv.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/train/fast_kernels.h"
 
@@ -81,7 +85,27 @@ void pad_input(const float* in, Shape s, int padding, std::vector<float>& padded
                   in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
 }
 
+OnednnConvolution& onednn_for(const ConvShape& s, Workspace& ws) {
+  const std::array<int, 10> key = {s.batch, s.in.c,  s.in.h, s.in.w,   s.out.c,
+                                   s.out.h, s.out.w, s.size, s.stride, s.padding};
+  std::shared_ptr<OnednnConvolution>& slot = ws.onednn[key];
+  if (!slot) slot = std::make_shared<OnednnConvolution>(s);
+  return *slot;
+}
+
+std::atomic<bool>& onednn_enabled() {
+  static std::atomic<bool> enabled = [] {
+    const char* choice = std::getenv("XYOLO_TRAIN_ONEDNN");
+    return !(choice && std::string(choice) == "0");
+  }();
+  return enabled;
+}
+
 }  // namespace
+
+void use_onednn_convolutions(bool enabled) {
+  onednn_enabled() = enabled;
+}
 
 void set_training_threads(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
@@ -90,15 +114,16 @@ void set_training_threads(int threads) {
 ConvPath conv_path(const ConvShape& s) {
   // Measured (bench_train, docs/benchmarks.md): direct wins while the input has few channels and a
   // large plane; GEMM once im2col's copies are small against the multiply.
-  return s.stride == 1 && s.in.c <= 4 && s.size % 2 == 1 && s.padding == s.size / 2
-             ? ConvPath::kDirect
-             : ConvPath::kGemm;
+  if (s.stride == 1 && s.in.c <= 4 && s.size % 2 == 1 && s.padding == s.size / 2)
+    return ConvPath::kDirect;
+  return onednn_enabled() ? ConvPath::kOnednn : ConvPath::kGemm;
 }
 
 void conv2d_forward_fast(float* out, const float* in, const float* weights, const ConvShape& s,
                          Workspace& ws) {
   prepare_slots(ws.per_thread);
   const int spatial = s.out.h * s.out.w, k = s.patch(), filters = s.out.c;
+  if (conv_path(s) == ConvPath::kOnednn) return onednn_for(s, ws).forward(out, in, weights);
   if (conv_path(s) == ConvPath::kDirect) {
     const std::vector<float> ones(size_t(filters), 1.f), zeros(size_t(filters), 0.f);
 #pragma omp parallel for schedule(static)
@@ -126,6 +151,8 @@ void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, con
   const int spatial = s.out.h * s.out.w, k = s.patch(), filters = s.out.c;
   const size_t nw = size_t(filters) * k;
   const int threads = omp_get_max_threads();
+  if (conv_path(s) == ConvPath::kOnednn)
+    return onednn_for(s, ws).backward(d_in, d_weights, d_out, in, weights);
   if (conv_path(s) == ConvPath::kDirect) {
     // Input gradient: the convolution of d_out with the flipped, transposed weights (stride 1,
     // odd size, same padding), computed by the direct forward into a buffer, then added.

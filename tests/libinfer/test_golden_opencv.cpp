@@ -1,6 +1,8 @@
 // Golden test against OpenCV DNN's Darknet importer for the float variant (it ignores xnor=1):
 // every convolution, pooling, upsampling and route output within abs 1e-5 + rel 1e-4.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <opencv2/dnn.hpp>
 
 #include "infer_support.h"
@@ -28,13 +30,15 @@ std::string opencv_name(const Layer& layer, size_t i) {
 }  // namespace
 
 // Our forward and OpenCV's on the same files: every layer OpenCV names.
+// OpenCV reads `opencv_weights` (by default the same file).
 void expect_same_as_opencv(const std::string& cfg, const std::string& weights, uint64_t seed,
-                           double abs, double rel) {
+                           double abs, double rel, std::string opencv_weights = "") {
   Network ours = Network::from_cfg_file(cfg);
   ours.load_weights(weights);
   std::vector<float> image = random_image(ours.input_shape(), seed);
   ours.forward(image.data());
-  cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
+  if (opencv_weights.empty()) opencv_weights = weights;
+  cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, opencv_weights);
   net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
   const int shape[] = {1, 3, ours.options().height, ours.options().width};
   net.setInput(cv::Mat(4, shape, CV_32F, image.data()));
@@ -58,12 +62,29 @@ void expect_same_as_opencv(const std::string& cfg, const std::string& weights, u
   EXPECT_GE(names.size(), 20u);
 }
 
+// OpenCV normalises by sqrt(variance + 1e-6) where Darknet (and we) use sqrt(variance) + 1e-6;
+// on trained weights the rolling variances can be small enough for that to matter (0.05% at layer
+// 4 after 20 iterations, 6% at layer 22's input after others). The copy OpenCV reads gets variance'
+// = (sqrt(variance) + 1e-6)^2 - 1e-6, so both divide by the same number and what is left to
+// compare is the arithmetic. That still needs 1e-3 + 3%, not the 1e-4 of random weights: a
+// channel whose mean is far larger than its deviation loses digits to x - mean (up to 1% seen).
+std::string weights_for_opencv(const std::string& cfg, const std::string& weights,
+                               const std::string& out) {
+  Network net = Network::from_cfg_file(cfg);
+  net.load_weights(weights);
+  for (const auto& layer : net.layers())
+    if (auto* conv = dynamic_cast<ConvolutionalLayer*>(layer.get()); conv && conv->batch_normalize)
+      for (float& v : conv->rolling_variance) {
+        const double denominator = std::sqrt(double(v)) + .000001f;
+        v = float(denominator * denominator - 1e-6);
+      }
+  net.save_weights(out);
+  return out;
+}
+
 // Weights `xyolo train` wrote for the float variant (init-cfg --xnor none; OpenCV ignores xnor=1)
 // load in OpenCV DNN and give every layer's output, the YOLO heads' inputs included, so the same
-// detections after Darknet's decoding. Within 1e-3 + 3%, not the 1e-4 of random weights: OpenCV
-// normalises by sqrt(variance + 1e-6) where Darknet (and we) use sqrt(variance) + 1e-6, which
-// differs where trained rolling variances are small (0.05% at layer 4 after 20 iterations, 1.3% at
-// layer 21).
+// detections after Darknet's decoding.
 TEST(GoldenOpenCV, WeightsXyoloTrainsLoadInOpenCv) {
   TempDir dir{"xyolo-golden-cv-trained"};
   ASSERT_EQ(run_xyolo("synth -n 24 --seed 7 --quiet -o " + dir.str("synth")).exit_code, 0);
@@ -80,8 +101,10 @@ TEST(GoldenOpenCV, WeightsXyoloTrainsLoadInOpenCv) {
       run_xyolo("train " + dir.str("data") + " --cfg " + dir.str("float.cfg") + " -o " +
                 dir.str("run") + " --iterations 20 --eval-every 1000it --quiet");
   ASSERT_EQ(trained.exit_code, 0) << trained.output;
-  expect_same_as_opencv(dir.str("run/model/model.cfg"), dir.str("run/model/model.weights"), 13,
-                        1e-3, 3e-2);
+  const std::string cfg = dir.str("run/model/model.cfg"),
+                    weights = dir.str("run/model/model.weights");
+  expect_same_as_opencv(cfg, weights, 13, 1e-3, 3e-2,
+                        weights_for_opencv(cfg, weights, dir.str("opencv.weights")));
 }
 
 TEST(GoldenOpenCV, XyoloFloatEveryLayer) {

@@ -39,51 +39,62 @@ struct Case {
 
 }  // namespace
 
-TEST(FastKernels, ConvolutionForwardAndBackwardOnBothPaths) {
-  std::mt19937 rng(5);
-  for (const Case& c : {Case{3, 3, 37, 29, 2, 3, 1, 1},   // direct: the first layer's shape
-                        Case{2, 2, 16, 70, 4, 3, 1, 1},   // direct, wider than a register block
-                        Case{2, 3, 6, 256, 2, 3, 1, 1},   // direct, the first layer's width
-                        Case{2, 4, 9, 9, 8, 1, 1, 0},     // direct, 1x1
-                        Case{3, 8, 11, 13, 16, 3, 1, 1},  // GEMM
-                        Case{2, 16, 8, 8, 5, 1, 1, 0},    // GEMM, 1x1
-                        Case{2, 5, 12, 10, 6, 3, 2, 1}})  // GEMM, stride 2
-  {
-    ConvShape s;
-    s.batch = c.batch, s.in = {c.channels, c.height, c.width};
-    s.size = c.size, s.stride = c.stride, s.padding = c.padding;
-    s.out = {c.filters, (c.height + 2 * c.padding - c.size) / c.stride + 1,
-             (c.width + 2 * c.padding - c.size) / c.stride + 1};
-    const std::string what = std::to_string(c.channels) + "->" + std::to_string(c.filters) +
-                             (conv_path(s) == ConvPath::kDirect ? " direct" : " gemm");
-    const std::vector<float> in = random_vector(size_t(s.batch) * s.in.size(), rng),
-                             w = random_vector(size_t(c.filters) * s.patch(), rng),
-                             d_out = random_vector(size_t(s.batch) * s.out.size(), rng);
-    std::vector<float> out_ref(d_out.size()), out_fast(d_out.size()), columns;
-    Workspace ws;
-    conv2d_forward(out_ref.data(), in.data(), w.data(), s, columns);
-    conv2d_forward_fast(out_fast.data(), in.data(), w.data(), s, ws);
-    expect_close(out_fast, out_ref, 1e-5, what + " forward");
+std::string path_name(ConvPath path) {
+  return path == ConvPath::kDirect ? " direct" : path == ConvPath::kOnednn ? " oneDNN" : " gemm";
+}
 
-    // Accumulating: both start from the same non-zero gradients.
-    std::vector<float> d_in_ref = random_vector(in.size(), rng), d_in_fast = d_in_ref;
-    std::vector<float> d_w_ref = random_vector(w.size(), rng), d_w_fast = d_w_ref;
-    conv2d_backward(d_in_ref.data(), d_w_ref.data(), d_out.data(), in.data(), w.data(), s, columns);
-    conv2d_backward_fast(d_in_fast.data(), d_w_fast.data(), d_out.data(), in.data(), w.data(), s,
-                         ws);
-    expect_close(d_in_fast, d_in_ref, 1e-5, what + " input gradient");
-    expect_close(d_w_fast, d_w_ref, 1e-5, what + " weight gradient");
-    // Without an input gradient (the image).
-    std::vector<float> d_w_only = random_vector(w.size(), rng), d_w_only_ref = d_w_only;
-    conv2d_backward(nullptr, d_w_only_ref.data(), d_out.data(), in.data(), w.data(), s, columns);
-    conv2d_backward_fast(nullptr, d_w_only.data(), d_out.data(), in.data(), w.data(), s, ws);
-    expect_close(d_w_only, d_w_only_ref, 1e-5, what + " weights only");
+TEST(FastKernels, ConvolutionForwardAndBackwardOnEveryPath) {
+  std::mt19937 rng(5);
+  for (bool onednn : {true, false}) {
+    use_onednn_convolutions(onednn);
+    for (const Case& c : {Case{3, 3, 37, 29, 2, 3, 1, 1},   // direct: the first layer's shape
+                          Case{2, 2, 16, 70, 4, 3, 1, 1},   // direct, wider than a register block
+                          Case{2, 3, 6, 256, 2, 3, 1, 1},   // direct, the first layer's width
+                          Case{2, 4, 9, 9, 8, 1, 1, 0},     // direct, 1x1
+                          Case{3, 8, 11, 13, 16, 3, 1, 1},  // GEMM
+                          Case{2, 16, 8, 8, 5, 1, 1, 0},    // GEMM, 1x1
+                          Case{2, 5, 12, 10, 6, 3, 2, 1},   // GEMM, stride 2
+                          Case{2, 8, 11, 13, 4, 3, 2, 1}})  // stride 2, odd: asymmetric padding
+    {
+      ConvShape s;
+      s.batch = c.batch, s.in = {c.channels, c.height, c.width};
+      s.size = c.size, s.stride = c.stride, s.padding = c.padding;
+      s.out = {c.filters, (c.height + 2 * c.padding - c.size) / c.stride + 1,
+               (c.width + 2 * c.padding - c.size) / c.stride + 1};
+      const std::string what =
+          std::to_string(c.channels) + "->" + std::to_string(c.filters) + path_name(conv_path(s));
+      const std::vector<float> in = random_vector(size_t(s.batch) * s.in.size(), rng),
+                               w = random_vector(size_t(c.filters) * s.patch(), rng),
+                               d_out = random_vector(size_t(s.batch) * s.out.size(), rng);
+      std::vector<float> out_ref(d_out.size()), out_fast(d_out.size()), columns;
+      Workspace ws;
+      conv2d_forward(out_ref.data(), in.data(), w.data(), s, columns);
+      conv2d_forward_fast(out_fast.data(), in.data(), w.data(), s, ws);
+      expect_close(out_fast, out_ref, 1e-5, what + " forward");
+
+      // Accumulating: both start from the same non-zero gradients.
+      std::vector<float> d_in_ref = random_vector(in.size(), rng), d_in_fast = d_in_ref;
+      std::vector<float> d_w_ref = random_vector(w.size(), rng), d_w_fast = d_w_ref;
+      conv2d_backward(d_in_ref.data(), d_w_ref.data(), d_out.data(), in.data(), w.data(), s,
+                      columns);
+      conv2d_backward_fast(d_in_fast.data(), d_w_fast.data(), d_out.data(), in.data(), w.data(), s,
+                           ws);
+      expect_close(d_in_fast, d_in_ref, 1e-5, what + " input gradient");
+      expect_close(d_w_fast, d_w_ref, 1e-5, what + " weight gradient");
+      // Without an input gradient (the image).
+      std::vector<float> d_w_only = random_vector(w.size(), rng), d_w_only_ref = d_w_only;
+      conv2d_backward(nullptr, d_w_only_ref.data(), d_out.data(), in.data(), w.data(), s, columns);
+      conv2d_backward_fast(nullptr, d_w_only.data(), d_out.data(), in.data(), w.data(), s, ws);
+      expect_close(d_w_only, d_w_only_ref, 1e-5, what + " weights only");
+    }
   }
   ConvShape first;
   first.in = {3, 256, 256}, first.out = {2, 256, 256};
   EXPECT_EQ(conv_path(first), ConvPath::kDirect);
   first.in.c = 64;
   EXPECT_EQ(conv_path(first), ConvPath::kGemm);
+  use_onednn_convolutions(true);
+  EXPECT_EQ(conv_path(first), ConvPath::kOnednn);
 }
 
 TEST(FastKernels, BatchNormFusedWithTheActivation) {

@@ -7,15 +7,23 @@
 //   direct weight-gradient and input-gradient loops, no im2col. There oneDNN pads to 16-channel
 //   blocks and im2col writes 9 x C copies of the image: see docs/benchmarks.md for the measured
 //   comparison.
-// - GEMM, for the rest: im2col per image and oneDNN's sgemm (dnnl_sgemm) for the forward, the
-//   weight gradient and the column gradient.
+// - oneDNN, for the rest: its convolution primitives on the whole
+//   batch (onednn_conv.h), NCHW reordered to its blocked formats and back.
+// - GEMM, the fallback (and with XYOLO_TRAIN_ONEDNN=0 in the environment, for comparisons): im2col
+//   per image and oneDNN's sgemm (dnnl_sgemm) for the forward, the weight gradient and the column
+//   gradient.
 #pragma once
 
+#include <array>
+#include <map>
+#include <memory>
 #include <vector>
 
 #include "xyolo/train/kernels.h"
 
 namespace xyolo::train {
+
+class OnednnConvolution;
 
 // Scratch the fast kernels reuse across layers and steps (per thread).
 struct Workspace {
@@ -24,9 +32,11 @@ struct Workspace {
   std::vector<float> transposed;               // flipped, transposed weights
   std::vector<float> input_gradient;           // the direct input gradient before it is added
   std::vector<float> binary_gradient;          // XNOR: the gradient at the binarised input
+  // oneDNN's primitives, built on first use per shape (batch, in, out, size, stride, padding).
+  std::map<std::array<int, 10>, std::shared_ptr<OnednnConvolution>> onednn;
 };
 
-enum class ConvPath { kDirect, kGemm };
+enum class ConvPath { kDirect, kOnednn, kGemm };
 ConvPath conv_path(const ConvShape& s);
 
 // As conv2d_forward.
@@ -35,6 +45,9 @@ void conv2d_forward_fast(float* out, const float* in, const float* weights, cons
 // As conv2d_backward (accumulates; d_in may be null).
 void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, const float* in,
                           const float* weights, const ConvShape& s, Workspace& ws);
+
+// Whether conv_path may choose kOnednn (else kGemm); the default is on unless XYOLO_TRAIN_ONEDNN=0.
+void use_onednn_convolutions(bool enabled);
 
 // Threads the kernels use (OpenMP); 0 leaves OpenMP's default (OMP_NUM_THREADS or all cores).
 void set_training_threads(int threads);
