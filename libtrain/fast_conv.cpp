@@ -1,3 +1,5 @@
+#pragma GCC diagnostic ignored "-Wpsabi"  // vectors never cross a non-inlined call
+
 #include <omp.h>
 
 #include <algorithm>
@@ -75,14 +77,91 @@ direct_weight_gradient(const float* d_out, const float* padded, int channels, in
       }
 }
 
+// The same gradient for 3x3 kernels with F filters' accumulators held in vector registers over
+// the whole image (F x 9 vectors), reduced once per channel: the loop above reduces its six sums
+// across lanes after every row, which on xYOLO's first layer (rows of 256) cost more than the
+// multiply-adds. Needs o.w % B == 0 (xYOLO's 256, 128 and 64 px layers).
+typedef float Vec16 __attribute__((vector_size(64)));
+typedef float Vec8 __attribute__((vector_size(32)));
+
+template <typename V>
+__attribute__((always_inline)) inline V load(const float* p) {
+  V v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+template <typename V, int F>
+__attribute__((always_inline)) inline void weight_gradient_3x3(const float* d_out,
+                                                               const float* padded, int channels,
+                                                               int pw, Shape o, double* dw) {
+  constexpr int B = sizeof(V) / sizeof(float);
+  const int ph = o.h + 2;
+  for (int f0 = 0; f0 < o.c; f0 += F)
+    for (int c = 0; c < channels; ++c) {
+      V acc[F][3][3] = {};
+      for (int y = 0; y < o.h; ++y)
+        for (int x0 = 0; x0 < o.w; x0 += B) {
+          V g[F];
+          for (int f = 0; f < F; ++f) g[f] = load<V>(d_out + (size_t(f0 + f) * o.h + y) * o.w + x0);
+          for (int i = 0; i < 3; ++i) {
+            const float* row = padded + (size_t(c) * ph + y + i) * pw + x0;
+            const V p0 = load<V>(row), p1 = load<V>(row + 1), p2 = load<V>(row + 2);
+            for (int f = 0; f < F; ++f)
+              acc[f][i][0] += g[f] * p0, acc[f][i][1] += g[f] * p1, acc[f][i][2] += g[f] * p2;
+          }
+        }
+      for (int f = 0; f < F; ++f)
+        for (int t = 0; t < 9; ++t) {
+          float lanes[B];
+          std::memcpy(lanes, &acc[f][t / 3][t % 3], sizeof lanes);
+          double sum = 0;
+          for (float v : lanes) sum += v;
+          dw[(size_t(f0 + f) * channels + c) * 9 + t] += sum;
+        }
+    }
+}
+
+// 2 filters x 9 taps + 2 gradient + 3 input vectors = 23 of AVX-512's 32 registers; AVX2's 16
+// hold one filter's 9 + 4.
+__attribute__((target("avx512f,fma"))) void weight_gradient_3x3_avx512(const float* d_out,
+                                                                       const float* padded,
+                                                                       int channels, int pw,
+                                                                       Shape o, double* dw) {
+  weight_gradient_3x3<Vec16, 2>(d_out, padded, channels, pw, o, dw);
+}
+__attribute__((target("avx2,fma"))) void weight_gradient_3x3_avx2(const float* d_out,
+                                                                  const float* padded, int channels,
+                                                                  int pw, Shape o, double* dw) {
+  weight_gradient_3x3<Vec8, 1>(d_out, padded, channels, pw, o, dw);
+}
+
+void weight_gradient(const float* d_out, const float* padded, int channels, int pw, Shape o,
+                     int size, double* dw) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f"),
+                    avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (size == 3 && avx512 && o.w % 16 == 0 && o.c % 2 == 0)
+    return weight_gradient_3x3_avx512(d_out, padded, channels, pw, o, dw);
+  if (size == 3 && avx2 && o.w % 8 == 0)
+    return weight_gradient_3x3_avx2(d_out, padded, channels, pw, o, dw);
+  direct_weight_gradient(d_out, padded, channels, pw, o, size, dw);
+}
+
 // The input zero-padded by `padding` on every side: channels x (h + 2p) x (w + 2p).
 void pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
   const int ph = s.h + 2 * padding, pw = s.w + 2 * padding;
-  padded.assign(size_t(s.c) * ph * pw, 0.f);
-  for (int c = 0; c < s.c; ++c)
-    for (int y = 0; y < s.h; ++y)
-      std::memcpy(padded.data() + (size_t(c) * ph + y + padding) * pw + padding,
-                  in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
+  padded.resize(size_t(s.c) * ph * pw);  // only the border is zeroed: half the cost on layer 0
+  for (int c = 0; c < s.c; ++c) {
+    float* plane = padded.data() + size_t(c) * ph * pw;
+    std::fill(plane, plane + size_t(padding) * pw, 0.f);
+    std::fill(plane + size_t(padding + s.h) * pw, plane + size_t(ph) * pw, 0.f);
+    for (int y = 0; y < s.h; ++y) {
+      float* row = plane + size_t(y + padding) * pw;
+      std::fill(row, row + padding, 0.f);
+      std::memcpy(row + padding, in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
+      std::fill(row + padding + s.w, row + pw, 0.f);
+    }
+  }
 }
 
 OnednnConvolution& onednn_for(const ConvShape& s, Workspace& ws) {
@@ -175,8 +254,8 @@ void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, con
       const float* g = d_out + size_t(n) * s.out.size();
       std::vector<float>& padded = ws.gradients[size_t(omp_get_thread_num())];
       pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
-      direct_weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
-                             partial[size_t(omp_get_thread_num())].data());
+      weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
+                      partial[size_t(omp_get_thread_num())].data());
       if (!d_in) continue;
       float* dx = ws.input_gradient.data() + size_t(n) * s.in.size();
       infer::kernels::conv2d_stride1_fused(

@@ -50,6 +50,7 @@ TEST(FastKernels, ConvolutionForwardAndBackwardOnEveryPath) {
     for (const Case& c : {Case{3, 3, 37, 29, 2, 3, 1, 1},   // direct: the first layer's shape
                           Case{2, 2, 16, 70, 4, 3, 1, 1},   // direct, wider than a register block
                           Case{2, 3, 6, 256, 2, 3, 1, 1},   // direct, the first layer's width
+                          Case{2, 4, 5, 64, 8, 3, 1, 1},    // direct, vector weight gradient
                           Case{2, 4, 9, 9, 8, 1, 1, 0},     // direct, 1x1
                           Case{3, 8, 11, 13, 16, 3, 1, 1},  // GEMM
                           Case{2, 16, 8, 8, 5, 1, 1, 0},    // GEMM, 1x1
