@@ -69,6 +69,12 @@ std::string duration_text(double seconds) {
   return text;
 }
 
+double mean(const std::vector<double>& v) {
+  double sum = 0;
+  for (double x : v) sum += x;
+  return v.empty() ? 0 : sum / double(v.size());
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
@@ -112,6 +118,9 @@ class Run {
   std::vector<int> iterations_;
   std::vector<double> losses_, avg_losses_;
   std::vector<double> step_seconds_;
+  // Whole turns of the training loop without their evaluations (steps, logging, charts,
+  // checkpoints): what the plan divides the budget by.
+  std::vector<double> turn_seconds_;
   double eval_seconds_ = 0, last_eval_s_ = 0, last_checkpoint_s_ = 0, last_draw_s_ = -1e9;
   int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
   bool terminal_ = false;
@@ -413,7 +422,6 @@ TrainResult Run::go() {
   TrainingDataOptions data_options;
   data_options.validation_fraction = o_.validation_fraction;
   data_options.seed = o_.seed;
-  data_options.width = cfg.width, data_options.height = cfg.height;
   data_options.threads = o_.threads;
   data_ = load_training_data(o_.dataset, data_options);
   const int classes = [&] {
@@ -485,6 +493,7 @@ TrainResult Run::go() {
       break;
     }
     const auto step_start = Clock::now();
+    double evaluating = 0;  // seconds of this turn spent on the validation images
     loss = 0;
     for (int s = 0; s < cfg.subdivisions; ++s) {
       const dataset::Batch& batch = loader.next();
@@ -516,7 +525,12 @@ TrainResult Run::go() {
     images_per_s = cfg.batch / median(step_seconds_);
 
     double map = -1;
-    if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) map = evaluate_validation();
+    const auto evaluate = [&] {
+      const auto start = Clock::now();
+      map = evaluate_validation();
+      evaluating += seconds_since(start);
+    };
+    if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
     // Planned after the warm-up, and again at each evaluation until the first learning-rate step
@@ -524,8 +538,8 @@ TrainResult Run::go() {
     const int first_step = schedule_.steps.empty() ? state_.planned * 4 / 5 : schedule_.steps[0];
     if (o_.budget_s > 0 && warm &&
         (state_.planned == 0 || (map >= 0 && state_.iteration < first_step))) {
-      if (eval_seconds_ == 0 && !data_.validation.empty()) map = evaluate_validation();
-      plan(median(step_seconds_));
+      if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
+      plan(std::max(median(step_seconds_), mean(turn_seconds_)));
     }
     log_row(loss, rate, images_per_s, map);
     if (map >= 0) draw_chart();
@@ -536,6 +550,8 @@ TrainResult Run::go() {
       break;
     }
     show_progress(loss, rate, images_per_s, false);
+    turn_seconds_.push_back(seconds_since(step_start) - evaluating);
+    if (turn_seconds_.size() > 50) turn_seconds_.erase(turn_seconds_.begin());
   }
   finish(result);
   show_progress(loss, rate, images_per_s, true);

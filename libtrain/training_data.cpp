@@ -18,13 +18,16 @@ std::string path_of(const dataset::ImageEntry& entry) {
   return entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
 }
 
-EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names,
-                     int width, int height) {
+// Decoded at its own size, as `xyolo eval` reads it: the detector stretches it to the network
+// input, so a run's validation and test scores are what `xyolo eval` prints for the same model.
+// (Stretched here once with cv::resize instead, the 416x416 model of docs/benchmarks.md scored
+// 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
+EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names) {
   const std::string path = path_of(entry);
   cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
   if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
-  cv::resize(bgr, rgb, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
-  cv::cvtColor(rgb, rgb, cv::COLOR_BGR2RGB);
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const int width = rgb.cols, height = rgb.rows;
   EvalImage image{
       entry.name, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3), width, height, {}};
   for (const dataset::LabelBox& b : dataset::boxes_of(entry, names))
@@ -43,7 +46,7 @@ std::vector<EvalImage> eval_images(const std::vector<const dataset::ImageEntry*>
   std::mutex failure_mutex;
   auto work = [&] {
     for (size_t i; (i = next++) < entries.size();) try {
-        images[i] = eval_image(*entries[i], names, o.width, o.height);
+        images[i] = eval_image(*entries[i], names);
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();

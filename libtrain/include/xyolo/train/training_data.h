@@ -1,6 +1,6 @@
 // A Darknet dataset as training sees it: the train list for the loader, a validation part carved
-// from it by whole groups (like the dataset's own split), and the test list, both kept in memory at
-// network size for the evaluator.
+// from it by whole groups (like the dataset's own split), and the test list, both kept in memory,
+// decoded, for the evaluator.
 #pragma once
 
 #include <cstdint>
@@ -13,8 +13,8 @@
 
 namespace xyolo::train {
 
-// An evaluation image stretched to the network input (8-bit RGB, interleaved) with its truths in
-// that image's pixels: mAP does not change under the stretch (IoU is invariant to scaling an axis).
+// An evaluation image at its own size (8-bit RGB, interleaved) with its truths in its pixels; the
+// detector stretches it to the network input, as `xyolo eval` does.
 struct EvalImage {
   std::string name;
   std::vector<uint8_t> rgb;
@@ -33,7 +33,6 @@ struct TrainingDataOptions {
   double validation_fraction = 0.1;  // of the train list, by whole groups; 0: none
   uint64_t seed = 1;
   std::string group_by = "auto";  // as dataset::SplitOptions
-  int width = 256, height = 256;  // the network input
   int threads = 2;                // decoding the evaluation images
 };
 
