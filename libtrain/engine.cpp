@@ -140,11 +140,18 @@ void Engine::backward_layer(size_t i, const float* images) {
                          s.variance.data(), conv->scales.data(), batch_, conv->filters, spatial);
       d_conv = pre_norm_gradient_.data();
     } else if (conv->batch_normalize) {
+      const BatchnormGradient gradient(s.d_scales.data(), s.d_biases.data(), s.d_output.data(),
+                                       s.output.data(), s.pre_norm.data(), s.mean.data(),
+                                       s.variance.data(), conv->scales.data(), conv->biases.data(),
+                                       batch_, conv->filters, spatial, conv->activation);
+      if (!conv->xnor) {  // the second half fused into the convolution's backward
+        const ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
+        conv2d_backward_fast(input_gradient_of(i, 0), s.d_weights.data(), gradient,
+                             input_of(i, 0, images), conv->weights.data(), cs, workspace_);
+        return;
+      }
       pre_norm_gradient_.resize(s.d_output.size());
-      batchnorm_activation_backward(
-          pre_norm_gradient_.data(), s.d_scales.data(), s.d_biases.data(), s.d_output.data(),
-          s.output.data(), s.pre_norm.data(), s.mean.data(), s.variance.data(), conv->scales.data(),
-          conv->biases.data(), batch_, conv->filters, spatial, conv->activation);
+      gradient.all(pre_norm_gradient_.data(), batch_);
       d_conv = pre_norm_gradient_.data();
     } else {
       // dL/d(pre-activation) = dL/dy * f'(y), into scratch_ so d_output stays as the consumers

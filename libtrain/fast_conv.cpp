@@ -180,6 +180,51 @@ std::atomic<bool>& onednn_enabled() {
   return enabled;
 }
 
+// The direct path's backward; gradient_of(n) gives image n's dL/d output (valid until the next
+// call on the same thread). Input gradient: the convolution of that with the flipped, transposed
+// weights (stride 1, odd size, same padding) by the direct forward, then added to d_in.
+template <typename GradientOf>
+void direct_backward(float* d_in, float* d_weights, const float* in, const float* weights,
+                     const ConvShape& s, Workspace& ws, GradientOf gradient_of) {
+  const int filters = s.out.c, threads = omp_get_max_threads();
+  const size_t nw = size_t(filters) * s.patch();
+  prepare_slots(ws.per_thread);
+  prepare_slots(ws.gradients);
+  prepare_slots(ws.image_gradient);
+  prepare_slots(ws.input_gradient_slots);
+  if (d_in) {
+    ws.transposed.resize(nw);
+    const int taps = s.size * s.size;
+    for (int f = 0; f < filters; ++f)
+      for (int c = 0; c < s.in.c; ++c)
+        for (int t = 0; t < taps; ++t)
+          ws.transposed[(size_t(c) * filters + f) * taps + (taps - 1 - t)] =
+              weights[(size_t(f) * s.in.c + c) * taps + t];
+  }
+  std::vector<std::vector<double>> partial(size_t(threads), std::vector<double>(nw, 0.0));
+  const std::vector<float> ones(size_t(s.in.c), 1.f), zeros(size_t(s.in.c), 0.f);
+  const Shape d_out_shape{filters, s.out.h, s.out.w};
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < s.batch; ++n) {
+    const size_t t = size_t(omp_get_thread_num());
+    const float* g = gradient_of(n);
+    std::vector<float>& padded = ws.gradients[t];
+    pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
+    weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
+                    partial[t].data());
+    if (!d_in) continue;
+    std::vector<float>& dx = ws.input_gradient_slots[t];
+    dx.resize(s.in.size());
+    infer::kernels::conv2d_stride1_fused(
+        g, d_out_shape, ws.transposed.data(), s.in.c, s.size, s.padding, ones.data(), zeros.data(),
+        infer::Activation::kLinear, dx.data(), s.in, slot(ws.per_thread, 0));
+    float* target = d_in + size_t(n) * s.in.size();
+    for (size_t i = 0; i < s.in.size(); ++i) target[i] += dx[i];
+  }
+  for (const auto& p : partial)
+    for (size_t i = 0; i < nw; ++i) d_weights[i] += float(p[i]);
+}
+
 }  // namespace
 
 void use_onednn_convolutions(bool enabled) {
@@ -232,42 +277,9 @@ void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, con
   const int threads = omp_get_max_threads();
   if (conv_path(s) == ConvPath::kOnednn)
     return onednn_for(s, ws).backward(d_in, d_weights, d_out, in, weights);
-  if (conv_path(s) == ConvPath::kDirect) {
-    // Input gradient: the convolution of d_out with the flipped, transposed weights (stride 1,
-    // odd size, same padding), computed by the direct forward into a buffer, then added.
-    if (d_in) {
-      ws.transposed.resize(nw);
-      const int taps = s.size * s.size;
-      for (int f = 0; f < filters; ++f)
-        for (int c = 0; c < s.in.c; ++c)
-          for (int t = 0; t < taps; ++t)
-            ws.transposed[(size_t(c) * filters + f) * taps + (taps - 1 - t)] =
-                weights[(size_t(f) * s.in.c + c) * taps + t];
-      ws.input_gradient.resize(size_t(s.batch) * s.in.size());
-    }
-    std::vector<std::vector<double>> partial(size_t(threads), std::vector<double>(nw, 0.0));
-    prepare_slots(ws.gradients);
-    const std::vector<float> ones(size_t(s.in.c), 1.f), zeros(size_t(s.in.c), 0.f);
-    const Shape d_out_shape{filters, s.out.h, s.out.w};
-#pragma omp parallel for schedule(static)
-    for (int n = 0; n < s.batch; ++n) {
-      const float* g = d_out + size_t(n) * s.out.size();
-      std::vector<float>& padded = ws.gradients[size_t(omp_get_thread_num())];
-      pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
-      weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
-                      partial[size_t(omp_get_thread_num())].data());
-      if (!d_in) continue;
-      float* dx = ws.input_gradient.data() + size_t(n) * s.in.size();
-      infer::kernels::conv2d_stride1_fused(
-          g, d_out_shape, ws.transposed.data(), s.in.c, s.size, s.padding, ones.data(),
-          zeros.data(), infer::Activation::kLinear, dx, s.in, slot(ws.per_thread, 0));
-      float* target = d_in + size_t(n) * s.in.size();
-      for (size_t i = 0; i < s.in.size(); ++i) target[i] += dx[i];
-    }
-    for (const auto& p : partial)
-      for (size_t i = 0; i < nw; ++i) d_weights[i] += float(p[i]);
-    return;
-  }
+  if (conv_path(s) == ConvPath::kDirect)
+    return direct_backward(d_in, d_weights, in, weights, s, ws,
+                           [&](int n) { return d_out + size_t(n) * s.out.size(); });
   for (int t = 0; t < threads; ++t) {
     std::vector<float>& g = ws.gradients[size_t(t)];
     g.assign(nw, 0.f);
@@ -291,6 +303,22 @@ void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, con
   }
   for (int t = 0; t < threads; ++t)
     for (size_t i = 0; i < nw; ++i) d_weights[i] += ws.gradients[size_t(t)][i];
+}
+
+void conv2d_backward_fast(float* d_in, float* d_weights, const BatchnormGradient& d_out,
+                          const float* in, const float* weights, const ConvShape& s,
+                          Workspace& ws) {
+  if (conv_path(s) == ConvPath::kDirect) {
+    return direct_backward(d_in, d_weights, in, weights, s, ws, [&](int n) {
+      std::vector<float>& g = ws.image_gradient[size_t(omp_get_thread_num())];
+      g.resize(s.out.size());
+      d_out.image(n, g.data());
+      return static_cast<const float*>(g.data());
+    });
+  }
+  ws.output_gradient.resize(size_t(s.batch) * s.out.size());
+  d_out.all(ws.output_gradient.data(), s.batch);
+  conv2d_backward_fast(d_in, d_weights, ws.output_gradient.data(), in, weights, s, ws);
 }
 
 }  // namespace xyolo::train

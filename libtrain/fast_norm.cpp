@@ -115,26 +115,35 @@ batchnorm_activation_forward(float* out, float* mean, float* variance, const flo
     }
 }
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
-batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
-                              const float* y, const float* x, const float* mean,
-                              const float* variance, const float* scale, const float* bias,
-                              int batch, int channels, int spatial, infer::Activation activation) {
-  const size_t n_channels = static_cast<size_t>(channels);
-  std::vector<float> fa(n_channels), fb(n_channels);
+BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float* d_out,
+                                     const float* y, const float* x, const float* mean,
+                                     const float* variance, const float* scale, const float* bias,
+                                     int batch, int channels, int spatial,
+                                     infer::Activation activation)
+    : d_out_(d_out),
+      y_(y),
+      x_(x),
+      channels_(channels),
+      spatial_(spatial),
+      activation_(activation),
+      forward_a_(size_t(channels)),
+      forward_b_(size_t(channels)),
+      ka_(size_t(channels)),
+      kb_(size_t(channels)),
+      kc_(size_t(channels)) {
   for (int c = 0; c < channels; ++c)
-    bn_affine(scale[c], bias[c], mean[c], variance[c], fa[size_t(c)], fb[size_t(c)]);
+    bn_affine(scale[c], bias[c], mean[c], variance[c], forward_a_[size_t(c)],
+              forward_b_[size_t(c)]);
   // S0 = sum d, S1 = sum d (x - mean), with d = dL/d(pre-activation); sum d * normalized is
   // S1 / (sqrt(variance) + .000001f).
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
     for (int c = 0; c < channels; ++c) {
       const size_t at = (size_t(n) * channels + c) * spatial;
-      add_gradient_sums(d_out + at, x + at, y + at, spatial, fa[size_t(c)], fb[size_t(c)], mean[c],
-                        activation, s[c], s[channels + c]);
+      add_gradient_sums(d_out + at, x + at, y + at, spatial, forward_a_[size_t(c)],
+                        forward_b_[size_t(c)], mean[c], activation, s[c], s[channels + c]);
     }
   });
   const double count = double(batch) * spatial;
-  std::vector<float> ka(n_channels), kb(n_channels), kc(n_channels);
   for (int c = 0; c < channels; ++c) {
     const double s0 = sums[size_t(c)], s1 = sums[size_t(channels + c)];
     d_bias[c] += float(s0);
@@ -143,26 +152,52 @@ batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const f
     const double mean_delta = scale[c] * s0 * (-1. / std::sqrt(v));
     const double variance_delta = scale[c] * s1 * -.5 * std::pow(v, -1.5);
     // d_x = d * scale / sqrt(v) + variance_delta * 2 (x - mean) / count + mean_delta / count
-    ka[size_t(c)] = float(scale[c] / std::sqrt(v));
-    kb[size_t(c)] = float(variance_delta * 2 / count);
-    kc[size_t(c)] = float(mean_delta / count - variance_delta * 2 * mean[c] / count);
+    ka_[size_t(c)] = float(scale[c] / std::sqrt(v));
+    kb_[size_t(c)] = float(variance_delta * 2 / count);
+    kc_[size_t(c)] = float(mean_delta / count - variance_delta * 2 * mean[c] / count);
   }
-#pragma omp parallel for schedule(static)
-  for (int n = 0; n < batch; ++n)
-    for (int c = 0; c < channels; ++c) {
-      const size_t at = (size_t(n) * channels + c) * spatial;
-      const float a = ka[size_t(c)], b = kb[size_t(c)], k = kc[size_t(c)];
-      const float forward_a = fa[size_t(c)], forward_b = fb[size_t(c)];
-      if (activation == infer::Activation::kLeaky) {
+}
+
+namespace {
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+bn_input_gradient(float* d_x, const float* d_out, const float* x, const float* y, int spatial,
+                  float forward_a, float forward_b, float a, float b, float k,
+                  infer::Activation activation) {
+  if (activation == infer::Activation::kLeaky) {
 #pragma omp simd
-        for (int i = 0; i < spatial; ++i)
-          d_x[at + i] = d_out[at + i] * (x[at + i] * forward_a + forward_b > 0 ? 1.f : .1f) * a +
-                        x[at + i] * b + k;
-      } else {
-        for (int i = 0; i < spatial; ++i)
-          d_x[at + i] = d_out[at + i] * slope(y[at + i], activation) * a + x[at + i] * b + k;
-      }
-    }
+    for (int i = 0; i < spatial; ++i)
+      d_x[i] = d_out[i] * (x[i] * forward_a + forward_b > 0 ? 1.f : .1f) * a + x[i] * b + k;
+  } else {
+    for (int i = 0; i < spatial; ++i)
+      d_x[i] = d_out[i] * slope(y[i], activation) * a + x[i] * b + k;
+  }
+}
+
+}  // namespace
+
+void BatchnormGradient::image(int n, float* d_x) const {
+  for (int c = 0; c < channels_; ++c) {
+    const size_t at = (size_t(n) * channels_ + c) * spatial_, local = size_t(c) * spatial_;
+    const size_t k = size_t(c);
+    bn_input_gradient(d_x + local, d_out_ + at, x_ + at, y_ + at, spatial_, forward_a_[k],
+                      forward_b_[k], ka_[k], kb_[k], kc_[k], activation_);
+  }
+}
+
+void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, const float* d_out,
+                                   const float* y, const float* x, const float* mean,
+                                   const float* variance, const float* scale, const float* bias,
+                                   int batch, int channels, int spatial,
+                                   infer::Activation activation) {
+  const BatchnormGradient gradient(d_scale, d_bias, d_out, y, x, mean, variance, scale, bias, batch,
+                                   channels, spatial, activation);
+  gradient.all(d_x, batch);
+}
+
+void BatchnormGradient::all(float* d_x, int batch) const {
+#pragma omp parallel for schedule(static)
+  for (int n = 0; n < batch; ++n) image(n, d_x + size_t(n) * channels_ * spatial_);
 }
 
 void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* argmax, int batch,

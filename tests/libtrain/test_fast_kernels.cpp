@@ -212,3 +212,44 @@ TEST(FastKernels, TheEngineAgreesWithTheReference) {
     reference.update(.01f, batch);
   }
 }
+
+// The batch-norm backward's second half run per image inside the convolution's backward gives
+// what the two run one after the other give, on the direct path (fused) and the others.
+TEST(FastKernels, BatchNormGradientFusedIntoTheConvolution) {
+  std::mt19937 rng(9);
+  for (const Case& c : {Case{3, 3, 10, 32, 4, 3, 1, 1}, Case{2, 8, 6, 6, 4, 3, 1, 1}}) {
+    ConvShape s;
+    s.batch = c.batch, s.in = {c.channels, c.height, c.width},
+    s.out = {c.filters, c.height, c.width};
+    const int spatial = c.height * c.width;
+    const std::vector<float> in = random_vector(size_t(s.batch) * s.in.size(), rng),
+                             w = random_vector(size_t(c.filters) * s.patch(), rng),
+                             x = random_vector(size_t(s.batch) * s.out.size(), rng, -2, 3),
+                             d_out = random_vector(x.size(), rng),
+                             scale = random_vector(c.filters, rng, .5f, 1.5f),
+                             bias = random_vector(c.filters, rng);
+    std::vector<float> y(x.size()), mean(c.filters), var(c.filters);
+    batchnorm_activation_forward(y.data(), mean.data(), var.data(), x.data(), scale.data(),
+                                 bias.data(), nullptr, nullptr, s.batch, c.filters, spatial,
+                                 Activation::kLeaky);
+    std::vector<float> d_scale(c.filters, 0.f), d_bias(c.filters, 0.f), d_x(x.size());
+    batchnorm_activation_backward(d_x.data(), d_scale.data(), d_bias.data(), d_out.data(), y.data(),
+                                  x.data(), mean.data(), var.data(), scale.data(), bias.data(),
+                                  s.batch, c.filters, spatial, Activation::kLeaky);
+    Workspace ws;
+    std::vector<float> d_in_ref(in.size(), .5f), d_w_ref(w.size(), .25f);
+    conv2d_backward_fast(d_in_ref.data(), d_w_ref.data(), d_x.data(), in.data(), w.data(), s, ws);
+
+    std::vector<float> fused_scale(c.filters, 0.f), fused_bias(c.filters, 0.f);
+    const BatchnormGradient gradient(fused_scale.data(), fused_bias.data(), d_out.data(), y.data(),
+                                     x.data(), mean.data(), var.data(), scale.data(), bias.data(),
+                                     s.batch, c.filters, spatial, Activation::kLeaky);
+    std::vector<float> d_in(in.size(), .5f), d_w(w.size(), .25f);
+    conv2d_backward_fast(d_in.data(), d_w.data(), gradient, in.data(), w.data(), s, ws);
+    const std::string what = path_name(conv_path(s));
+    expect_close(d_in, d_in_ref, 1e-6, what + " input gradient");
+    expect_close(d_w, d_w_ref, 1e-6, what + " weight gradient");
+    expect_close(fused_scale, d_scale, 1e-6, what + " scale gradient");
+    expect_close(fused_bias, d_bias, 1e-6, what + " bias gradient");
+  }
+}

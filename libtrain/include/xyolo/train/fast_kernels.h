@@ -27,11 +27,13 @@ class OnednnConvolution;
 
 // Scratch the fast kernels reuse across layers and steps (per thread).
 struct Workspace {
-  std::vector<std::vector<float>> per_thread;  // im2col columns / padded inputs
-  std::vector<std::vector<float>> gradients;   // per-thread weight-gradient partial sums
-  std::vector<float> transposed;               // flipped, transposed weights
-  std::vector<float> input_gradient;           // the direct input gradient before it is added
-  std::vector<float> binary_gradient;          // XNOR: the gradient at the binarised input
+  std::vector<std::vector<float>> per_thread;            // im2col columns / padded inputs
+  std::vector<std::vector<float>> gradients;             // per-thread weight-gradient partial sums
+  std::vector<float> transposed;                         // flipped, transposed weights
+  std::vector<std::vector<float>> input_gradient_slots;  // per thread: the direct input gradient
+  std::vector<float> binary_gradient;              // XNOR: the gradient at the binarised input
+  std::vector<std::vector<float>> image_gradient;  // per thread: one image's dL/d output
+  std::vector<float> output_gradient;              // a batch's dL/d output
   // oneDNN's primitives, built on first use per shape (batch, in, out, size, stride, padding).
   std::map<std::array<int, 10>, std::shared_ptr<OnednnConvolution>> onednn;
 };
@@ -45,6 +47,11 @@ void conv2d_forward_fast(float* out, const float* in, const float* weights, cons
 // As conv2d_backward (accumulates; d_in may be null).
 void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, const float* in,
                           const float* weights, const ConvShape& s, Workspace& ws);
+class BatchnormGradient;
+// The same with d_out produced by a batch-norm backward's second half: per image inside the
+// direct path's loop, else for the whole batch first (into ws.output_gradient).
+void conv2d_backward_fast(float* d_in, float* d_weights, const BatchnormGradient& d_out,
+                          const float* in, const float* weights, const ConvShape& s, Workspace& ws);
 
 // Whether conv_path may choose kOnednn (else kGemm); the default is on unless XYOLO_TRAIN_ONEDNN=0.
 void use_onednn_convolutions(bool enabled);
@@ -74,6 +81,28 @@ void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, co
                                    const float* variance, const float* scale, const float* bias,
                                    int batch, int channels, int spatial,
                                    infer::Activation activation);
+
+// That backward in its two halves, so that the second can run one image at a time inside the
+// convolution's backward (conv2d_backward_fast below): the gradient at the convolution's output is
+// then never a batch-sized tensor written out and read back. The constructor is the first pass
+// (per-channel sums over the batch; accumulates d_scale and d_bias); the pointers must outlive it.
+class BatchnormGradient {
+ public:
+  BatchnormGradient(float* d_scale, float* d_bias, const float* d_out, const float* y,
+                    const float* x, const float* mean, const float* variance, const float* scale,
+                    const float* bias, int batch, int channels, int spatial,
+                    infer::Activation activation);
+  // dL/dx of image n (channels x spatial) into d_x.
+  void image(int n, float* d_x) const;
+  // Every image, in parallel: d_x is batch x channels x spatial.
+  void all(float* d_x, int batch) const;
+
+ private:
+  const float *d_out_, *y_, *x_;
+  int channels_, spatial_;
+  infer::Activation activation_;
+  std::vector<float> forward_a_, forward_b_, ka_, kb_, kc_;
+};
 
 // Max-pool backward per image in parallel (windows may overlap within an image, never across).
 void maxpool_backward_batched(float* d_in, const float* d_out, const int32_t* argmax, int batch,
