@@ -31,7 +31,7 @@ static int run_loss_check(const LossCheckOptions& o) {
   train::LossCurve curve = train::read_loss_curve(o.log);
   // Planned iterations: --planned, else run.json beside the log, else the cfg's max_batches, else
   // 6,000; burn-in likewise, else 1,000.
-  int planned = o.planned, burn_in = o.burn_in;
+  int planned = o.planned, burn_in = o.burn_in, first_step = -1;
   const fs::path run_json = fs::path(o.log).parent_path() / "run.json";
   if (fs::exists(run_json)) {
     std::ifstream in(run_json);
@@ -39,12 +39,17 @@ static int run_loss_check(const LossCheckOptions& o) {
     if (!run.is_discarded()) {
       if (!planned) planned = run.value("planned_iterations", 0);
       if (burn_in < 0) burn_in = run.value("burn_in", -1);
+      const auto steps = run.value("steps", std::vector<int>{});
+      if (!steps.empty() && (!o.planned || o.planned == run.value("planned_iterations", 0)))
+        first_step = steps[0];
     }
   }
   if (!o.cfg.empty()) {
     const infer::NetOptions net = infer::Network::from_cfg_file(o.cfg).options();
     if (!planned) planned = net.max_batches;
     if (burn_in < 0) burn_in = net.burn_in;
+    if (first_step < 0 && net.policy == "steps" && !net.steps.empty() && planned == net.max_batches)
+      first_step = net.steps[0];
   }
   if (!planned) planned = 6000;
   if (burn_in < 0) burn_in = 1000;
@@ -54,7 +59,10 @@ static int run_loss_check(const LossCheckOptions& o) {
   const train::Criteria criteria =
       o.criteria_from.empty() ? parse_criteria(o.criteria)
                               : criteria_from(o.criteria_from, o.margin, burn_in, criteria_source);
-  const train::Verdict v = train::judge(curve, planned, burn_in, criteria);
+  // The first learning-rate step (run.json, else the cfg's for its own max_batches): the
+  // prediction models the drop it brings.
+  const train::Verdict v =
+      train::judge(curve, planned, burn_in, criteria, 0.95, std::max(0, first_step));
   if (!o.plot.empty())
     dataset::write_image_atomically(o.plot,
                                     train::loss_check_chart(curve, v, planned, burn_in, criteria));
@@ -71,6 +79,7 @@ static int run_loss_check(const LossCheckOptions& o) {
           {"source", criteria_source}}},
         {"planned", planned},
         {"burn_in", burn_in},
+        {"first_step", std::max(0, first_step)},
         {"reason", v.reason},
         {"unreadable_lines", curve.unreadable_lines}};
     std::cout << out.dump() << "\n";

@@ -162,7 +162,22 @@ Criteria criteria_from_run(const LossCurve& run, int burn_in, double margin) {
   return {margin * at_burn_in, margin * last};
 }
 
-Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
+namespace {
+
+// The learning-rate steps (Darknet's scales=.1,.1 at 80% and 90% of the plan) cut the average loss
+// in a way no family fitted before them can see. Measured on 11 runs of `xyolo train` on
+// robocup_ml and synthetic scenes (docs/benchmarks.md, early-abort section): the final average
+// loss was 0.85-0.98 of the average loss at the first step, mean 0.91, standard deviation 0.043.
+constexpr double kStepDrop = 0.91, kStepDropSd = 0.043;
+
+}  // namespace
+
+Prediction predict_final_loss(const LossCurve& curve, int planned, int start, int first_step) {
+  // With a step ahead, the families predict the loss at the step and the measured drop does the
+  // rest; a step already seen is in the points (the families then fit the curve after it too).
+  const bool stepped = first_step > 0 && first_step < planned && !curve.iteration.empty() &&
+                       curve.iteration.back() < first_step;
+  const int horizon = stepped ? first_step : planned;
   std::vector<double> t, y;
   for (size_t i = 0; i < curve.iteration.size(); ++i)
     if (curve.iteration[i] >= std::max(1, start) && std::isfinite(curve.avg_loss[i]))
@@ -199,9 +214,9 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
     const Fit full = fit(f, t, y);
     if (!full.ok) continue;
     const double variance =
-        full.prediction_variance(f, planned) + full.residual_sigma * full.residual_sigma;
+        full.prediction_variance(f, horizon) + full.residual_sigma * full.residual_sigma;
     candidates.push_back(
-        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(planned)), variance, full});
+        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(horizon)), variance, full});
   }
   if (candidates.empty()) throw std::invalid_argument("no learning-curve family fits these points");
   double total = 0;
@@ -216,10 +231,20 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
   for (const Candidate& c : candidates)
     variance += c.weight / total * (c.variance + (c.mid - p.mid) * (c.mid - p.mid));
   p.family = best->family == Family::kPow3 ? "pow3" : "exp3";  // the heavier one
+  if (stepped) {  // X * D with D independent of X: var = D^2 var X + X^2 var D (+ var X var D)
+    const double at_step = p.mid, var_step = variance, var_drop = kStepDropSd * kStepDropSd;
+    p.mid = at_step * kStepDrop;
+    variance =
+        kStepDrop * kStepDrop * var_step + at_step * at_step * var_drop + var_step * var_drop;
+  }
   p.sigma = std::sqrt(variance);
   p.low = p.mid - 1.96 * p.sigma, p.high = p.mid + 1.96 * p.sigma;
   for (int k = 0; k <= 100; ++k) {  // the same combination along the way, for plots
     const double at = t.front() + (double(planned) - t.front()) * k / 100;
+    if (stepped && at >= first_step) {  // after the step: the predicted level
+      p.band.push_back({at, p.mid, p.low, p.high});
+      continue;
+    }
     double mid = 0, var = 0;
     for (const Candidate& c : candidates)
       mid += c.weight / total * family_value(c.family, c.fit.p, at);
@@ -235,7 +260,7 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start) {
 }
 
 Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
-              double confidence) {
+              double confidence, int first_step) {
   Verdict v;
   v.iterations_seen = curve.iteration.empty() ? 0 : curve.iteration.back();
   for (size_t i = 0; i < curve.avg_loss.size(); ++i)
@@ -261,7 +286,7 @@ Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& 
     return v;
   }
   try {
-    v.prediction = predict_final_loss(curve, planned, burn_in);
+    v.prediction = predict_final_loss(curve, planned, burn_in, first_step);
   } catch (const std::invalid_argument& e) {
     v.verdict = "uncertain";
     v.reason = std::string("too short to predict: ") + e.what();
@@ -277,7 +302,12 @@ Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& 
     v.verdict = "uncertain", v.probability = std::max(success, 1 - success);
   }
   v.reason = "predicted final average loss " + std::to_string(v.prediction.mid) + " (" +
-             v.prediction.family + "), criterion " + std::to_string(criteria.final_loss);
+             v.prediction.family +
+             (first_step > 0 && first_step < planned && v.iterations_seen < first_step
+                  ? " to the learning-rate step at " + std::to_string(first_step) +
+                        ", then the measured drop x" + std::to_string(kStepDrop).substr(0, 4)
+                  : std::string()) +
+             "), criterion " + std::to_string(criteria.final_loss);
   return v;
 }
 

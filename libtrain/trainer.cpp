@@ -269,7 +269,9 @@ bool Run::check_early_abort() {
   LossCurve curve;
   curve.iteration = iterations_, curve.loss = losses_, curve.avg_loss = avg_losses_;
   curve.format = "xyolo";
-  const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria);
+  const bool steps = schedule_.policy == "steps" && !schedule_.steps.empty();
+  const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95,
+                          steps ? schedule_.steps[0] : 0);
   std::string reason;
   if (v.verdict == "abort" && v.probability >= 0.95) reason = v.reason;
   // "Zero" is below 0.1%: an untrained detector's boxes hit a truth now and then by chance.

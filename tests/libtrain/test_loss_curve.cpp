@@ -120,3 +120,27 @@ TEST(LossCurve, AVerdictOnASixThousandIterationLogIsFast) {
                         "CI machine green";
   std::printf("verdict on 6,000 iterations: %.1f ms\n", ms);
 }
+
+// A learning-rate step ahead: the families predict the loss at the step, the measured drop (x0.91)
+// takes it to the end, and its spread widens the interval; a step already behind the last point
+// changes nothing; neither does one at or after the planned end.
+TEST(LossCurve, ALearningRateStepAheadBringsTheMeasuredDrop) {
+  const auto pow3 = [](double t) { return 1.2 + 30 * std::pow(t, -0.6); };
+  const LossCurve c = curve(pow3, 2000);
+  const Prediction plain = predict_final_loss(c, 6000, 100);
+  const Prediction stepped = predict_final_loss(c, 6000, 100, 4800);
+  EXPECT_NEAR(stepped.mid, 0.91 * pow3(4800), 0.02 * pow3(4800));
+  EXPECT_GT(stepped.high - stepped.low, plain.high - plain.low);
+  EXPECT_NEAR(stepped.band.back()[1], stepped.mid, 1e-9) << "the plot shows the drop";
+  EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 1500).mid, plain.mid) << "step already seen";
+  EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 6000).mid, plain.mid) << "step at the end";
+  // The verdict against 1.33: without the step 1.36 is predicted, a failure; with it 0.91 x 1.39 =
+  // 1.26, but the drop's spread (sd 0.043 x 1.39 = 0.06) leaves that uncertain, not a continue.
+  const Verdict without = judge(c, 6000, 100, {6, 1.33});
+  const Verdict with_step = judge(c, 6000, 100, {6, 1.33}, 0.95, 4800);
+  EXPECT_EQ(without.verdict, "abort");
+  EXPECT_EQ(with_step.verdict, "uncertain");
+  EXPECT_NEAR(with_step.probability, 0.88, 0.03);
+  EXPECT_NE(with_step.reason.find("learning-rate step at 4800"), std::string::npos)
+      << with_step.reason;
+}

@@ -47,8 +47,11 @@ struct Prediction {
 // spaced points) and combines their predictions weighted by the inverse of how well each, fitted
 // to the first four fifths, predicts the last fifth; the interval holds each family's parameter
 // covariance (Ceres), the residuals' robust spread and the families' disagreement. `family` names
-// the heavier one. Throws std::invalid_argument with fewer than 10 points.
-Prediction predict_final_loss(const LossCurve& curve, int planned, int start);
+// the heavier one. With a learning-rate step ahead (first_step after the last point and before
+// `planned`), the families predict the loss at the step and a drop measured on our own runs (x0.91,
+// sd 0.043, loss_curve.cpp) takes it to the end. Throws std::invalid_argument with fewer than 10
+// points.
+Prediction predict_final_loss(const LossCurve& curve, int planned, int start, int first_step = 0);
 
 struct Verdict {
   std::string verdict;     // "continue", "abort" or "uncertain"
@@ -62,8 +65,8 @@ struct Verdict {
 // The paper's rule by default: abort when the average loss at the end of burn-in is not below
 // criteria.burn_in_loss, or NaN/divergence; else continue (abort) when the predicted final average
 // loss is below (above) criteria.final_loss with probability >= confidence; else uncertain.
-// No verdict during burn-in.
+// No verdict during burn-in. first_step: the schedule's first learning-rate step (0: none).
 Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
-              double confidence = 0.95);
+              double confidence = 0.95, int first_step = 0);
 
 }  // namespace xyolo::train
