@@ -21,7 +21,7 @@ if(DNNL_LIBRARY AND DNNL_INCLUDE_DIR)
 endif()
 
 add_executable(bench_loader bench_loader.cpp)
-target_link_libraries(bench_loader PRIVATE xyolo_dataset)
+target_link_libraries(bench_loader PRIVATE xyolo_dataset xyolo_train)
 
 add_executable(bench_train bench_train.cpp)
 target_link_libraries(bench_train PRIVATE xyolo_train)

@@ -2,7 +2,9 @@
 // every effect at probability 1 and default strength, 2 workers. Prints images/s (median of 3
 // timed runs of 20 batches), checks the outputs differ from their plainly resized sources, and
 // reports the cache's memory per 1,000 source images.
-// Usage: bench_loader [workers] [opencv_threads]
+// With a CFG, its augmentation as `xyolo train` maps it (the cfg's keys over AugmentConfig's
+// defaults) instead of every effect at probability 1.
+// Usage: bench_loader [workers] [opencv_threads] [CFG]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -13,6 +15,8 @@
 
 #include "xyolo/dataset/loader.h"
 #include "xyolo/dataset/synth.h"
+#include "xyolo/infer/network.h"
+#include "xyolo/train/augment_from_cfg.h"
 
 using namespace xyolo::dataset;
 
@@ -32,6 +36,9 @@ int main(int argc, char** argv) {
   options.batch = 64;
   options.workers = workers;
   options.augment = AugmentConfig::all_effects();
+  if (argc > 3)
+    options.augment =
+        xyolo::train::augment_config_from(xyolo::infer::Network::from_cfg_file(argv[3]));
   BatchLoader loader(items, options);
   for (int i = 0; i < 4; ++i) loader.next();  // every source decoded and cached
 
@@ -63,8 +70,10 @@ int main(int argc, char** argv) {
   }
   std::sort(rates.begin(), rates.end());
   std::printf(
-      "workers %d, opencv threads %d: %.0f augmented images/s (median of 3 runs: %.0f %.0f %.0f)\n",
-      workers, cv::getNumThreads(), rates[1], rates[0], rates[1], rates[2]);
+      "%s; workers %d, opencv threads %d: %.0f augmented images/s (median of 3 runs: %.0f %.0f "
+      "%.0f)\n",
+      argc > 3 ? "the cfg's augmentation" : "every effect", workers, cv::getNumThreads(), rates[1],
+      rates[0], rates[1], rates[2]);
   std::printf("outputs equal to their plainly resized source: %d of %d\n", unchanged,
               options.batch);
   std::printf("cache: %zu images, %.1f MiB per 1,000 608x800 sources\n", loader.cached_images(),
