@@ -94,7 +94,7 @@ endforeach()
 xyolo_test(test_train SERIAL libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
   libtrain/test_loss_curve.cpp libtrain/test_schedule_cfg.cpp libtrain/test_trainer.cpp
   libtrain/test_fast_kernels.cpp)
-target_link_libraries(test_train PRIVATE xyolo_train)
+target_link_libraries(test_train PRIVATE xyolo_train xyolo_infer_test_support)
 add_dependencies(test_train xyolo)
 
 

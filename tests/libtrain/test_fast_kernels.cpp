@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "infer_support.h"
+
 #include "xyolo/infer/cfg.h"
 #include "xyolo/train/engine.h"
 #include "xyolo/train/fast_kernels.h"
@@ -15,14 +17,9 @@
 using namespace xyolo::train;
 using xyolo::infer::Activation;
 
-namespace {
+using xyolo::testing::random_vector;
 
-std::vector<float> random_vector(size_t n, std::mt19937& rng, float lo = -1, float hi = 1) {
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (float& e : v) e = u(rng);
-  return v;
-}
+namespace {
 
 void expect_close(const std::vector<float>& fast, const std::vector<float>& reference,
                   double tolerance, const std::string& what) {

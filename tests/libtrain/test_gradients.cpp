@@ -6,19 +6,16 @@
 
 #include <gtest/gtest.h>
 
+#include "infer_support.h"
+
 #include "xyolo/train/kernels.h"
 
 using namespace xyolo::train;
 using xyolo::infer::Activation;
 
-namespace {
+using xyolo::testing::random_vector;
 
-std::vector<float> random_vector(size_t n, std::mt19937& rng, float lo = -1, float hi = 1) {
-  std::uniform_real_distribution<float> u(lo, hi);
-  std::vector<float> v(n);
-  for (float& e : v) e = u(rng);
-  return v;
-}
+namespace {
 
 double dot(const std::vector<float>& a, const std::vector<float>& b) {
   double s = 0;

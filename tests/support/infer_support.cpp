@@ -50,4 +50,11 @@ Mismatch compare(const float* ours, const float* reference, size_t n, double abs
   return m;
 }
 
+std::vector<float> random_vector(size_t n, std::mt19937& rng, float lo, float hi) {
+  std::uniform_real_distribution<float> u(lo, hi);
+  std::vector<float> v(n);
+  for (float& e : v) e = u(rng);
+  return v;
+}
+
 }  // namespace xyolo::testing

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,9 @@ std::string xyolo_cfg_text(bool float_variant);
 // Fills every parameter: weights ~ N(0, sqrt(2 / fan_in)) (Darknet's init), biases ~ U(-.1, .1),
 // scales ~ U(.5, 1.5), rolling means ~ U(-.2, .2), rolling variances ~ U(.5, 2).
 void randomize(infer::Network& net, uint64_t seed);
+
+// n values ~ U(lo, hi) from rng.
+std::vector<float> random_vector(size_t n, std::mt19937& rng, float lo = -1, float hi = 1);
 
 // A deterministic RGB input in [0, 1], C x H x W.
 std::vector<float> random_image(infer::Shape shape, uint64_t seed);
