@@ -66,36 +66,6 @@ Placing choose_placement(const AugmentConfig& c, int ow, int oh, std::mt19937_64
   return {W / cw, -x0 * W / cw, H / ch, -y0 * H / ch, false};
 }
 
-// The placement's pixels: dst = a src + b per axis, bilinear at pixel centres. AlexeyAB's crop
-// (integer offsets, no zoom) is a resize of the crop rectangle, which cv::resize does 4-5x faster
-// than cv::warpAffine's general map (half the loader's time went to warpAffine): the same
-// sampling positions; a crop reaching past the image is filled first, then resized.
-void place_pixels(const cv::Mat& src, Placing p, int W, int H, const cv::Scalar& fill,
-                  cv::Mat& dst) {
-  const bool flip = p.ax < 0;
-  if (flip) p.ax = -p.ax, p.bx = W - p.bx;
-  const double cw = W / p.ax, ch = H / p.ay, x0 = -p.bx / p.ax, y0 = -p.by / p.ay;
-  const auto whole = [](double v) { return std::abs(v - std::round(v)) < 1e-9; };
-  if (!p.grey_fill && whole(cw) && whole(ch) && whole(x0) && whole(y0) && cw >= 1 && ch >= 1) {
-    const cv::Rect crop(int(std::round(x0)), int(std::round(y0)), int(std::round(cw)),
-                        int(std::round(ch)));
-    const cv::Rect inside = crop & cv::Rect(0, 0, src.cols, src.rows);
-    if (inside == crop) {
-      cv::resize(src(crop), dst, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
-    } else {
-      cv::Mat padded(crop.size(), src.type(), fill);
-      if (!inside.empty()) src(inside).copyTo(padded(inside - crop.tl()));
-      cv::resize(padded, dst, cv::Size(W, H), 0, 0, cv::INTER_LINEAR);
-    }
-    if (flip) cv::flip(dst, dst, 1);
-    return;
-  }
-  if (flip) p.ax = -p.ax, p.bx = W - p.bx;
-  // warpAffine samples at pixel centres: shift the continuous map by half a pixel on both sides.
-  const cv::Matx23d m(p.ax, 0, p.bx + 0.5 * p.ax - 0.5, 0, p.ay, p.by + 0.5 * p.ay - 0.5);
-  cv::warpAffine(src, dst, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT, fill);
-}
-
 std::vector<LabelBox> place_boxes(const std::vector<LabelBox>& boxes, const Placing& p, int ow,
                                   int oh, const AugmentConfig& c, AugmentCounts& counts) {
   const double W = c.output.width, H = c.output.height;
@@ -389,7 +359,10 @@ Sample augment(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
   const cv::Scalar fill = p.grey_fill   ? cv::Scalar::all(127)
                           : mean_colour ? *mean_colour
                                         : cv::mean(in.image);
-  place_pixels(in.image, p, W, H, fill, out.image);
+  // warpAffine samples at pixel centres: shift the continuous map by half a pixel on both sides.
+  const cv::Matx23d m(p.ax, 0, p.bx + 0.5 * p.ax - 0.5, 0, p.ay, p.by + 0.5 * p.ay - 0.5);
+  cv::warpAffine(in.image, out.image, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+                 fill);
   out.boxes = place_boxes(in.boxes, p, ow, oh, c, n);
   n.boxes_in += int(in.boxes.size());
   n.boxes_out += int(out.boxes.size());

@@ -80,34 +80,32 @@ TEST(Augment, FlipAndZoomMoveBoxesExactly) {
   EXPECT_NEAR(out.boxes[0].h, .2, 1e-12);
 }
 
-// Without zoom, AlexeyAB's crop takes the resize path (place_pixels), with zoom the general warp.
 TEST(Augment, BoxCornersMatchTheTransformedMarker) {
-  for (bool zoom : {true, false})
-    for (Placement placement : {Placement::kStretch, Placement::kLetterbox, Placement::kDarknet}) {
-      AugmentConfig config = AugmentConfig{}.geometric_only();
-      config.output.placement = placement;
-      if (zoom) config.geometric.min_scale = .8, config.geometric.max_scale = 1.25;
-      int checked = 0;
-      for (uint64_t seed = 0; seed < 30; ++seed) {
-        std::mt19937_64 rng(seed);
-        const Sample in =
-            marker_sample({0, .3 + .4 * (seed % 5) / 4.0, .35 + .3 * (seed % 3) / 2.0, .15, .2});
-        const Sample out = augment(in, config, rng);
-        if (out.boxes.size() != 1) continue;
-        const cv::Rect marker = bright_region(out.image);
-        const LabelBox& b = out.boxes[0];
-        const double x1 = (b.cx - b.w / 2) * 256, x2 = (b.cx + b.w / 2) * 256;
-        const double y1 = (b.cy - b.h / 2) * 256, y2 = (b.cy + b.h / 2) * 256;
-        EXPECT_NEAR(marker.x, x1, 1.0) << "placement " << int(placement) << " seed " << seed;
-        EXPECT_NEAR(marker.x + marker.width, x2, 1.0)
-            << "placement " << int(placement) << " seed " << seed;
-        EXPECT_NEAR(marker.y, y1, 1.0) << "placement " << int(placement) << " seed " << seed;
-        EXPECT_NEAR(marker.y + marker.height, y2, 1.0)
-            << "placement " << int(placement) << " seed " << seed;
-        ++checked;
-      }
-      EXPECT_GE(checked, 20) << "placement " << int(placement);
+  for (Placement placement : {Placement::kStretch, Placement::kLetterbox, Placement::kDarknet}) {
+    AugmentConfig config = AugmentConfig{}.geometric_only();
+    config.output.placement = placement;
+    config.geometric.min_scale = .8, config.geometric.max_scale = 1.25;
+    int checked = 0;
+    for (uint64_t seed = 0; seed < 30; ++seed) {
+      std::mt19937_64 rng(seed);
+      const Sample in =
+          marker_sample({0, .3 + .4 * (seed % 5) / 4.0, .35 + .3 * (seed % 3) / 2.0, .15, .2});
+      const Sample out = augment(in, config, rng);
+      if (out.boxes.size() != 1) continue;
+      const cv::Rect marker = bright_region(out.image);
+      const LabelBox& b = out.boxes[0];
+      const double x1 = (b.cx - b.w / 2) * 256, x2 = (b.cx + b.w / 2) * 256;
+      const double y1 = (b.cy - b.h / 2) * 256, y2 = (b.cy + b.h / 2) * 256;
+      EXPECT_NEAR(marker.x, x1, 1.0) << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.x + marker.width, x2, 1.0)
+          << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.y, y1, 1.0) << "placement " << int(placement) << " seed " << seed;
+      EXPECT_NEAR(marker.y + marker.height, y2, 1.0)
+          << "placement " << int(placement) << " seed " << seed;
+      ++checked;
     }
+    EXPECT_GE(checked, 20) << "placement " << int(placement);
+  }
 }
 
 TEST(Augment, ClipsAndDropsBoxesAndCountsThem) {
