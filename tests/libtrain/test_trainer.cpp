@@ -15,6 +15,7 @@
 #include "xyolo/infer/detector.h"
 #include "xyolo/train/checkpoint.h"
 #include "xyolo/train/trainer.h"
+#include "xyolo/train/training_data.h"
 #include "xyolo/train/xyolo_cfg.h"
 
 namespace fs = std::filesystem;
@@ -238,4 +239,34 @@ TEST_F(TrainerTest, AValidationMapStuckAtZeroAbortsWhereTheLossCannotTell) {
   EXPECT_EQ(r.iterations, 16);
   const nlohmann::json verdict = json_of(fs::path(run.str("r")) / "verdict.json");
   EXPECT_NE(verdict["reason"].get<std::string>().find("mAP"), std::string::npos) << verdict;
+}
+
+// The validation and test images are scored as `xyolo eval` reads them: decoded at their own size
+// (the detector stretches them), truths in their pixels; a run's scores are then eval's.
+TEST(TrainingData, EvaluationImagesKeepTheirOwnSize) {
+  TempDir dir("xyolo-training-data");
+  ASSERT_EQ(
+      run_xyolo("synth -n 20 --seed 5 --size 320x240 --quiet -o " + dir.str("synth")).exit_code, 0);
+  ASSERT_EQ(run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
+                      dir.str("synth/images") + " -o " + dir.str("data") + " --quiet")
+                .exit_code,
+            0);
+  train::TrainingDataOptions o;
+  o.validation_fraction = 0.2;
+  const train::TrainingData data = train::load_training_data(dir.str("data"), o);
+  ASSERT_FALSE(data.test.empty());
+  ASSERT_FALSE(data.validation.empty());
+  for (const auto* images : {&data.test, &data.validation})
+    for (const train::EvalImage& image : *images) {
+      EXPECT_EQ(image.width, 320) << image.name;
+      EXPECT_EQ(image.height, 240) << image.name;
+      EXPECT_EQ(image.rgb.size(), size_t(320) * 240 * 3) << image.name;
+      for (const auto& t : image.truths) {
+        EXPECT_LE(t.box.x2, 320.f + 1e-3f) << image.name;
+        EXPECT_LE(t.box.y2, 240.f + 1e-3f) << image.name;
+      }
+    }
+  size_t truths = 0;
+  for (const auto& image : data.test) truths += image.truths.size();
+  EXPECT_GT(truths, 0u);
 }
