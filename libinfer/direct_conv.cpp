@@ -17,7 +17,6 @@
 #endif
 
 #include "xyolo/infer/kernels.h"
-#include "xyolo/infer/kernels.h"
 
 namespace xyolo::infer::kernels {
 namespace {
@@ -202,14 +201,8 @@ void use_reference_kernels(bool reference) {
   forced_reference = reference;
 }
 
-void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
-                          int padding, const float* scale, const float* shift, Activation act,
-                          float* out, Shape o, std::vector<float>& padded) {
-  // Zero-padded input, wide enough that the last register block reads inside the buffer. Only the
-  // border is zeroed: the interior is copied over on every call.
+void pad_planes(const float* in, Shape s, int padding, int pw, std::vector<float>& padded) {
   const int ph = s.h + 2 * padding;
-  constexpr int kWidest = 4 * kBlock;  // the widest pixel block conv_rows reads
-  const int pw = ((o.w + kWidest - 1) / kWidest) * kWidest + size - 1;
   padded.resize(size_t(s.c) * ph * pw);
   for (int c = 0; c < s.c; ++c) {
     float* plane = padded.data() + size_t(c) * ph * pw;
@@ -222,6 +215,16 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
       std::fill(row + padding + s.w, row + pw, 0.f);
     }
   }
+}
+
+void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
+                          int padding, const float* scale, const float* shift, Activation act,
+                          float* out, Shape o, std::vector<float>& padded) {
+  // Zero-padded input, wide enough that the last register block reads inside the buffer.
+  const int ph = s.h + 2 * padding;
+  constexpr int kWidest = 4 * kBlock;  // the widest pixel block conv_rows reads
+  const int pw = ((o.w + kWidest - 1) / kWidest) * kWidest + size - 1;
+  pad_planes(in, s, padding, pw, padded);
   chosen().conv(padded.data(), s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w,
                 filters);
 }

@@ -149,19 +149,7 @@ void weight_gradient(const float* d_out, const float* padded, int channels, int 
 
 // The input zero-padded by `padding` on every side: channels x (h + 2p) x (w + 2p).
 void pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
-  const int ph = s.h + 2 * padding, pw = s.w + 2 * padding;
-  padded.resize(size_t(s.c) * ph * pw);  // only the border is zeroed: half the cost on layer 0
-  for (int c = 0; c < s.c; ++c) {
-    float* plane = padded.data() + size_t(c) * ph * pw;
-    std::fill(plane, plane + size_t(padding) * pw, 0.f);
-    std::fill(plane + size_t(padding + s.h) * pw, plane + size_t(ph) * pw, 0.f);
-    for (int y = 0; y < s.h; ++y) {
-      float* row = plane + size_t(y + padding) * pw;
-      std::fill(row, row + padding, 0.f);
-      std::memcpy(row + padding, in + (size_t(c) * s.h + y) * s.w, sizeof(float) * s.w);
-      std::fill(row + padding + s.w, row + pw, 0.f);
-    }
-  }
+  infer::kernels::pad_planes(in, s, padding, s.w + 2 * padding, padded);
 }
 
 OnednnConvolution& onednn_for(const ConvShape& s, Workspace& ws) {

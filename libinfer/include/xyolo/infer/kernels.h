@@ -34,6 +34,11 @@ void pack_signs(const float* in, Shape shape, int words, uint64_t* packed);
 void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_bits, int filters,
                  int size, int stride, int padding, int words, float* out, Shape out_shape);
 
+// `in` (C x H x W) zero-padded by `padding` rows above and below and `padding` columns on the left,
+// each row `width` wide (>= W + 2 padding; the rest zero): C x (H + 2 padding) x width. Only the
+// border is zeroed; the interior is copied over.
+void pad_planes(const float* in, Shape s, int padding, int width, std::vector<float>& padded);
+
 // The runtime's fast direct convolution (libinfer/direct_conv.cpp; training's forward uses it too):
 // out[f] = act(conv(in, w[f]) * scale[f] + shift[f]) for stride 1. `padded` is scratch for the
 // zero-padded input. Runs the variant active_kernel() names.
