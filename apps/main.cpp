@@ -1,5 +1,10 @@
 // xyolo: from freshly labelled images to a deployed ball and goal-post detector.
 #include <cstdio>
+#include <cstdlib>
+#include <string>
+#ifdef __linux__
+#include <unistd.h>
+#endif
 #include <exception>
 #include <iostream>
 
@@ -7,7 +12,28 @@
 
 #include "command.h"
 
+namespace {
+
+// OpenMP's threads spin for a while after each parallel region (libgomp: 300,000 turns by
+// default), keeping both cores busy in the training step's gaps, where the loader's workers
+// would augment the next batch. A short spin lets them sleep there (xyolo train 564-608 ->
+// 566-682 images/s in alternating runs, docs/benchmarks.md). libgomp reads its environment once,
+// as it loads, so `train` restarts itself with the setting; a user's own setting wins.
+void shorten_openmp_spin(int argc, char** argv) {
+#ifdef __linux__
+  if (argc < 2 || std::string(argv[1]) != "train") return;
+  if (std::getenv("GOMP_SPINCOUNT") || std::getenv("OMP_WAIT_POLICY")) return;
+  setenv("GOMP_SPINCOUNT", "2000", 1);
+  execv("/proc/self/exe", argv);  // returns only when it failed: train with libgomp's default
+#else
+  (void)argc, (void)argv;
+#endif
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  shorten_openmp_spin(argc, argv);
   // xyolo reports unreadable images itself, in one line; OpenCV's own warnings would add more.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   CLI::App app{

@@ -31,9 +31,12 @@ echo "== xyolo train, $iterations iterations, loader and augmentation on the sam
 rm -rf "$work/run"
 /usr/bin/time -f "%M" -o "$work/time.txt" $x train "$work/ds" -o "$work/run" --cfg examples/xyolo.cfg \
   --iterations "$iterations" --eval-every 100000it --quiet > /dev/null
-ours=$(tail -n +7 "$work/run/loss.csv" | awk -F, 'NR>1 {print ($7-p)} {p=$7}' | median)
+# Seconds per iteration over the second half of the run (the first epoch decodes the JPEGs), from
+# elapsed_s (printed to 0.01 s: differences of single rows would be quantised).
+half=$(( (iterations + 1) / 2 ))
+ours=$(tail -n "$((half + 1))" "$work/run/loss.csv" | awk -F, -v n="$half" 'NR==1 {a=$7} END {printf "%.4f", ($7-a)/n}')
 ours_rate=$(awk -v s="$ours" 'BEGIN {printf "%.0f", 64 / s}')
-echo "xyolo: median $ours s/iteration = $ours_rate images/s; peak RSS $(awk '{printf "%.0f MiB", $1/1024}' "$work/time.txt")"
+echo "xyolo: $ours s/iteration over the last $half iterations = $ours_rate images/s; peak RSS $(awk '{printf "%.0f MiB", $1/1024}' "$work/time.txt")"
 
 echo "== Debian's darknet, same dataset and cfg, 6 iterations (CPU, one thread)"
 sed -e "s/^max_batches=.*/max_batches=6/" examples/xyolo.cfg > "$work/darknet.cfg"

@@ -24,6 +24,7 @@ add_library(xyolo_dataset STATIC
   draw.cpp
   stats.cpp
   augment.cpp
+  colour_pass.cpp
   loader.cpp
   darknet_dataset.cpp
   anchors.cpp
@@ -34,3 +35,6 @@ target_link_libraries(xyolo_dataset
   PRIVATE xyolo_schemas valijson ${LIBYAML_LIBRARY} OpenSSL::Crypto)
 target_include_directories(xyolo_dataset PRIVATE ${LIBYAML_INCLUDE_DIR})
 target_compile_options(xyolo_dataset PRIVATE -Wall -Wextra)
+# The colour pass's loops select between computed values; GCC if-converts them (and so vectorises
+# them) only when floating-point operations may be speculated. Results are the same IEEE values.
+set_source_files_properties(colour_pass.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)

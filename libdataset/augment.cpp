@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "colour_pass.h"
 #include "text_util.h"
 #include "xyolo/dataset/error.h"
 #include "xyolo/dataset/schema.h"
@@ -90,31 +91,19 @@ std::vector<LabelBox> place_boxes(const std::vector<LabelBox>& boxes, const Plac
   return out;
 }
 
-void darknet_hsv(cv::Mat& image, const AugmentConfig::Photometric& p, std::mt19937_64& rng) {
+void draw_hsv(const AugmentConfig::Photometric& p, std::mt19937_64& rng, ColourPlan& plan) {
   const double dhue = uniform(rng, -p.hue, p.hue), dsat = rand_scale(rng, p.saturation);
   const double dexp = rand_scale(rng, p.exposure);
-  if (dhue == 0 && dsat == 1 && dexp == 1) return;
-  cv::Mat hsv;
-  cv::cvtColor(image, hsv, cv::COLOR_BGR2HSV);  // 8-bit: H in [0, 180)
-  cv::Mat lut(1, 256, CV_8UC3);
-  for (int v = 0; v < 256; ++v) {
-    const double h = std::fmod(v + dhue * 180 + 360, 180);  // wraps, as Darknet's H in [0, 1)
-    lut.at<cv::Vec3b>(v) = {cv::saturate_cast<uchar>(std::floor(h)),
-                            cv::saturate_cast<uchar>(v * dsat), cv::saturate_cast<uchar>(v * dexp)};
-  }
-  cv::LUT(hsv, lut, hsv);
-  cv::cvtColor(hsv, image, cv::COLOR_HSV2BGR);
+  plan.hsv = !(dhue == 0 && dsat == 1 && dexp == 1);
+  plan.hue = float(dhue), plan.saturation = float(dsat), plan.exposure = float(dexp);
 }
 
-void brightness_contrast(cv::Mat& image, const AugmentConfig::Photometric& p,
-                         std::mt19937_64& rng) {
+void draw_brightness_contrast(const AugmentConfig::Photometric& p, std::mt19937_64& rng,
+                              ColourPlan& plan) {
   if (p.brightness == 0 && p.contrast == 0) return;
-  const double gain = 1 + uniform(rng, -p.contrast, p.contrast),
-               shift = 255 * uniform(rng, -p.brightness, p.brightness);
-  cv::Mat lut(1, 256, CV_8U);
-  for (int v = 0; v < 256; ++v)
-    lut.at<uchar>(v) = cv::saturate_cast<uchar>((v - 127.5) * gain + 127.5 + shift);
-  cv::LUT(image, lut, image);
+  plan.affine = true;
+  plan.gain = float(1 + uniform(rng, -p.contrast, p.contrast));
+  plan.shift = float(255 * uniform(rng, -p.brightness, p.brightness));
 }
 
 void motion_blur(cv::Mat& image, const AugmentConfig::MotionBlur& m, std::mt19937_64& rng) {
@@ -134,15 +123,13 @@ void motion_blur(cv::Mat& image, const AugmentConfig::MotionBlur& m, std::mt1993
   cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
 }
 
-// Shadows multiply every channel by 1 - strength x mask (the HSV value, hue and saturation kept);
-// sunlight adds warm light x mask and clips (overexposure). Both work on one float copy.
-void light_and_shade(cv::Mat& image, const AugmentConfig& c, std::mt19937_64& rng) {
+// Shadows multiply every channel by 1 - strength x mask (the HSV value falls, hue and saturation
+// stay); sunlight adds warm light x mask, clipped later (overexposure). Noise: a window of a fixed
+// tile. All three become image-sized maps of the colour pass.
+void draw_light_and_shade(int W, int H, const AugmentConfig& c, std::mt19937_64& rng,
+                          ColourPlan& plan) {
   const bool shade = chance(rng, c.shadows.probability), sun = chance(rng, c.sunlight.probability);
-  const bool noise = c.photometric.noise > 0;
-  if (!shade && !sun && !noise) return;
-  const int W = image.cols, H = image.rows, side = std::min(W, H);
-  cv::Mat f;
-  image.convertTo(f, CV_32FC3);
+  const int side = std::min(W, H);
   // Soft masks are drawn and blurred at 1/8 of the size, then enlarged: a full-size blur of sigma
   // 13 px cost more than all other effects together.
   constexpr int kShrink = 8;
@@ -172,9 +159,7 @@ void light_and_shade(cv::Mat& image, const AugmentConfig& c, std::mt19937_64& rn
       cv::fillConvexPoly(mask, polygon,
                          cv::Scalar(uniform(rng, c.shadows.min_strength, c.shadows.max_strength)));
     }
-    cv::Mat keep = 1 - enlarge(mask, std::max(0.5, c.shadows.softness * side)), keep3;
-    cv::cvtColor(keep, keep3, cv::COLOR_GRAY2BGR);
-    cv::multiply(f, keep3, f);
+    plan.keep = 1 - enlarge(mask, std::max(0.5, c.shadows.softness * side));
   }
   if (sun) {
     cv::Mat mask = cv::Mat::zeros(mh, mw, CV_32F);
@@ -187,33 +172,35 @@ void light_and_shade(cv::Mat& image, const AugmentConfig& c, std::mt19937_64& rn
       cv::ellipse(mask, centre, axes, uniform(rng, 0, 180), 0, 360,
                   cv::Scalar(uniform(rng, c.sunlight.min_gain, c.sunlight.max_gain)), cv::FILLED);
     }
-    mask = enlarge(mask, std::max(1.0, side * c.sunlight.min_size / 2));  // soft falloff
-    const double w = c.sunlight.warmth;
-    cv::Mat light;
-    cv::merge(std::vector<cv::Mat>{mask * (255 * (1 - w)), mask * (255 * (1 - w / 2)), mask * 255},
-              light);  // BGR
-    f += light;
+    plan.light = enlarge(mask, std::max(1.0, side * c.sunlight.min_size / 2));  // soft falloff
+    const float w = float(c.sunlight.warmth);
+    plan.warmth[0] = 255 * (1 - w), plan.warmth[1] = 255 * (1 - w / 2), plan.warmth[2] = 255;
   }
-  if (noise) {
+  if (c.photometric.noise > 0) {
     // A window at a random offset of one fixed tile of uniform noise (unit standard deviation):
     // drawing fresh noise per image cost a fifth of the whole pipeline.
-    static const cv::Mat tile = [] {
+    static const std::vector<cv::Mat> tile = [] {
       cv::Mat t(512, 512, CV_32FC3);
       cv::RNG fixed(0x5eed);
       fixed.fill(t, cv::RNG::UNIFORM, cv::Scalar::all(-std::sqrt(3.0)),
                  cv::Scalar::all(std::sqrt(3.0)));
-      return t;
+      std::vector<cv::Mat> planes;
+      cv::split(t, planes);
+      return planes;
     }();
-    cv::Mat window;
-    if (W <= tile.cols && H <= tile.rows) {
-      window = tile(
-          cv::Rect(uniform_int(rng, 0, tile.cols - W), uniform_int(rng, 0, tile.rows - H), W, H));
-    } else {
-      cv::resize(tile, window, cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+    const int tw = tile[0].cols, th = tile[0].rows;
+    const bool fits = W <= tw && H <= th;
+    const cv::Rect window(fits ? uniform_int(rng, 0, tw - W) : 0,
+                          fits ? uniform_int(rng, 0, th - H) : 0, W, H);
+    for (int k = 0; k < 3; ++k) {
+      if (fits) {
+        plan.noise[k] = tile[size_t(k)](window);
+      } else {
+        cv::resize(tile[size_t(k)], plan.noise[k], cv::Size(W, H), 0, 0, cv::INTER_NEAREST);
+      }
     }
-    cv::scaleAdd(window, 255 * c.photometric.noise, f, f);
+    plan.noise_scale = float(255 * c.photometric.noise);
   }
-  f.convertTo(image, CV_8UC3);  // saturates: clipped highlights
 }
 
 void check_probability(double p, const char* name) {
@@ -348,14 +335,23 @@ AugmentConfig read_augment_config(const std::string& path) {
   return parse_augment_config(read_text_file(path), path);
 }
 
-Sample augment(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
-               AugmentCounts* counts, const cv::Scalar* mean_colour) {
+namespace {
+
+// Everything but the colour pass: placement, boxes, motion blur, and the colour effects drawn.
+struct Prepared {
+  cv::Mat image;  // network-sized, 8-bit BGR
+  std::vector<LabelBox> boxes;
+  ColourPlan colour;
+};
+
+Prepared prepare(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
+                 AugmentCounts* counts, const cv::Scalar* mean_colour) {
   AugmentCounts local;
   AugmentCounts& n = counts ? *counts : local;
   const int ow = in.image.cols, oh = in.image.rows, W = c.output.width, H = c.output.height;
   Placing p = choose_placement(c, ow, oh, rng);
   if (chance(rng, c.geometric.flip)) p.ax = -p.ax, p.bx = W - p.bx;
-  Sample out;
+  Prepared out;
   const cv::Scalar fill = p.grey_fill   ? cv::Scalar::all(127)
                           : mean_colour ? *mean_colour
                                         : cv::mean(in.image);
@@ -366,11 +362,39 @@ Sample augment(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
   out.boxes = place_boxes(in.boxes, p, ow, oh, c, n);
   n.boxes_in += int(in.boxes.size());
   n.boxes_out += int(out.boxes.size());
-  darknet_hsv(out.image, c.photometric, rng);
-  brightness_contrast(out.image, c.photometric, rng);
+  // The draws keep their order (HSV, brightness/contrast, blur, light and shade, noise); the blur
+  // is applied first, to the placed image, and every colour effect after it in one pass.
+  draw_hsv(c.photometric, rng, out.colour);
+  draw_brightness_contrast(c.photometric, rng, out.colour);
   motion_blur(out.image, c.motion_blur, rng);
-  light_and_shade(out.image, c, rng);
+  draw_light_and_shade(W, H, c, rng, out.colour);
   return out;
+}
+
+}  // namespace
+
+Sample augment(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
+               AugmentCounts* counts, const cv::Scalar* mean_colour) {
+  Prepared prepared = prepare(in, c, rng, counts, mean_colour);
+  Sample out;
+  apply_colour(prepared.image, prepared.colour, out.image);
+  out.boxes = std::move(prepared.boxes);
+  return out;
+}
+
+std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
+                                   float* rgb_planes, AugmentCounts* counts,
+                                   const cv::Scalar* mean_colour) {
+  Prepared prepared = prepare(in, c, rng, counts, mean_colour);
+  apply_colour(prepared.image, prepared.colour, rgb_planes);
+  return std::move(prepared.boxes);
+}
+
+void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposure) {
+  ColourPlan plan;
+  plan.hsv = true;
+  plan.hue = float(hue), plan.saturation = float(saturation), plan.exposure = float(exposure);
+  apply_colour(bgr, plan, bgr);
 }
 
 }  // namespace xyolo::dataset

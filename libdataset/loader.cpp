@@ -98,22 +98,15 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
   batch.images.resize(size_t(options_.batch) * 3 * plane);
   batch.boxes.assign(size_t(options_.batch), {});
   batch.counts = {};
-  std::vector<cv::Mat> channels;
   for (int j = 0; j < options_.batch; ++j) {
     const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
     const size_t item = item_of(position);
     cv::Scalar mean;
     const auto image = decoded(item, mean);
     std::mt19937_64 rng(options_.seed * 1000003u + position);
-    const Sample out =
-        augment({*image, items_[item].boxes}, options_.augment, rng, &batch.counts, &mean);
-    batch.boxes[size_t(j)] = out.boxes;
-    cv::split(out.image, channels);  // B, G, R
-    float* base = batch.images.data() + size_t(j) * 3 * plane;
-    for (int c = 0; c < 3; ++c) {
-      cv::Mat dst(H, W, CV_32F, base + size_t(c) * plane);
-      channels[size_t(2 - c)].convertTo(dst, CV_32F, 1.0 / 255);
-    }
+    batch.boxes[size_t(j)] =
+        augment_into({*image, items_[item].boxes}, options_.augment, rng,
+                     batch.images.data() + size_t(j) * 3 * plane, &batch.counts, &mean);
   }
 }
 

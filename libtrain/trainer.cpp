@@ -461,7 +461,10 @@ TrainResult Run::go() {
   loader_options.seed = o_.seed;
   loader_options.first_batch = uint64_t(state_.iteration) * uint64_t(cfg.subdivisions);
   loader_options.cache_bytes = o_.cache_bytes;
-  loader_options.worker_nice = 5;  // the step's OpenMP threads first; the workers fill its gaps
+  // The step's OpenMP threads first; the workers fill its gaps. Measured (docs/benchmarks.md,
+  // training): nice 19 against 5 and 10, 660-730 against 530-610 images/s, with the app's short
+  // OpenMP spin (apps/main.cpp) that lets the step's threads sleep in its gaps.
+  loader_options.worker_nice = 19;
   dataset::AugmentConfig augment;
   if (!o_.augment_config.empty()) {
     augment = dataset::read_augment_config(o_.augment_config);

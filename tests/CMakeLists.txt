@@ -41,6 +41,9 @@ xyolo_test(test_dataset
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 
+xyolo_test(test_golden_darknet_hsv libdataset/test_golden_darknet_hsv.cpp)
+target_link_libraries(test_golden_darknet_hsv PRIVATE xyolo_dataset ${CMAKE_DL_LIBS})
+
 xyolo_test(test_apps
   apps/test_convert.cpp
   apps/test_darknet_compat.cpp
@@ -70,6 +73,8 @@ target_link_libraries(test_golden_darknet PRIVATE xyolo_infer_test_support ${CMA
 add_dependencies(test_golden_darknet xyolo)  # trains the weights it checks
 find_path(DARKNET_INCLUDE_DIR darknet.h PATHS /usr/lib/darknet/include NO_DEFAULT_PATH)
 if(DARKNET_INCLUDE_DIR)
+  target_include_directories(test_golden_darknet_hsv PRIVATE ${DARKNET_INCLUDE_DIR})
+  target_compile_definitions(test_golden_darknet_hsv PRIVATE XYOLO_HAVE_DARKNET_H)
   target_include_directories(test_golden_darknet PRIVATE ${DARKNET_INCLUDE_DIR})
   target_compile_definitions(test_golden_darknet PRIVATE XYOLO_HAVE_DARKNET_H)
 endif()

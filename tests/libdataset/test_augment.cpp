@@ -195,3 +195,39 @@ TEST(Augment, EachEffectChangesPixelsOnlyWhenOn) {
   EXPECT_TRUE(same_pixels(augment(in, base, rng).image, plain.image))
       << "every effect off: the same pixels";
 }
+
+TEST(Augment, IntoPlanesAreTheImageOverTwoFiftyFive) {
+  const Sample in = marker_sample({0, .4, .5, .2, .3});
+  const AugmentConfig config = AugmentConfig::all_effects();
+  for (uint64_t seed = 0; seed < 4; ++seed) {
+    std::mt19937_64 a(seed), b(seed);
+    AugmentCounts counts_a, counts_b;
+    const Sample image = augment(in, config, a, &counts_a);
+    std::vector<float> planes(size_t(3) * 256 * 256, -1.f);
+    const std::vector<LabelBox> boxes = augment_into(in, config, b, planes.data(), &counts_b);
+    EXPECT_EQ(boxes, image.boxes);
+    EXPECT_EQ(counts_a.boxes_out, counts_b.boxes_out);
+    int different = 0;
+    for (int y = 0; y < 256; ++y)
+      for (int x = 0; x < 256; ++x)
+        for (int c = 0; c < 3; ++c)  // planes R, G, B; the image B, G, R
+          different += planes[(size_t(c) * 256 + y) * 256 + x] !=
+                       image.image.at<cv::Vec3b>(y, x)[2 - c] * (1.f / 255);
+    EXPECT_EQ(different, 0) << "seed " << seed;
+  }
+}
+
+TEST(Augment, DarknetDistortTurnsHueAndScalesSaturationAndValue) {
+  const auto distorted = [](cv::Vec3b bgr, double hue, double saturation, double exposure) {
+    cv::Mat m(1, 1, CV_8UC3, cv::Scalar(bgr[0], bgr[1], bgr[2]));
+    darknet_distort(m, hue, saturation, exposure);
+    return m.at<cv::Vec3b>(0, 0);
+  };
+  EXPECT_EQ(distorted({10, 100, 200}, 0, 1, 1), cv::Vec3b(10, 100, 200)) << "identity";
+  EXPECT_EQ(distorted({0, 0, 255}, 1.0 / 3, 1, 1), cv::Vec3b(0, 255, 0)) << "red + 120 deg: green";
+  EXPECT_EQ(distorted({0, 0, 255}, -1.0 / 3, 1, 1), cv::Vec3b(255, 0, 0)) << "red - 120 deg: blue";
+  EXPECT_EQ(distorted({10, 100, 200}, 0, 1, 2), cv::Vec3b(20, 200, 255)) << "value x2, clipped";
+  EXPECT_EQ(distorted({90, 90, 90}, 0.25, 1.5, 1), cv::Vec3b(90, 90, 90)) << "grey has no hue";
+  // Saturation x 0.5: each channel halfway to the maximum (V kept, V - min halved).
+  EXPECT_EQ(distorted({0, 100, 200}, 0, 0.5, 1), cv::Vec3b(100, 150, 200));
+}

@@ -81,4 +81,17 @@ struct AugmentCounts {
 Sample augment(const Sample& in, const AugmentConfig& config, std::mt19937_64& rng,
                AugmentCounts* counts = nullptr, const cv::Scalar* mean_colour = nullptr);
 
+// The same augmentation (same draws, same pixels) written straight into the network's input:
+// 3 float planes R, G, B of output.width x output.height, each value augment()'s 8-bit level / 255.
+// The loader's path: no 8-bit image, no conversion after. Returns the boxes.
+std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& config,
+                                   std::mt19937_64& rng, float* rgb_planes,
+                                   AugmentCounts* counts = nullptr,
+                                   const cv::Scalar* mean_colour = nullptr);
+
+// Darknet's distort_image on an 8-bit BGR image: hue turned by `hue` (a fraction of the circle,
+// wrapping), saturation and value multiplied, clamped, rounded. The colour pass of augment() runs
+// the same arithmetic.
+void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposure);
+
 }  // namespace xyolo::dataset

@@ -34,10 +34,10 @@ struct LoaderOptions {
   size_t cache_bytes =
       size_t(2) << 30;  // decoded images kept up to this; beyond, decoded each time
   uint64_t seed = 1;
-  uint64_t first_batch = 0;
+  uint64_t first_batch = 0;  // the first batch next() gives (a resumed run goes on where it was)
   // Niceness of the workers (Linux): > 0 lets the training step's threads go first on shared
   // cores, so the workers fill the time the step leaves idle.
-  int worker_nice = 0;  // the first batch next() gives (a resumed run goes on where it was)
+  int worker_nice = 0;
   AugmentConfig augment;
 };
 
