@@ -231,3 +231,54 @@ TEST(Augment, DarknetDistortTurnsHueAndScalesSaturationAndValue) {
   // Saturation x 0.5: each channel halfway to the maximum (V kept, V - min halved).
   EXPECT_EQ(distorted({0, 100, 200}, 0, 0.5, 1), cv::Vec3b(100, 150, 200));
 }
+
+TEST(Augment, ShadowsDarkenTheValueAndKeepHueAndSaturation) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 1, 1, .3};
+  config.output.width = 640, config.output.height = 480;
+  config.shadows.probability = 1;
+  const Sample in = marker_sample({0, .5, .5, .2, .2});  // field green (30, 90, 30), a white marker
+  int darker = 0;
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Sample out = augment(in, config, rng);
+    for (int y = 0; y < 480; y += 7)
+      for (int x = 0; x < 640; x += 7) {
+        const cv::Vec3b a = in.image.at<cv::Vec3b>(y, x), b = out.image.at<cv::Vec3b>(y, x);
+        ASSERT_LE(b[1], a[1]) << "a shadow never brightens";
+        // Every channel times the same factor (up to rounding): hue and saturation stay.
+        const double k = double(b[1]) / a[1];
+        for (int c = 0; c < 3; ++c) ASSERT_NEAR(b[c], a[c] * k, 1.0) << x << "," << y;
+        darker += b[1] + 5 < a[1];
+      }
+  }
+  EXPECT_GT(darker, 500) << "the shadows cover part of the field";
+}
+
+TEST(Augment, SunlightBrightensWarmAndClipsTheHighlights) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 1, 1, .3};
+  config.output.width = 640, config.output.height = 480;
+  config.sunlight.probability = 1;
+  config.sunlight.min_gain = config.sunlight.max_gain = 1.5;  // beyond white where it peaks
+  const Sample in = marker_sample({0, .5, .5, .2, .2});
+  int clipped = 0, lit = 0;
+  for (uint64_t seed = 0; seed < 5; ++seed) {
+    std::mt19937_64 rng(seed);
+    const Sample out = augment(in, config, rng);
+    for (int y = 0; y < 480; y += 5)
+      for (int x = 0; x < 640; x += 5) {
+        const cv::Vec3b a = in.image.at<cv::Vec3b>(y, x), b = out.image.at<cv::Vec3b>(y, x);
+        const int db = b[0] - a[0], dg = b[1] - a[1], dr = b[2] - a[2];
+        ASSERT_GE(std::min({db, dg, dr}), 0) << "sunlight never darkens";
+        if (b[2] < 255 && b[1] < 255 && b[0] < 255 && dr > 10) {
+          ++lit;  // warm: red gains most, blue least
+          ASSERT_GE(dr + 1, dg);
+          ASSERT_GE(dg + 1, db);
+        }
+        clipped += b[2] == 255 && a[2] < 255;
+      }
+  }
+  EXPECT_GT(lit, 100);
+  EXPECT_GT(clipped, 20) << "overexposure clips at white";
+}
