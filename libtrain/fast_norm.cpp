@@ -1,6 +1,5 @@
 #include <omp.h>
 
-#include <cfloat>
 #include <cmath>
 #include <vector>
 
@@ -242,27 +241,15 @@ void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batc
       size == 2 && stride == 2 && offset == 0 && 2 * o.h <= s.h && 2 * o.w <= s.w;
 #pragma omp parallel for schedule(static)
   for (int nc = 0; nc < batch * o.c; ++nc) {
+    if (!two_by_two) {
+      maxpool_plane(out, argmax, in, nc, s, o, size, stride, padding);
+      continue;
+    }
     const size_t in_base = size_t(nc) * s.h * s.w, out_base = size_t(nc) * o.h * o.w;
     for (int y = 0; y < o.h; ++y) {
-      if (two_by_two) {
-        const size_t top = in_base + size_t(2 * y) * s.w;
-        maxpool2x2_row(in + top, in + top + s.w, int32_t(top), s.w, o.w,
-                       out + out_base + size_t(y) * o.w, argmax + out_base + size_t(y) * o.w);
-        continue;
-      }
-      for (int x = 0; x < o.w; ++x) {
-        float best = -FLT_MAX;
-        int32_t where = -1;
-        for (int i = 0; i < size; ++i)
-          for (int j = 0; j < size; ++j) {
-            const int iy = offset + y * stride + i, ix = offset + x * stride + j;
-            if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
-            const int32_t index = int32_t(in_base + size_t(iy) * s.w + ix);
-            if (in[index] > best) best = in[index], where = index;
-          }
-        out[out_base + size_t(y) * o.w + x] = best;
-        argmax[out_base + size_t(y) * o.w + x] = where;
-      }
+      const size_t top = in_base + size_t(2 * y) * s.w;
+      maxpool2x2_row(in + top, in + top + s.w, int32_t(top), s.w, o.w,
+                     out + out_base + size_t(y) * o.w, argmax + out_base + size_t(y) * o.w);
     }
   }
 }

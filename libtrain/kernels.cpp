@@ -192,26 +192,30 @@ void activation_backward(float* d_x, const float* d_y, const float* y, size_t n,
   }
 }
 
+void maxpool_plane(float* out, int32_t* argmax, const float* in, int plane, Shape s, Shape o,
+                   int size, int stride, int padding) {
+  const int offset = -padding / 2;
+  const size_t in_base = size_t(plane) * s.h * s.w, out_base = size_t(plane) * o.h * o.w;
+  for (int y = 0; y < o.h; ++y)
+    for (int x = 0; x < o.w; ++x) {
+      float best = -FLT_MAX;
+      int32_t where = -1;
+      for (int i = 0; i < size; ++i)
+        for (int j = 0; j < size; ++j) {
+          const int iy = offset + y * stride + i, ix = offset + x * stride + j;
+          if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
+          const int32_t index = int32_t(in_base + size_t(iy) * s.w + ix);
+          if (in[index] > best) best = in[index], where = index;
+        }
+      out[out_base + size_t(y) * o.w + x] = best;
+      argmax[out_base + size_t(y) * o.w + x] = where;
+    }
+}
+
 void maxpool_forward(float* out, int32_t* argmax, const float* in, int batch, Shape s, Shape o,
                      int size, int stride, int padding) {
-  const int offset = -padding / 2;
-  for (int n = 0; n < batch; ++n)
-    for (int c = 0; c < o.c; ++c)
-      for (int y = 0; y < o.h; ++y)
-        for (int x = 0; x < o.w; ++x) {
-          float best = -FLT_MAX;
-          int32_t where = -1;
-          for (int i = 0; i < size; ++i)
-            for (int j = 0; j < size; ++j) {
-              const int iy = offset + y * stride + i, ix = offset + x * stride + j;
-              if (iy < 0 || iy >= s.h || ix < 0 || ix >= s.w) continue;
-              const int32_t index = int32_t(((size_t(n) * s.c + c) * s.h + iy) * s.w + ix);
-              if (in[index] > best) best = in[index], where = index;
-            }
-          const size_t k = ((size_t(n) * o.c + c) * o.h + y) * o.w + x;
-          out[k] = best;
-          argmax[k] = where;
-        }
+  for (int plane = 0; plane < batch * o.c; ++plane)
+    maxpool_plane(out, argmax, in, plane, s, o, size, stride, padding);
 }
 
 void maxpool_backward(float* d_in, const float* d_out, const int32_t* argmax, size_t out_count) {

@@ -113,12 +113,7 @@ TEST(GoldenDarknet, WeightsXyoloTrainsGiveDarknetsDetections) {
   const Darknet* dn = Darknet::get();
   if (!dn) GTEST_SKIP() << "Debian's libdarknet.so is absent: golden test skipped";
   TempDir dir{"xyolo-golden-trained"};
-  ASSERT_EQ(run_xyolo("synth -n 24 --seed 6 --quiet -o " + dir.str("synth")).exit_code, 0);
-  ASSERT_EQ(
-      run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
-                dir.str("synth/images") + " -o " + dir.str("data") + " --resize 256x256 --quiet")
-          .exit_code,
-      0);
+  ASSERT_FALSE(synthetic_dataset(dir, 24, 6).empty());
   const CommandResult trained = run_xyolo("train " + dir.str("data") + " -o " + dir.str("run") +
                                           " --iterations 30 --eval-every 1000it --quiet");
   ASSERT_EQ(trained.exit_code, 0) << trained.output;

@@ -87,12 +87,7 @@ std::string weights_for_opencv(const std::string& cfg, const std::string& weight
 // detections after Darknet's decoding.
 TEST(GoldenOpenCV, WeightsXyoloTrainsLoadInOpenCv) {
   TempDir dir{"xyolo-golden-cv-trained"};
-  ASSERT_EQ(run_xyolo("synth -n 24 --seed 7 --quiet -o " + dir.str("synth")).exit_code, 0);
-  ASSERT_EQ(
-      run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
-                dir.str("synth/images") + " -o " + dir.str("data") + " --resize 256x256 --quiet")
-          .exit_code,
-      0);
+  ASSERT_FALSE(synthetic_dataset(dir, 24, 7).empty());
   ASSERT_EQ(run_xyolo("init-cfg " + dir.str("data") + " --xnor none --default-anchors -o " +
                       dir.str("float.cfg"))
                 .exit_code,

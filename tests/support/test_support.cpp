@@ -61,6 +61,23 @@ CommandResult run_xyolo(const std::string& arguments, const std::string& working
   return run_shell(command);
 }
 
+std::string synthetic_dataset(const TempDir& dir, int images, int seed) {
+  const CommandResult synth = run_xyolo("synth -n " + std::to_string(images) + " --seed " +
+                                        std::to_string(seed) + " --quiet -o " + dir.str("synth"));
+  if (synth.exit_code != 0) {
+    ADD_FAILURE() << "xyolo synth: " << synth.output;
+    return "";
+  }
+  const CommandResult converted =
+      run_xyolo("convert " + dir.str("synth/annotations.yaml") + " --images " +
+                dir.str("synth/images") + " -o " + dir.str("data") + " --resize 256x256 --quiet");
+  if (converted.exit_code != 0) {
+    ADD_FAILURE() << "xyolo convert: " << converted.output;
+    return "";
+  }
+  return dir.str("data");
+}
+
 std::string source_dir() {
   return XYOLO_SOURCE_DIR;
 }

@@ -43,6 +43,10 @@ struct CommandResult {
 CommandResult run_xyolo(const std::string& arguments, const std::string& working_dir = "");
 CommandResult run_shell(const std::string& command);
 
+// `xyolo synth -n images --seed seed` into dir/synth, converted with --resize 256x256 into
+// dir/data (network-sized images); returns dir/data, or "" after adding a failure.
+std::string synthetic_dataset(const TempDir& dir, int images, int seed);
+
 std::string source_dir();
 
 // The what() of the exception of type E that `action` throws, or "no error".

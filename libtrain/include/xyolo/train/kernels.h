@@ -64,6 +64,9 @@ void activation_backward(float* d_x, const float* d_y, const float* y, size_t n,
                          infer::Activation a);
 
 // Darknet's max-pool (window start -padding/2, taps outside skipped), remembering the argmax.
+// One (image, channel) plane of maxpool_forward: `plane` = image x channels + channel.
+void maxpool_plane(float* out, int32_t* argmax, const float* in, int plane, Shape in_shape,
+                   Shape out_shape, int size, int stride, int padding);
 void maxpool_forward(float* out, int32_t* argmax, const float* in, int batch, Shape in_shape,
                      Shape out_shape, int size, int stride, int padding);
 void maxpool_backward(float* d_in, const float* d_out, const int32_t* argmax, size_t out_count);
