@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -34,6 +35,16 @@ using Clock = std::chrono::steady_clock;
 namespace xyolo::train {
 
 namespace {
+
+// The environment that sets how OpenMP's threads wait between parallel regions (it moves the
+// training rate by 10% or more: docs/benchmarks.md), as run.json records it.
+std::string openmp_wait_setting() {
+  std::string setting;
+  for (const char* name : {"GOMP_SPINCOUNT", "OMP_WAIT_POLICY"})
+    if (const char* value = std::getenv(name))
+      setting += (setting.empty() ? "" : " ") + std::string(name) + "=" + value;
+  return setting.empty() ? "libgomp's default" : setting;
+}
 
 const char* const kLossHeader = "iteration,images,loss,avg_loss,lr,images_per_s,elapsed_s,map50";
 
@@ -159,6 +170,7 @@ void Run::open_folder() {
                {"augment", o_.augment_config},
                {"seed", o_.seed},
                {"threads", o_.threads},
+               {"openmp_wait", openmp_wait_setting()},
                {"budget_s", o_.budget_s},
                {"iterations", o_.iterations},
                {"planned_iterations", 0},

@@ -1,5 +1,6 @@
 // xyolo init-cfg, anchors and train as a user runs them: a cfg for the dataset, a short run whose
 // model folder `xyolo eval` reads, Ctrl-C, bad options. Data: the project's synthetic scenes.
+#include <cstdlib>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -52,6 +53,11 @@ TEST_F(TrainCommand, AShortRunGivesAModelEvalReads) {
   ASSERT_EQ(train.exit_code, 0) << train.output;
   EXPECT_NE(train.output.find("finished after 4 of 4 iterations"), std::string::npos)
       << train.output;
+  if (!std::getenv("GOMP_SPINCOUNT") && !std::getenv("OMP_WAIT_POLICY")) {
+    const nlohmann::json run = nlohmann::json::parse(read_text(dir_->path() / "run/run.json"));
+    EXPECT_EQ(run["openmp_wait"], "GOMP_SPINCOUNT=2000")
+        << "xyolo train restarts itself with a short OpenMP spin";
+  }
   const CommandResult eval = run_xyolo("eval " + dir_->str("run/model") + " " + dir_->str("data"));
   EXPECT_EQ(eval.exit_code, 0) << eval.output;
   EXPECT_NE(eval.output.find("mAP@0.5 = "), std::string::npos) << eval.output;
