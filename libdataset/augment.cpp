@@ -101,7 +101,6 @@ void draw_hsv(const AugmentConfig::Photometric& p, std::mt19937_64& rng, ColourP
 void draw_brightness_contrast(const AugmentConfig::Photometric& p, std::mt19937_64& rng,
                               ColourPlan& plan) {
   if (p.brightness == 0 && p.contrast == 0) return;
-  plan.affine = true;
   plan.gain = float(1 + uniform(rng, -p.contrast, p.contrast));
   plan.shift = float(255 * uniform(rng, -p.brightness, p.brightness));
 }

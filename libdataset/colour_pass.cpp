@@ -68,7 +68,7 @@ XYOLO_AVX2_CLONE void colour_row(const uchar* const source[3], int n, const Colo
   }
   if (p.hsv) distort_rows(b, g, r, n, p.hue, p.saturation, p.exposure);
   // Darknet's constrain_image; sunlight beyond white is clipped here, after the exposure scaling.
-  const float gain = p.affine ? p.gain : 1, offset = p.affine ? 127.5f * (1 - gain) + p.shift : 0;
+  const float gain = p.gain, offset = 127.5f * (1 - gain) + p.shift;
   each_channel([&](float* __restrict v, int) {
     for (int x = 0; x < n; ++x) v[x] = std::min(std::max(v[x], 0.f), 255.f) * gain + offset;
   });
@@ -88,16 +88,12 @@ XYOLO_AVX2_CLONE void colour_row(const uchar* const source[3], int n, const Colo
   });
 }
 
-void split_planes(const cv::Mat& bgr, cv::Mat planes[3]) {
-  CV_Assert(bgr.type() == CV_8UC3);
-  cv::split(bgr, planes);
-}
-
 }  // namespace
 
 void apply_colour(const cv::Mat& bgr, const ColourPlan& plan, float* rgb_planes) {
+  CV_Assert(bgr.type() == CV_8UC3);
   cv::Mat in[3];
-  split_planes(bgr, in);
+  cv::split(bgr, in);
   const int w = bgr.cols;
   const size_t plane = size_t(w) * bgr.rows;
   for (int y = 0; y < bgr.rows; ++y) {

@@ -18,8 +18,7 @@ struct ColourPlan {
   float warmth[3] = {255, 255, 255};  // the light's B, G, R (in 8-bit units per unit of `light`)
   bool hsv = false;  // Darknet's distort_image: hue turned by `hue` (fraction of the circle)
   float hue = 0, saturation = 1, exposure = 1;
-  bool affine = false;  // brightness/contrast: v' = (v - 127.5) x gain + 127.5 + shift
-  float gain = 1, shift = 0;
+  float gain = 1, shift = 0;  // brightness/contrast: v' = (v - 127.5) x gain + 127.5 + shift
   cv::Mat noise[3];  // CV_32F, image-sized windows of the noise tile per B, G, R; empty: none
   float noise_scale = 0;
 };

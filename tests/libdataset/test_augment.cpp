@@ -31,6 +31,15 @@ cv::Rect bright_region(const cv::Mat& image) {
   return cv::boundingRect(mask);
 }
 
+// No colour effect and no geometry: the output at the marker sample's 640x480, pixel for pixel
+// over its input, so an effect turned on can be compared with the source.
+AugmentConfig pixel_for_pixel() {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 1, 1, .3};
+  config.output.width = 640, config.output.height = 480;
+  return config;
+}
+
 bool same_pixels(const cv::Mat& a, const cv::Mat& b) {
   return a.size() == b.size() && cv::norm(a, b, cv::NORM_INF) == 0;
 }
@@ -233,9 +242,7 @@ TEST(Augment, DarknetDistortTurnsHueAndScalesSaturationAndValue) {
 }
 
 TEST(Augment, ShadowsDarkenTheValueAndKeepHueAndSaturation) {
-  AugmentConfig config = AugmentConfig{}.geometric_only();
-  config.geometric = {0, 0, 1, 1, .3};
-  config.output.width = 640, config.output.height = 480;
+  AugmentConfig config = pixel_for_pixel();
   config.shadows.probability = 1;
   const Sample in = marker_sample({0, .5, .5, .2, .2});  // field green (30, 90, 30), a white marker
   int darker = 0;
@@ -256,9 +263,7 @@ TEST(Augment, ShadowsDarkenTheValueAndKeepHueAndSaturation) {
 }
 
 TEST(Augment, SunlightBrightensWarmAndClipsTheHighlights) {
-  AugmentConfig config = AugmentConfig{}.geometric_only();
-  config.geometric = {0, 0, 1, 1, .3};
-  config.output.width = 640, config.output.height = 480;
+  AugmentConfig config = pixel_for_pixel();
   config.sunlight.probability = 1;
   config.sunlight.min_gain = config.sunlight.max_gain = 1.5;  // beyond white where it peaks
   const Sample in = marker_sample({0, .5, .5, .2, .2});
