@@ -12,13 +12,24 @@
 namespace xyolo::train {
 namespace {
 
-// The two families, f(t; p) with p = {c, a, rate}.
-enum class Family { kPow3, kExp3 };
+// The families, f(t; p): pow3 c + a t^-alpha and exp3 c + a exp(-b t) with p = {c, a, rate};
+// log-power a / (1 + (t / e^b)^alpha) (Domhan et al. 2015) with p = {a, b, alpha}.
+enum class Family { kPow3, kExp3, kLogPower };
+constexpr Family kFamilies[] = {Family::kPow3, Family::kExp3, Family::kLogPower};
+const char* family_name(Family f) {
+  return f == Family::kPow3 ? "pow3" : f == Family::kExp3 ? "exp3" : "log-power";
+}
 
 template <typename T>
 T family_value(Family f, const T* p, double t) {
-  return f == Family::kPow3 ? p[0] + p[1] * ceres::pow(T(t), -p[2])
-                            : p[0] + p[1] * ceres::exp(-p[2] * T(t));
+  switch (f) {
+    case Family::kPow3:
+      return p[0] + p[1] * ceres::pow(T(t), -p[2]);
+    case Family::kExp3:
+      return p[0] + p[1] * ceres::exp(-p[2] * T(t));
+    default:
+      return p[0] / (T(1) + ceres::exp(p[2] * (T(std::log(t)) - p[1])));
+  }
 }
 
 struct Residual {
@@ -40,33 +51,54 @@ struct Fit {
 };
 
 double Fit::prediction_variance(Family f, double t) const {
-  // Delta method: g^T C g with g = df/dp at t.
-  double g[3];
-  if (f == Family::kPow3) {
-    g[0] = 1, g[1] = std::pow(t, -p[2]), g[2] = -p[1] * std::pow(t, -p[2]) * std::log(t);
-  } else {
-    g[0] = 1, g[1] = std::exp(-p[2] * t), g[2] = -p[1] * t * std::exp(-p[2] * t);
-  }
+  // Delta method: g^T C g with g = df/dp at t (forward-mode autodiff).
+  using Jet = ceres::Jet<double, 3>;
+  const Jet q[3] = {Jet(p[0], 0), Jet(p[1], 1), Jet(p[2], 2)};
+  const Jet value = family_value(f, q, t);
   double v = 0;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) v += g[i] * covariance[i * 3 + j] * g[j];
+    for (int j = 0; j < 3; ++j) v += value.v[i] * covariance[i * 3 + j] * value.v[j];
   return std::max(0.0, v);
 }
 
-Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& y) {
+// Starting values and bounds: decaying curves only.
+void start_and_bound(Family family, const std::vector<double>& t, const std::vector<double>& y,
+                     double* p, ceres::Problem& problem) {
+  const double last = y.back(), first = y.front();
+  if (family == Family::kLogPower) {  // a / 2 at t = e^b: start at the first point
+    p[0] = 2 * first, p[1] = std::log(t.front()), p[2] = 0.5;
+    problem.SetParameterLowerBound(p, 0, 0);
+    // The midpoint e^b at most 20x before the first point: on a curve with a floor the fit
+    // otherwise walks off to the pure power law a' t^-alpha (b -> -inf, 130 solver iterations).
+    problem.SetParameterLowerBound(p, 1, std::log(t.front()) - 3);
+    // alpha <= 1 keeps it convex, a decay that slows as a learning curve's does at a constant
+    // rate; above 1 it is a plateau then a cliff (a held-out run's flat stretch after burn-in
+    // was extrapolated to a cliff: 0.79 predicted, 1.60 final; docs/benchmarks.md, session 5).
+    problem.SetParameterLowerBound(p, 2, 1e-3);
+    problem.SetParameterUpperBound(p, 2, 1);
+    return;
+  }
+  p[0] = std::max(0.0, last * 0.8);
+  p[1] = std::max(1e-3, first - p[0]);
+  p[2] = family == Family::kPow3 ? 0.5 : 1.0 / std::max(1.0, t.back() - t.front());
+  problem.SetParameterLowerBound(p, 1, 0);
+  problem.SetParameterLowerBound(p, 0, 0);  // a loss has no floor below 0
+  problem.SetParameterLowerBound(p, 2, 1e-9);
+  problem.SetParameterUpperBound(p, 2, family == Family::kPow3 ? 5 : 1);
+}
+
+// start: parameters to begin from (the fit on the cross-validation split), else the family's own.
+Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& y,
+        const double* start = nullptr) {
   Fit result;
   const double last = y.back(), first = y.front();
-  result.p[0] = std::max(0.0, last * 0.8);
-  result.p[1] = std::max(1e-3, first - result.p[0]);
-  result.p[2] = family == Family::kPow3 ? 0.5 : 1.0 / std::max(1.0, t.back() - t.front());
   ceres::Problem problem;
   for (size_t i = 0; i < t.size(); ++i)
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<Residual, 1, 3>(new Residual{family, t[i], y[i]}),
         new ceres::CauchyLoss(0.1 * std::max(1e-6, std::fabs(first - last)) + 1e-3), result.p);
-  problem.SetParameterLowerBound(result.p, 1, 0);  // a decaying curve
-  problem.SetParameterLowerBound(result.p, 2, 1e-9);
-  problem.SetParameterUpperBound(result.p, 2, family == Family::kPow3 ? 5 : 1);
+  start_and_bound(family, t, y, result.p, problem);
+  if (start) std::copy(start, start + 3, result.p);
   ceres::Solver::Options options;
   options.max_num_iterations = 200;
   options.logging_type = ceres::SILENT;
@@ -121,6 +153,8 @@ LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
         curve.iteration.push_back(std::stoi(fields[0]));
         curve.loss.push_back(std::stod(fields[2]));
         curve.avg_loss.push_back(std::stod(fields[3]));
+        if (fields.size() >= 8 && !fields[7].empty())
+          curve.validation_map.emplace_back(curve.iteration.back(), std::stod(fields[7]));
       } catch (const std::exception&) {
         if (!line.empty()) curve.unreadable_lines.push_back(number);
       }
@@ -170,6 +204,26 @@ namespace {
 // loss was 0.85-0.98 of the average loss at the first step, mean 0.91, standard deviation 0.043.
 constexpr double kStepDrop = 0.91, kStepDropSd = 0.043;
 
+// The families' clock: iterations at the full learning rate (the accumulated learning rate over
+// the base rate). Darknet's burn-in ramps the rate as (t / burn_in)^power (power 4, its default and
+// every cfg's here), so by its end it has given burn_in / 5 iterations' worth: the clock reads
+// t - 0.8 burn_in. On the plain iteration count the families took the end of burn-in for late in
+// the run and bent to a plateau too soon: on 20 finished runs judged at a third of their time
+// (docs/benchmarks.md, session 5) the median error of the prediction went from +0.07 to +0.02 and
+// the root mean square of error / sigma from 1.92 to 1.07 (worst -5.5 to -3.2).
+constexpr double kBurnInPower = 4;
+
+double full_rate_iterations(double iteration, int burn_in) {
+  return iteration - burn_in * kBurnInPower / (kBurnInPower + 1);
+}
+
+// The interval's calibration: the spread the combination computes (each family's parameter
+// covariance, the residuals' robust spread, the families' disagreement) was too wide on real runs.
+// On 20 finished runs of `xyolo train` judged at a third of their time (docs/benchmarks.md,
+// session 5) the root mean square of (final - predicted) / sigma was 0.65 (worst 1.26): sigma is
+// scaled by that.
+constexpr double kSigmaScale = 0.65;
+
 }  // namespace
 
 Prediction predict_final_loss(const LossCurve& curve, int planned, int start, int first_step) {
@@ -177,11 +231,16 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
   // rest; a step already seen is in the points (the families then fit the curve after it too).
   const bool stepped = first_step > 0 && first_step < planned && !curve.iteration.empty() &&
                        curve.iteration.back() < first_step;
-  const int horizon = stepped ? first_step : planned;
-  std::vector<double> t, y;
+  start = std::max(1, start);
+  const auto clock = [start](double iteration) { return full_rate_iterations(iteration, start); };
+  const double horizon = clock(stepped ? first_step : planned);
+  std::vector<double> t, y;  // t on the families' clock
+  int first = -1;            // the first iteration fitted
   for (size_t i = 0; i < curve.iteration.size(); ++i)
-    if (curve.iteration[i] >= std::max(1, start) && std::isfinite(curve.avg_loss[i]))
-      t.push_back(curve.iteration[i]), y.push_back(curve.avg_loss[i]);
+    if (curve.iteration[i] >= start && std::isfinite(curve.avg_loss[i])) {
+      if (first < 0) first = curve.iteration[i];
+      t.push_back(clock(curve.iteration[i])), y.push_back(curve.avg_loss[i]);
+    }
   if (t.size() < 10) throw std::invalid_argument("fewer than 10 points after burn-in to fit");
   // At most 400 points, evenly spaced: a 6,000-iteration log is then judged in a few ms.
   if (t.size() > 400) {
@@ -204,19 +263,19 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
     Fit fit;
   };
   std::vector<Candidate> candidates;
-  for (Family f : {Family::kPow3, Family::kExp3}) {
+  for (Family f : kFamilies) {
     const Fit partial = fit(f, t_fit, y_fit);
     if (!partial.ok) continue;
     double error = 0;
     for (size_t i = split; i < t.size(); ++i)
       error += std::fabs(family_value(f, partial.p, t[i]) - y[i]);
     error /= double(t.size() - split);
-    const Fit full = fit(f, t, y);
+    const Fit full = fit(f, t, y, partial.p);
     if (!full.ok) continue;
     const double variance =
         full.prediction_variance(f, horizon) + full.residual_sigma * full.residual_sigma;
     candidates.push_back(
-        {f, 1 / std::max(1e-12, error), family_value(f, full.p, double(horizon)), variance, full});
+        {f, 1 / std::max(1e-12, error), family_value(f, full.p, horizon), variance, full});
   }
   if (candidates.empty()) throw std::invalid_argument("no learning-curve family fits these points");
   double total = 0;
@@ -230,19 +289,19 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
   double variance = 0;
   for (const Candidate& c : candidates)
     variance += c.weight / total * (c.variance + (c.mid - p.mid) * (c.mid - p.mid));
-  p.family = best->family == Family::kPow3 ? "pow3" : "exp3";  // the heavier one
+  p.family = family_name(best->family);  // the heavier one
   if (stepped) {  // X * D with D independent of X: var = D^2 var X + X^2 var D (+ var X var D)
     const double at_step = p.mid, var_step = variance, var_drop = kStepDropSd * kStepDropSd;
     p.mid = at_step * kStepDrop;
     variance =
         kStepDrop * kStepDrop * var_step + at_step * at_step * var_drop + var_step * var_drop;
   }
-  p.sigma = std::sqrt(variance);
+  p.sigma = kSigmaScale * std::sqrt(variance);
   p.low = p.mid - 1.96 * p.sigma, p.high = p.mid + 1.96 * p.sigma;
   for (int k = 0; k <= 100; ++k) {  // the same combination along the way, for plots
-    const double at = t.front() + (double(planned) - t.front()) * k / 100;
-    if (stepped && at >= first_step) {  // after the step: the predicted level
-      p.band.push_back({at, p.mid, p.low, p.high});
+    const double iteration = first + double(planned - first) * k / 100, at = clock(iteration);
+    if (stepped && iteration >= first_step) {  // after the step: the predicted level
+      p.band.push_back({iteration, p.mid, p.low, p.high});
       continue;
     }
     double mid = 0, var = 0;
@@ -254,13 +313,33 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
           c.fit.prediction_variance(c.family, at) + c.fit.residual_sigma * c.fit.residual_sigma;
       var += c.weight / total * (v + (m - mid) * (m - mid));
     }
-    p.band.push_back({at, mid, mid - 1.96 * std::sqrt(var), mid + 1.96 * std::sqrt(var)});
+    const double sigma = kSigmaScale * std::sqrt(var);
+    p.band.push_back({iteration, mid, mid - 1.96 * sigma, mid + 1.96 * sigma});
   }
   return p;
 }
 
-Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
-              double confidence, int first_step) {
+namespace {
+
+// The second signal: every validation mAP after burn-in still "zero" (below 0.1%: an untrained
+// detector's boxes hit a truth now and then by chance), at least two of them, at a third of the
+// plan or later. Two, because one evaluation right after burn-in can be zero on a run that
+// succeeds (the synthetic xYOLO/4 run: 0.08% at iteration 366, final loss 1.17).
+bool detects_nothing(const LossCurve& curve, int planned, int burn_in) {
+  constexpr double kNoDetection = 1e-3;
+  int zeros = 0;
+  for (const auto& [iteration, map] : curve.validation_map) {
+    if (iteration <= burn_in) continue;
+    if (map >= kNoDetection) return false;
+    ++zeros;
+  }
+  const int seen = curve.iteration.empty() ? 0 : curve.iteration.back();
+  return zeros >= 2 && seen >= std::max(burn_in, planned / 3);
+}
+
+// The paper's rule on the loss alone.
+Verdict judge_loss(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
+                   double confidence, int first_step) {
   Verdict v;
   v.iterations_seen = curve.iteration.empty() ? 0 : curve.iteration.back();
   for (size_t i = 0; i < curve.avg_loss.size(); ++i)
@@ -308,6 +387,19 @@ Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& 
                         ", then the measured drop x" + std::to_string(kStepDrop).substr(0, 4)
                   : std::string()) +
              "), criterion " + std::to_string(criteria.final_loss);
+  return v;
+}
+
+}  // namespace
+
+Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
+              double confidence, int first_step) {
+  Verdict v = judge_loss(curve, planned, burn_in, criteria, confidence, first_step);
+  if (v.verdict != "abort" && detects_nothing(curve, planned, burn_in)) {
+    v.verdict = "abort", v.probability = 1;
+    v.reason = "validation mAP@0.5 is still below 0.1% at iteration " +
+               std::to_string(v.iterations_seen) + ", after burn-in: the network detects nothing";
+  }
   return v;
 }
 

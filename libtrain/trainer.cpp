@@ -274,34 +274,23 @@ void Run::save_checkpoint_now() {
   last_checkpoint_s_ = elapsed(), last_checkpoint_iteration_ = state_.iteration;
 }
 
-// The loss-curve verdict after burn-in, and the validation mAP: still 0 at a third of the plan
-// after burn-in is a failure the loss cannot show.
+// The verdict after burn-in: the loss curve's, and the validation mAP's (still 0 at a third of
+// the plan is a failure the loss cannot show).
 bool Run::check_early_abort() {
   if (!o_.early_abort || state_.planned == 0 || state_.iteration <= schedule_.burn_in) return false;
   LossCurve curve;
   curve.iteration = iterations_, curve.loss = losses_, curve.avg_loss = avg_losses_;
+  curve.validation_map = state_.validation_maps;
   curve.format = "xyolo";
   const bool steps = schedule_.policy == "steps" && !schedule_.steps.empty();
   const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95,
                           steps ? schedule_.steps[0] : 0);
-  std::string reason;
-  if (v.verdict == "abort" && v.probability >= 0.95) reason = v.reason;
-  // "Zero" is below 0.1%: an untrained detector's boxes hit a truth now and then by chance.
-  const double no_detection = 1e-3;
-  int zero_maps = 0;
-  bool any_positive = false;
-  for (const auto& [iteration, map] : state_.validation_maps)
-    if (iteration > schedule_.burn_in)
-      map >= no_detection ? void(any_positive = true) : void(++zero_maps);
-  if (reason.empty() && !any_positive && zero_maps >= 2 &&
-      state_.iteration >= std::max(schedule_.burn_in, state_.planned / 3))
-    reason = "validation mAP@0.5 is still below 0.1% at iteration " +
-             std::to_string(state_.iteration) + ", after burn-in: the network detects nothing";
+  const std::string reason = v.verdict == "abort" && v.probability >= 0.95 ? v.reason : "";
   if (reason.empty()) return false;
   abort_reason_ = reason;
   nlohmann::json verdict = {
       {"verdict", "abort"},
-      {"probability", v.verdict == "abort" ? v.probability : 1.0},
+      {"probability", v.probability},
       {"loss_at_burn_in_end", v.loss_at_burn_in_end},
       {"predicted_final_loss", {v.prediction.low, v.prediction.mid, v.prediction.high}},
       {"iterations_seen", v.iterations_seen},

@@ -11,15 +11,21 @@ using namespace xyolo::train;
 
 namespace {
 
-// A Darknet-style log of avg(t) for t = 1..n, with optional noise and spikes on the raw loss.
-LossCurve curve(const std::function<double(double)>& avg, int n, double noise = 0,
+// A Darknet-style log for t = 1..n of avg(full-rate iterations), with optional noise and spikes on
+// the raw loss. The truth runs on the predictor's clock: iterations at the full learning rate,
+// t - 0.8 burn_in after Darknet's burn-in (rate x (t / burn_in)^4); held at avg(1) before that.
+double full_rate(double t, int burn_in) {
+  return std::max(1.0, t - 0.8 * burn_in);
+}
+
+LossCurve curve(const std::function<double(double)>& avg, int n, int burn_in, double noise = 0,
                 uint64_t seed = 1) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0, noise > 0 ? noise : 1);
   LossCurve c;
   for (int t = 1; t <= n; ++t) {
     c.iteration.push_back(t);
-    double v = avg(t) + (noise > 0 ? gauss(rng) : 0);
+    double v = avg(full_rate(t, burn_in)) + (noise > 0 ? gauss(rng) : 0);
     if (noise > 0 && t % 97 == 0) v *= 3;  // spikes
     c.avg_loss.push_back(v);
     c.loss.push_back(v);
@@ -56,53 +62,55 @@ TEST(LossCurve, ReadsBothDarknetsAndOurCsv) {
   EXPECT_EQ(ours.format, "xyolo");
   EXPECT_EQ(ours.avg_loss, (std::vector<double>{9.5, 9.45}));
   EXPECT_EQ(ours.unreadable_lines, std::vector<int>{4});
+  EXPECT_EQ(ours.validation_map, (std::vector<std::pair<int, double>>{{2, 0.01}}))
+      << "map50 only where the row has one";
   EXPECT_THROW(parse_loss_curve("nothing here\n", "x.log"), std::runtime_error);
 }
 
 TEST(LossCurve, RecoversKnownCurves) {
   // pow3: 1.2 + 30 t^-0.6, observed to 2000, predicted at 6000.
   const auto pow3 = [](double t) { return 1.2 + 30 * std::pow(t, -0.6); };
-  Prediction p = predict_final_loss(curve(pow3, 2000), 6000, 100);
+  Prediction p = predict_final_loss(curve(pow3, 2000, 100), 6000, 100);
   EXPECT_EQ(p.family, "pow3");
-  EXPECT_NEAR(p.mid, pow3(6000), 0.02 * pow3(6000));
+  EXPECT_NEAR(p.mid, pow3(full_rate(6000, 100)), 0.02 * pow3(full_rate(6000, 100)));
   // exp3: 2 + 5 exp(-0.002 t).
   const auto exp3 = [](double t) { return 2 + 5 * std::exp(-0.002 * t); };
-  p = predict_final_loss(curve(exp3, 2000), 6000, 100);
+  p = predict_final_loss(curve(exp3, 2000, 100), 6000, 100);
   EXPECT_EQ(p.family, "exp3");
-  EXPECT_NEAR(p.mid, exp3(6000), 0.02 * exp3(6000));
+  EXPECT_NEAR(p.mid, exp3(full_rate(6000, 100)), 0.02 * exp3(full_rate(6000, 100)));
 }
 
 TEST(LossCurve, NoisyAndSpikyCurvesKeepTheTruthInTheInterval) {
   const auto pow3 = [](double t) { return 1.4 + 25 * std::pow(t, -0.5); };
   for (uint64_t seed = 1; seed <= 3; ++seed) {
-    const Prediction p = predict_final_loss(curve(pow3, 2000, 0.1, seed), 6000, 100);
-    EXPECT_NEAR(p.mid, pow3(6000), 0.1 * pow3(6000)) << "seed " << seed;
-    EXPECT_LE(p.low, pow3(6000)) << "seed " << seed;
-    EXPECT_GE(p.high, pow3(6000)) << "seed " << seed;
+    const Prediction p = predict_final_loss(curve(pow3, 2000, 100, 0.1, seed), 6000, 100);
+    const double truth = pow3(full_rate(6000, 100));
+    EXPECT_NEAR(p.mid, truth, 0.1 * truth) << "seed " << seed;
+    EXPECT_LE(p.low, truth) << "seed " << seed;
+    EXPECT_GE(p.high, truth) << "seed " << seed;
   }
 }
 
 TEST(LossCurve, Verdicts) {
   const Criteria paper;
-  const auto good = [](double t) {
-    return 1.0 + 40 * std::pow(t, -0.6);
-  };  // 5.0 at 1000? 1 + 40/63 = 1.63
-  Verdict v = judge(curve(good, 2000, 0.02), 6000, 1000, paper);
+  // 2.46 at the end of burn-in (200 iterations at the full rate), 1.04 at 6,000.
+  const auto good = [](double t) { return 0.8 + 40 * std::pow(t, -0.6); };
+  Verdict v = judge(curve(good, 2000, 1000, 0.02), 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "continue") << v.reason;
   EXPECT_GE(v.probability, 0.95);
   const auto stuck = [](double t) { return 2.8 + 10 * std::pow(t, -0.5); };  // ends near 2.9
-  v = judge(curve(stuck, 2000, 0.02), 6000, 1000, paper);
+  v = judge(curve(stuck, 2000, 1000, 0.02), 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "abort") << v.reason;
   const auto high = [](double t) { return 7 + 10 * std::pow(t, -0.5); };  // above 6 at burn-in end
-  v = judge(curve(high, 2000), 6000, 1000, paper);
+  v = judge(curve(high, 2000, 1000), 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "abort");
   EXPECT_DOUBLE_EQ(v.probability, 1);
   EXPECT_NE(v.reason.find("end of burn-in"), std::string::npos);
-  v = judge(curve(good, 500), 6000, 1000, paper);
+  v = judge(curve(good, 500, 1000), 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "uncertain") << "never a verdict during burn-in";
-  v = judge(curve(good, 1005), 6000, 1000, paper);
+  v = judge(curve(good, 1005, 1000), 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "uncertain") << "5 points after burn-in: too short";
-  LossCurve nan = curve(good, 1500);
+  LossCurve nan = curve(good, 1500, 1000);
   nan.avg_loss[1200] = NAN;
   v = judge(nan, 6000, 1000, paper);
   EXPECT_EQ(v.verdict, "abort");
@@ -110,7 +118,8 @@ TEST(LossCurve, Verdicts) {
 }
 
 TEST(LossCurve, AVerdictOnASixThousandIterationLogIsFast) {
-  const LossCurve c = curve([](double t) { return 1.0 + 40 * std::pow(t, -0.6); }, 6000, 0.05);
+  const LossCurve c =
+      curve([](double t) { return 1.0 + 40 * std::pow(t, -0.6); }, 6000, 1000, 0.05);
   const auto start = std::chrono::steady_clock::now();
   const Verdict v = judge(c, 6000, 1000, {});
   const double ms =
@@ -126,21 +135,44 @@ TEST(LossCurve, AVerdictOnASixThousandIterationLogIsFast) {
 // changes nothing; neither does one at or after the planned end.
 TEST(LossCurve, ALearningRateStepAheadBringsTheMeasuredDrop) {
   const auto pow3 = [](double t) { return 1.2 + 30 * std::pow(t, -0.6); };
-  const LossCurve c = curve(pow3, 2000);
+  const LossCurve c = curve(pow3, 2000, 100);
   const Prediction plain = predict_final_loss(c, 6000, 100);
   const Prediction stepped = predict_final_loss(c, 6000, 100, 4800);
-  EXPECT_NEAR(stepped.mid, 0.91 * pow3(4800), 0.02 * pow3(4800));
+  EXPECT_NEAR(stepped.mid, 0.91 * pow3(full_rate(4800, 100)), 0.02 * pow3(full_rate(4800, 100)));
   EXPECT_GT(stepped.high - stepped.low, plain.high - plain.low);
   EXPECT_NEAR(stepped.band.back()[1], stepped.mid, 1e-9) << "the plot shows the drop";
   EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 1500).mid, plain.mid) << "step already seen";
   EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 6000).mid, plain.mid) << "step at the end";
-  // The verdict against 1.33: without the step 1.36 is predicted, a failure; with it 0.91 x 1.39 =
-  // 1.26, but the drop's spread (sd 0.043 x 1.39 = 0.06) leaves that uncertain, not a continue.
-  const Verdict without = judge(c, 6000, 100, {6, 1.33});
-  const Verdict with_step = judge(c, 6000, 100, {6, 1.33}, 0.95, 4800);
+  // The verdict against 1.33 (burn-in criterion 10: the curve is at 6.2 when burn-in ends): without
+  // the step 1.36 is predicted, a failure; with it 0.91 x 1.39 = 1.26, a success. Against 1.28 the
+  // drop's spread (sd 0.043 x 1.39 = 0.06, before calibration) leaves 1.26 uncertain.
+  const Verdict without = judge(c, 6000, 100, {10, 1.33});
+  const Verdict with_step = judge(c, 6000, 100, {10, 1.33}, 0.95, 4800);
   EXPECT_EQ(without.verdict, "abort");
-  EXPECT_EQ(with_step.verdict, "uncertain");
-  EXPECT_NEAR(with_step.probability, 0.88, 0.03);
+  EXPECT_EQ(with_step.verdict, "continue");
+  const Verdict close = judge(c, 6000, 100, {10, 1.28}, 0.95, 4800);
+  EXPECT_EQ(close.verdict, "uncertain");
+  EXPECT_NEAR(close.probability, 0.6, 0.1);
   EXPECT_NE(with_step.reason.find("learning-rate step at 4800"), std::string::npos)
       << with_step.reason;
+}
+
+// The second signal: a loss that would continue, but a validation mAP still zero after burn-in.
+TEST(LossCurve, AValidationMapStillZeroAtAThirdAborts) {
+  const Criteria paper;
+  const auto good = [](double t) { return 0.8 + 40 * std::pow(t, -0.6); };
+  LossCurve c = curve(good, 2000, 1000, 0.02);
+  ASSERT_EQ(judge(c, 6000, 1000, paper).verdict, "continue");
+  c.validation_map = {{1000, 0.0}, {1500, 0.0004}, {2000, 0.0002}};
+  Verdict v = judge(c, 6000, 1000, paper);
+  EXPECT_EQ(v.verdict, "abort");
+  EXPECT_DOUBLE_EQ(v.probability, 1);
+  EXPECT_NE(v.reason.find("mAP"), std::string::npos) << v.reason;
+  c.validation_map = {{1000, 0.0}, {2000, 0.0002}};
+  EXPECT_EQ(judge(c, 6000, 1000, paper).verdict, "continue")
+      << "one zero after burn-in (the one at 1000 is its end) is not enough";
+  c.validation_map = {{1500, 0.0004}, {2000, 0.002}};
+  EXPECT_EQ(judge(c, 6000, 1000, paper).verdict, "continue") << "it detects something";
+  c.validation_map = {{1100, 0.0}, {1200, 0.0}};
+  EXPECT_EQ(judge(c, 7000, 1000, paper).verdict, "continue") << "before a third of the plan";
 }

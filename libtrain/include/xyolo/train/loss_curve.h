@@ -5,6 +5,7 @@
 
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace xyolo::train {
@@ -13,8 +14,10 @@ struct LossCurve {
   std::vector<int> iteration;
   std::vector<double> loss, avg_loss;  // avg: Darknet's running average (0.9 old + 0.1 new)
   std::vector<int> unreadable_lines;   // lines that looked like iterations but did not parse
-  int planned = 0, burn_in = 0;        // from run.json beside loss.csv, else 0
-  std::string format;                  // "xyolo", "darknet" or "alexeyab"
+  // The second signal, where the run has one: (iteration, validation mAP@0.5), loss.csv's map50.
+  std::vector<std::pair<int, double>> validation_map;
+  int planned = 0, burn_in = 0;  // from run.json beside loss.csv, else 0
+  std::string format;            // "xyolo", "darknet" or "alexeyab"
 };
 
 // loss.csv (header iteration,images,loss,avg_loss,...), the original Darknet's output
@@ -35,7 +38,9 @@ struct Criteria {
 Criteria criteria_from_run(const LossCurve& good_run, int burn_in, double margin = 1.1);
 
 struct Prediction {
-  std::string family;  // the heavier: "pow3" (c + a t^-alpha) or "exp3" (c + a exp(-b t))
+  // The heaviest family: "pow3" (c + a t^-alpha), "exp3" (c + a exp(-b t)) or "log-power"
+  // (a / (1 + (t / e^b)^alpha)), t counting iterations at the full learning rate.
+  std::string family;
   double low = 0, mid = 0, high = 0;  // 95% interval of the average loss at the planned iteration
   double sigma = 0;                   // the prediction's standard deviation
   // The combined fit from the first fitted iteration to the planned one (for plots): t, mid, low,
@@ -43,14 +48,15 @@ struct Prediction {
   std::vector<std::array<double, 4>> band;
 };
 
-// Fits both families to avg_loss for iterations >= start (robust Cauchy loss; at most 400 evenly
-// spaced points) and combines their predictions weighted by the inverse of how well each, fitted
-// to the first four fifths, predicts the last fifth; the interval holds each family's parameter
-// covariance (Ceres), the residuals' robust spread and the families' disagreement. `family` names
-// the heavier one. With a learning-rate step ahead (first_step after the last point and before
-// `planned`), the families predict the loss at the step and a drop measured on our own runs (x0.91,
-// sd 0.043, loss_curve.cpp) takes it to the end. Throws std::invalid_argument with fewer than 10
-// points.
+// Fits the three families to avg_loss for iterations >= start, the end of burn-in (robust Cauchy
+// loss; at most 400 evenly spaced points; t counted from where the burn-in's accumulated learning
+// rate puts it, start - 0.8 start for Darknet's ramp) and combines their predictions weighted by
+// the inverse of how well each, fitted to the first four fifths, predicts the last fifth; the
+// interval holds each family's parameter covariance (Ceres), the residuals' robust spread and the
+// families' disagreement, scaled by a factor calibrated on our own runs (loss_curve.cpp). With a
+// learning-rate step ahead (first_step after the last point and before `planned`), the families
+// predict the loss at the step and a drop measured on our own runs (x0.91, sd 0.043) takes it to
+// the end. Throws std::invalid_argument with fewer than 10 points.
 Prediction predict_final_loss(const LossCurve& curve, int planned, int start, int first_step = 0);
 
 struct Verdict {
@@ -65,7 +71,10 @@ struct Verdict {
 // The paper's rule by default: abort when the average loss at the end of burn-in is not below
 // criteria.burn_in_loss, or NaN/divergence; else continue (abort) when the predicted final average
 // loss is below (above) criteria.final_loss with probability >= confidence; else uncertain.
-// No verdict during burn-in. first_step: the schedule's first learning-rate step (0: none).
+// The validation mAP overrides a loss verdict that is not an abort: at least two evaluations after
+// burn-in, all below 0.1%, at a third of the plan or later, abort (the loss cannot tell a detector
+// that finds nothing). No verdict during burn-in. first_step: the schedule's first learning-rate
+// step (0: none).
 Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
               double confidence = 0.95, int first_step = 0);
 
