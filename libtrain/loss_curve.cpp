@@ -68,9 +68,6 @@ void start_and_bound(Family family, const std::vector<double>& t, const std::vec
   if (family == Family::kLogPower) {  // a / 2 at t = e^b: start at the first point
     p[0] = 2 * first, p[1] = std::log(t.front()), p[2] = 0.5;
     problem.SetParameterLowerBound(p, 0, 0);
-    // The midpoint e^b at most 20x before the first point: on a curve with a floor the fit
-    // otherwise walks off to the pure power law a' t^-alpha (b -> -inf, 130 solver iterations).
-    problem.SetParameterLowerBound(p, 1, std::log(t.front()) - 3);
     // alpha <= 1 keeps it convex, a decay that slows as a learning curve's does at a constant
     // rate; above 1 it is a plateau then a cliff (a held-out run's flat stretch after burn-in
     // was extrapolated to a cliff: 0.79 predicted, 1.60 final; docs/benchmarks.md, session 5).
@@ -82,9 +79,61 @@ void start_and_bound(Family family, const std::vector<double>& t, const std::vec
   p[1] = std::max(1e-3, first - p[0]);
   p[2] = family == Family::kPow3 ? 0.5 : 1.0 / std::max(1.0, t.back() - t.front());
   problem.SetParameterLowerBound(p, 1, 0);
-  problem.SetParameterLowerBound(p, 0, 0);  // a loss has no floor below 0
   problem.SetParameterLowerBound(p, 2, 1e-9);
   problem.SetParameterUpperBound(p, 2, family == Family::kPow3 ? 5 : 1);
+}
+
+// A lower limit on one parameter where the best fit often sits on it. pow3's and exp3's floor c
+// >= 0 (a loss has none below 0; free, c ran off to -34 on curves still falling at a constant
+// rate). Log-power's midpoint e^b at most 20x before the first point (free, the fit walks off to
+// the pure power law, b -> -inf). As bounds, the solver crept along them for 100-200 iterations.
+struct Limit {
+  int index;
+  double value;
+};
+
+Limit limit_of(Family family, const std::vector<double>& t) {
+  return family == Family::kLogPower ? Limit{1, std::log(t.front()) - 3} : Limit{0, 0};
+}
+
+// d cost / d p[index] of the robust fit (Cauchy, scale s; cost 1/2 sum rho(r^2)) at p: the sum of
+// r / (1 + r^2 / s^2) x df/dp[index].
+double cost_gradient(Family family, const std::vector<double>& t, const std::vector<double>& y,
+                     const double* p, double s, int index) {
+  using Jet = ceres::Jet<double, 1>;
+  Jet q[3] = {Jet(p[0]), Jet(p[1]), Jet(p[2])};
+  q[index].v[0] = 1;
+  double gradient = 0;
+  for (size_t i = 0; i < t.size(); ++i) {
+    const Jet f = family_value(family, q, t[i]);
+    const double r = f.a - y[i];
+    gradient += r / (1 + r * r / (s * s)) * f.v[0];
+  }
+  return gradient;
+}
+
+// Solves with the limited parameter held at its limit (a SubsetManifold) where the optimum sits
+// there, that is where the cost rises as it moves off; free otherwise, held after all if the free
+// fit crosses the limit.
+void solve_within_limit(Family family, const std::vector<double>& t, const std::vector<double>& y,
+                        double robust_scale, double* p, ceres::Problem& problem,
+                        ceres::Solver::Summary& summary) {
+  ceres::Solver::Options options;
+  options.max_num_iterations = 200;
+  options.logging_type = ceres::SILENT;
+  const Limit limit = limit_of(family, t);
+  const auto hold = [&] {
+    p[limit.index] = limit.value;
+    problem.SetManifold(p, new ceres::SubsetManifold(3, {limit.index}));
+    ceres::Solve(options, &problem, &summary);
+  };
+  if (p[limit.index] <= limit.value) {
+    hold();
+    if (cost_gradient(family, t, y, p, robust_scale, limit.index) >= 0) return;
+    problem.SetManifold(p, nullptr);
+  }
+  ceres::Solve(options, &problem, &summary);
+  if (p[limit.index] < limit.value) hold();
 }
 
 // start: parameters to begin from (the fit on the cross-validation split), else the family's own.
@@ -93,17 +142,15 @@ Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& 
   Fit result;
   const double last = y.back(), first = y.front();
   ceres::Problem problem;
+  const double robust_scale = 0.1 * std::max(1e-6, std::fabs(first - last)) + 1e-3;
   for (size_t i = 0; i < t.size(); ++i)
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<Residual, 1, 3>(new Residual{family, t[i], y[i]}),
-        new ceres::CauchyLoss(0.1 * std::max(1e-6, std::fabs(first - last)) + 1e-3), result.p);
+        new ceres::CauchyLoss(robust_scale), result.p);
   start_and_bound(family, t, y, result.p, problem);
   if (start) std::copy(start, start + 3, result.p);
-  ceres::Solver::Options options;
-  options.max_num_iterations = 200;
-  options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  solve_within_limit(family, t, y, robust_scale, result.p, problem, summary);
   result.ok = summary.IsSolutionUsable();
   // Robust spread (1.4826 x median |residual|): spikes must not widen every prediction.
   std::vector<double> absolute;
@@ -114,6 +161,9 @@ Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& 
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::DENSE_SVD;
   covariance_options.null_space_rank = -1;  // pseudo-inverse where the fit is degenerate
+  // The covariance with every parameter free: a parameter held at its limit is still uncertain
+  // (held, exp3's floor on a flat stretch gave a confident linear decline, 1.27 for a final 1.60).
+  problem.SetManifold(result.p, nullptr);
   ceres::Covariance covariance(covariance_options);
   const std::vector<std::pair<const double*, const double*>> blocks = {{result.p, result.p}};
   if (covariance.Compute(blocks, &problem)) {

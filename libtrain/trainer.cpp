@@ -133,6 +133,7 @@ class Run {
   // checkpoints): what the plan divides the budget by.
   std::vector<double> turn_seconds_;
   double eval_seconds_ = 0, last_eval_s_ = 0, last_checkpoint_s_ = 0, last_draw_s_ = -1e9;
+  double last_plan_s_ = 0;
   int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
   bool terminal_ = false;
   std::string abort_reason_;
@@ -247,6 +248,7 @@ void Run::plan(double per_iteration) {
   schedule_ = scale_schedule(net_->options(), state_.planned);
   if (burnt_in) schedule_.burn_in = burn_in;  // a longer plan must not bring burn-in back
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
+  last_plan_s_ = elapsed();
   write_run_json();
 }
 
@@ -453,6 +455,7 @@ TrainResult Run::go() {
     schedule_.burn_in = state_.burn_in, schedule_.steps = state_.steps;
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
+  last_plan_s_ = elapsed();
   write_run_json();
   prepare_loss_log();
 
@@ -540,10 +543,14 @@ TrainResult Run::go() {
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
     // Planned after the warm-up, and again at each evaluation until the first learning-rate step
-    // (the machine's speed changes: other work, the first epoch's decoding).
+    // (the machine's speed changes: other work, the first epoch's decoding); while in burn-in
+    // every 5 s too, as burn-in's length comes from the plan: a plan made on the first epoch's
+    // slow steps gave a 4-minute run 28 iterations of burn-in, ended before the first
+    // evaluation could revise it, and the run diverged.
     const int first_step = schedule_.steps.empty() ? state_.planned * 4 / 5 : schedule_.steps[0];
+    const bool burning_in = state_.iteration < schedule_.burn_in && elapsed() - last_plan_s_ >= 5;
     if (o_.budget_s > 0 && warm &&
-        (state_.planned == 0 || (map >= 0 && state_.iteration < first_step))) {
+        (state_.planned == 0 || burning_in || (map >= 0 && state_.iteration < first_step))) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
       plan(std::max(median(step_seconds_), mean(turn_seconds_)));
     }
