@@ -65,9 +65,12 @@ cv::Mat loss_check_chart(const LossCurve& curve, const Verdict& v, int planned, 
                          const Criteria& criteria) {
   const int W = 900, H = 500, left = 60, right = 20, top = 40, bottom = 40;
   cv::Mat image(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  double y_max = std::max(criteria.burn_in_loss, criteria.final_loss) * 1.5;
-  for (double y : curve.avg_loss)
-    if (std::isfinite(y)) y_max = std::max(y_max, std::min(y, 3 * criteria.burn_in_loss));
+  // Scaled to the criteria and the curve after burn-in, the part the verdict reads; the start of
+  // burn-in (tens, falling fast) runs off the top.
+  double y_max = std::max(criteria.burn_in_loss * 1.25, criteria.final_loss * 1.5);
+  for (size_t i = 0; i < curve.avg_loss.size(); ++i)
+    if (curve.iteration[i] >= burn_in && std::isfinite(curve.avg_loss[i]))
+      y_max = std::max(y_max, std::min(curve.avg_loss[i] * 1.1, 3 * criteria.burn_in_loss));
   const auto px = [&](double t, double y) {
     return cv::Point(left + int((W - left - right) * t / planned),
                      top + int((H - top - bottom) * (1 - std::clamp(y / y_max, 0.0, 1.0))));
