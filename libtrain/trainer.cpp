@@ -243,10 +243,17 @@ void Run::plan(double per_iteration) {
   const double final_work = per_image * double(data_.validation.size() + data_.test.size()) + 1;
   const bool burnt_in = state_.iteration >= schedule_.burn_in;
   const int burn_in = schedule_.burn_in;
+  const std::vector<int> steps = schedule_.steps;
   state_.planned = iterations_in_budget(left - evaluations * eval_seconds_ - final_work,
                                         per_iteration, state_.iteration);
   schedule_ = scale_schedule(net_->options(), state_.planned);
   if (burnt_in) schedule_.burn_in = burn_in;  // a longer plan must not bring burn-in back
+  // A step already taken stays where it was taken; the ones ahead follow the new plan.
+  for (size_t k = 0; k < schedule_.steps.size() && k < steps.size(); ++k) {
+    if (steps[k] > 0 && state_.iteration >= steps[k])
+      schedule_.steps[k] = steps[k];
+    if (k > 0) schedule_.steps[k] = std::max(schedule_.steps[k], schedule_.steps[k - 1]);
+  }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
   last_plan_s_ = elapsed();
   write_run_json();
@@ -542,15 +549,17 @@ TrainResult Run::go() {
     if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
-    // Planned after the warm-up, and again at each evaluation until the first learning-rate step
-    // (the machine's speed changes: other work, the first epoch's decoding); while in burn-in
-    // every 5 s too, as burn-in's length comes from the plan: a plan made on the first epoch's
-    // slow steps gave a 4-minute run 28 iterations of burn-in, ended before the first
+    // Planned after the warm-up, and again at each evaluation until the last learning-rate step
+    // (the machine's speed changes: other work, the first epoch's decoding; fixed from the first
+    // step on, a run slowed early by other work finished 9 of its 45 minutes early); while in
+    // burn-in every 5 s too, as burn-in's length comes from the plan: a plan made on the first
+    // epoch's slow steps gave a 4-minute run 28 iterations of burn-in, ended before the first
     // evaluation could revise it, and the run diverged.
-    const int first_step = schedule_.steps.empty() ? state_.planned * 4 / 5 : schedule_.steps[0];
+    const int last_step =
+        schedule_.steps.empty() ? state_.planned * 9 / 10 : schedule_.steps.back();
     const bool burning_in = state_.iteration < schedule_.burn_in && elapsed() - last_plan_s_ >= 5;
     if (o_.budget_s > 0 && warm &&
-        (state_.planned == 0 || burning_in || (map >= 0 && state_.iteration < first_step))) {
+        (state_.planned == 0 || burning_in || (map >= 0 && state_.iteration < last_step))) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
       plan(std::max(median(step_seconds_), mean(turn_seconds_)));
     }

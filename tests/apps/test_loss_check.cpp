@@ -43,8 +43,15 @@ TEST(LossCheck, VerdictsOnDarknetLogs) {
   EXPECT_EQ(verdict("stuck.log", " --criteria burn-in=6,final=3.5")["verdict"], "continue")
       << "criteria from --criteria";
   EXPECT_EQ(verdict("short.log")["verdict"], "uncertain") << "no verdict during burn-in";
-  EXPECT_EQ(verdict("short.log", " --burn-in 100")["verdict"], "continue")
-      << "past a shorter burn-in, a verdict";
+  // Past a shorter burn-in, a prediction: 300 iterations say little of iteration 6,000 (uncertain,
+  // the interval 20x the spread of the curve seen), enough for 1,000 against a looser criterion.
+  const auto shorter = verdict("short.log", " --burn-in 100");
+  EXPECT_GT(shorter["predicted_final_loss"][1].get<double>(), 0) << shorter.dump();
+  EXPECT_EQ(shorter["reason"].get<std::string>().find("burn-in"), std::string::npos)
+      << shorter.dump();
+  EXPECT_EQ(verdict("short.log",
+                    " --burn-in 100 --planned 1000 --criteria burn-in=6,final=2.5")["verdict"],
+            "continue");
   const CommandResult bad = run_xyolo("loss-check '" + dir.str("good.log") + "' --criteria final");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("expected burn-in=L1,final=L2"), std::string::npos) << bad.output;
