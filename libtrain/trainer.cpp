@@ -250,8 +250,7 @@ void Run::plan(double per_iteration) {
   if (burnt_in) schedule_.burn_in = burn_in;  // a longer plan must not bring burn-in back
   // A step already taken stays where it was taken; the ones ahead follow the new plan.
   for (size_t k = 0; k < schedule_.steps.size() && k < steps.size(); ++k) {
-    if (steps[k] > 0 && state_.iteration >= steps[k])
-      schedule_.steps[k] = steps[k];
+    if (steps[k] > 0 && state_.iteration >= steps[k]) schedule_.steps[k] = steps[k];
     if (k > 0) schedule_.steps[k] = std::max(schedule_.steps[k], schedule_.steps[k - 1]);
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
@@ -549,17 +548,16 @@ TrainResult Run::go() {
     if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
-    // Planned after the warm-up, and again at each evaluation until the last learning-rate step
-    // (the machine's speed changes: other work, the first epoch's decoding; fixed from the first
-    // step on, a run slowed early by other work finished 9 of its 45 minutes early); while in
-    // burn-in every 5 s too, as burn-in's length comes from the plan: a plan made on the first
-    // epoch's slow steps gave a 4-minute run 28 iterations of burn-in, ended before the first
-    // evaluation could revise it, and the run diverged.
+    // Planned after the warm-up, then again at each evaluation and every 5 s until the last
+    // learning-rate step: the machine's speed changes (other work, the first epoch's decoding),
+    // and burn-in's length and the steps come from the plan. Fixed at the first step, a run
+    // slowed early by other work finished 9 of its 45 minutes early; revised only at evaluations,
+    // a plan made on a 4-minute run's cold first steps gave it 28 iterations of burn-in, over
+    // before the first evaluation, and the run diverged.
     const int last_step =
         schedule_.steps.empty() ? state_.planned * 9 / 10 : schedule_.steps.back();
-    const bool burning_in = state_.iteration < schedule_.burn_in && elapsed() - last_plan_s_ >= 5;
-    if (o_.budget_s > 0 && warm &&
-        (state_.planned == 0 || burning_in || (map >= 0 && state_.iteration < last_step))) {
+    const bool revise = state_.iteration < last_step && (map >= 0 || elapsed() - last_plan_s_ >= 5);
+    if (o_.budget_s > 0 && warm && (state_.planned == 0 || revise)) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
       plan(std::max(median(step_seconds_), mean(turn_seconds_)));
     }
