@@ -134,6 +134,7 @@ class Run {
   std::vector<double> turn_seconds_;
   double eval_seconds_ = 0, last_eval_s_ = 0, last_checkpoint_s_ = 0, last_draw_s_ = -1e9;
   double last_plan_s_ = 0;
+  int last_plan_iteration_ = 0;
   int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
   bool terminal_ = false;
   std::string abort_reason_;
@@ -254,7 +255,7 @@ void Run::plan(double per_iteration) {
     if (k > 0) schedule_.steps[k] = std::max(schedule_.steps[k], schedule_.steps[k - 1]);
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
-  last_plan_s_ = elapsed();
+  last_plan_s_ = elapsed(), last_plan_iteration_ = state_.iteration;
   write_run_json();
 }
 
@@ -461,7 +462,7 @@ TrainResult Run::go() {
     schedule_.burn_in = state_.burn_in, schedule_.steps = state_.steps;
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
-  last_plan_s_ = elapsed();
+  last_plan_s_ = elapsed(), last_plan_iteration_ = state_.iteration;
   write_run_json();
   prepare_loss_log();
 
@@ -548,15 +549,19 @@ TrainResult Run::go() {
     if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
     const bool warm = state_.iteration >= warmup_iterations &&
                       seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
-    // Planned after the warm-up, then again at each evaluation and every 5 s until the last
-    // learning-rate step: the machine's speed changes (other work, the first epoch's decoding),
-    // and burn-in's length and the steps come from the plan. Fixed at the first step, a run
-    // slowed early by other work finished 9 of its 45 minutes early; revised only at evaluations,
-    // a plan made on a 4-minute run's cold first steps gave it 28 iterations of burn-in, over
-    // before the first evaluation, and the run diverged.
+    // Planned after the warm-up, then again at each evaluation, every 5 s and every twentieth of
+    // the plan until the last learning-rate step, and at every iteration of burn-in: the machine's
+    // speed changes (other work, the first epoch's decoding), and burn-in's length and the steps
+    // come from the plan. Fixed at the first step, a run slowed early by other work finished 9 of
+    // its 45 minutes early; revised less often during burn-in, a plan made on a short run's slow
+    // first steps ended its burn-in after 16 and 28 iterations (a sixth of that plan) and the runs
+    // diverged.
     const int last_step =
         schedule_.steps.empty() ? state_.planned * 9 / 10 : schedule_.steps.back();
-    const bool revise = state_.iteration < last_step && (map >= 0 || elapsed() - last_plan_s_ >= 5);
+    const bool revise =
+        state_.iteration < last_step &&
+        (map >= 0 || state_.iteration < schedule_.burn_in || elapsed() - last_plan_s_ >= 5 ||
+         state_.iteration - last_plan_iteration_ >= std::max(1, state_.planned / 20));
     if (o_.budget_s > 0 && warm && (state_.planned == 0 || revise)) {
       if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
       plan(std::max(median(step_seconds_), mean(turn_seconds_)));
