@@ -1,6 +1,7 @@
 #include "xyolo/dataset/loader.h"
 
 #include <algorithm>
+#include <chrono>
 #ifdef __linux__
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -18,8 +19,8 @@ BatchLoader::BatchLoader(std::vector<LoaderItem> items, LoaderOptions options)
       cache_(items_.size()),
       means_(items_.size()) {
   if (items_.empty()) throw std::invalid_argument("the loader needs at least one image");
-  if (options_.batch < 1 || options_.workers < 1 || options_.prefetch < 1)
-    throw std::invalid_argument("batch, workers and prefetch must be at least 1");
+  if (options_.batch < 1 || options_.workers < 0 || options_.prefetch < 1)
+    throw std::invalid_argument("batch and prefetch must be at least 1, workers at least 0");
   options_.augment.validate();
   next_to_make_ = next_to_give_ = options_.first_batch;
   for (int w = 0; w < options_.workers; ++w) workers_.emplace_back([this] { work(); });
@@ -32,6 +33,11 @@ BatchLoader::~BatchLoader() {
   }
   wanted_.notify_all();
   for (auto& t : workers_) t.join();
+}
+
+size_t BatchLoader::made_by_caller() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return made_by_caller_;
 }
 
 size_t BatchLoader::cached_images() const {
@@ -139,22 +145,51 @@ void BatchLoader::work() {
       return;
     }
     std::lock_guard<std::mutex> lock(mutex_);
-    done_.emplace(index, std::move(batch));
+    if (index < next_to_give_)  // the consumer made it meanwhile (next())
+      free_.push_back(std::move(batch));
+    else
+      done_.emplace(index, std::move(batch));
     ready_.notify_all();
   }
 }
 
 const Batch& BatchLoader::next() {
   std::unique_lock<std::mutex> lock(mutex_);
-  ready_.wait(lock, [&] { return failure_ || done_.count(next_to_give_) > 0; });
+  const auto ready = [&] { return failure_ || done_.count(next_to_give_) > 0; };
+  // The workers run niced (loader.h) and starve when other work fills every core: two busy loops
+  // on this machine's two cores made the first batch take 30 s. So a batch is made here, at the
+  // caller's priority, when it is not ready and no worker has started it, or after a second's
+  // wait for one that has (at once while the workers are behind); it is the same batch whoever
+  // makes it.
+  const bool at_once = options_.workers == 0 || made_last_ || next_to_make_ <= next_to_give_;
+  const auto patience = std::chrono::milliseconds(at_once ? 0 : 1000);
+  if (!ready_.wait_for(lock, patience, ready)) {
+    const uint64_t index = next_to_give_;
+    next_to_make_ = std::max(next_to_make_, index + 1);  // a worker that has it makes it in vain
+    Batch batch;
+    if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
+    lock.unlock();
+    make(index, batch);
+    lock.lock();
+    done_.erase(index);
+    give(std::move(batch));
+    made_last_ = true, ++made_by_caller_;
+    return current_;
+  }
   if (failure_) std::rethrow_exception(failure_);
   auto it = done_.find(next_to_give_);
-  if (!current_.images.empty()) free_.push_back(std::move(current_));
-  current_ = std::move(it->second);
+  Batch batch = std::move(it->second);
   done_.erase(it);
+  give(std::move(batch));
+  made_last_ = false;
+  return current_;
+}
+
+void BatchLoader::give(Batch batch) {  // with mutex_ held
+  if (!current_.images.empty()) free_.push_back(std::move(current_));
+  current_ = std::move(batch);
   ++next_to_give_;
   wanted_.notify_all();
-  return current_;
 }
 
 }  // namespace xyolo::dataset

@@ -49,6 +49,25 @@ TEST(BatchLoader, SameSeedSameBatchesWhateverTheWorkers) {
   }
 }
 
+// The consumer makes a batch itself when the workers are starved (or there are none): the same
+// batches, in the same order. Four workers at nice 19 beside it exercise the mixed case.
+TEST(BatchLoader, BatchesTheConsumerMakesAreTheWorkersOnes) {
+  LoaderOptions none = quiet_options(5, 0), niced = quiet_options(5, 4), two = quiet_options(5, 2);
+  niced.worker_nice = 19, niced.prefetch = 1;
+  BatchLoader a(items(7), none), b(items(7), two), c(items(7), niced);
+  for (int k = 0; k < 6; ++k) {
+    const Batch x = a.next(), y = b.next();
+    const Batch& z = c.next();
+    EXPECT_EQ(x.index, uint64_t(k));
+    EXPECT_EQ(x.images, y.images) << "batch " << k;
+    EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
+    EXPECT_EQ(z.index, uint64_t(k));
+    EXPECT_EQ(z.images, y.images) << "batch " << k;
+  }
+  EXPECT_EQ(a.made_by_caller(), 6u) << "no workers: every batch";
+  EXPECT_THROW(BatchLoader(items(2), quiet_options(2, -1)), std::invalid_argument);
+}
+
 TEST(BatchLoader, RgbPlanesInZeroOneAndEveryItemOncePerEpoch) {
   BatchLoader loader(items(6, {0, 0, 255}), quiet_options(6, 2));  // pure red (BGR)
   for (int epoch = 0; epoch < 2; ++epoch) {

@@ -29,7 +29,7 @@ struct LoaderItem {
 
 struct LoaderOptions {
   int batch = 64;
-  int workers = 2;
+  int workers = 2;   // 0: the consumer makes every batch in next()
   int prefetch = 2;  // batches made ahead of the consumer
   size_t cache_bytes =
       size_t(2) << 30;  // decoded images kept up to this; beyond, decoded each time
@@ -62,12 +62,15 @@ class BatchLoader {
   // error.
   const Batch& next();
 
+  // Batches next() made itself because no worker had them ready (starved workers, or none).
+  size_t made_by_caller() const;
   size_t cached_images() const;
   size_t cached_bytes() const;
 
  private:
   void work();
   void make(uint64_t index, Batch& batch);
+  void give(Batch batch);
   std::shared_ptr<const cv::Mat> decoded(size_t item, cv::Scalar& mean);
   size_t item_of(uint64_t position);
 
@@ -80,7 +83,7 @@ class BatchLoader {
   std::map<uint64_t, std::vector<size_t>> orders_;  // epoch -> permutation
   std::mutex order_mutex_;
 
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable ready_, wanted_;
   std::map<uint64_t, Batch> done_;
   Batch current_;
@@ -88,6 +91,8 @@ class BatchLoader {
                              // than augmenting it
   uint64_t next_to_make_ = 0, next_to_give_ = 0;
   bool stopping_ = false;
+  bool made_last_ = false;  // next() made the last batch itself: the workers are behind
+  size_t made_by_caller_ = 0;
   std::exception_ptr failure_;
   std::vector<std::thread> workers_;
 };
