@@ -56,10 +56,11 @@ class BatchLoader {
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
 
-  // Batch first_batch, first_batch + 1, ... in order; blocks until ready. Image j of batch k is
-  // item order[(k * batch + j) mod N] of a seeded shuffle per epoch, augmented with its own
-  // generator, so the sequence depends on the seed only, not on the workers. Rethrows a worker's
-  // error.
+  // Batch first_batch, first_batch + 1, ... in order. A batch no worker has ready is made here
+  // when no worker has started it or after a second's wait (starved workers: made_by_caller()).
+  // Image j of batch k is item order[(k * batch + j) mod N] of a seeded shuffle per epoch,
+  // augmented with its own generator, so the sequence depends on the seed only, not on the
+  // workers or who made it. Rethrows a worker's error.
   const Batch& next();
 
   // Batches next() made itself because no worker had them ready (starved workers, or none).
