@@ -4,8 +4,9 @@
 # For each RUN_DIR (an `xyolo train` output folder): the rows of loss.csv with elapsed_s up to a
 # third of the run's, `xyolo loss-check --json` on them (run.json beside them), and the outcome of
 # the whole run (average loss at the end of burn-in below L1 and at the end below L2; the paper's
-# 6 and 1.5 by default). --at F judges at that fraction of the time instead of a third. Prints the prediction, its error, error / sigma and the verdict, then how
-# many successes were aborted and failures aborted, and the root mean square of error / sigma.
+# 6 and 1.5 by default). --at F judges at that fraction of the time instead of a third. Prints
+# the prediction, its error, error / sigma and the verdict, then how many successes and failures
+# were aborted, and the root mean square of error / sigma.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 x=${XYOLO:-build/apps/xyolo}

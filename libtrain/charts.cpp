@@ -7,6 +7,18 @@
 #include <opencv2/imgproc.hpp>
 
 namespace xyolo::train {
+namespace {
+
+// An iteration count under the x axis, centred on its tick at x; the last one kept inside.
+void put_iteration_label(cv::Mat& image, int iteration, int x) {
+  const std::string label = std::to_string(iteration);
+  const int width = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr).width;
+  x = std::min(x - width / 2, image.cols - width - 2);
+  cv::putText(image, label, {x, image.rows - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+              cv::Scalar(0, 0, 0), 1);
+}
+
+}  // namespace
 
 cv::Mat training_chart(const std::vector<int>& iterations, const std::vector<double>& loss,
                        const std::vector<double>& avg_loss,
@@ -49,10 +61,7 @@ cv::Mat training_chart(const std::vector<int>& iterations, const std::vector<dou
     cv::putText(image, cv::format("%d%%", 25 * k), {W - right + 6, px(0, y).y + 4},
                 cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 220), 1);
     const int t = planned * k / 4;
-    const std::string label = std::to_string(t);
-    const int width = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr).width;
-    const int x = std::min(px(t, 0).x - width / 2, W - width - 2);  // the last one inside the image
-    cv::putText(image, label, {x, H - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+    put_iteration_label(image, t, px(t, 0).x);
   }
   cv::putText(image, "avg loss", {left + 8, top + 18}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
               cv::Scalar(200, 100, 0), 1, cv::LINE_AA);
@@ -111,10 +120,7 @@ cv::Mat loss_check_chart(const LossCurve& curve, const Verdict& v, int planned, 
     cv::putText(image, cv::format("%.1f", y), {8, px(0, y).y + 4}, cv::FONT_HERSHEY_SIMPLEX, 0.4,
                 cv::Scalar(0, 0, 0), 1);
     const int t = planned * k / 4;
-    const std::string label = std::to_string(t);
-    const int width = cv::getTextSize(label, cv::FONT_HERSHEY_SIMPLEX, 0.4, 1, nullptr).width;
-    const int x = std::min(px(t, 0).x - width / 2, W - width - 2);  // the last one inside the image
-    cv::putText(image, label, {x, H - 20}, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+    put_iteration_label(image, t, px(t, 0).x);
   }
   return image;
 }

@@ -309,7 +309,7 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
       y_fit(y.begin(), y.begin() + split);
   struct Candidate {
     Family family;
-    double weight, mid, variance;
+    double weight;
     Fit fit;
   };
   std::vector<Candidate> candidates;
@@ -322,23 +322,30 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
     error /= double(t.size() - split);
     const Fit full = fit(f, t, y, partial.p);
     if (!full.ok) continue;
-    const double variance =
-        full.prediction_variance(f, horizon) + full.residual_sigma * full.residual_sigma;
-    candidates.push_back(
-        {f, 1 / std::max(1e-12, error), family_value(f, full.p, horizon), variance, full});
+    candidates.push_back({f, 1 / std::max(1e-12, error), full});
   }
   if (candidates.empty()) throw std::invalid_argument("no learning-curve family fits these points");
   double total = 0;
   for (const Candidate& c : candidates) total += c.weight;
+  // The combination at t (the families' clock): the weighted mean, and a variance of each
+  // family's own (parameters and residual spread) plus their disagreement.
+  const auto combined = [&](double at, double& mid, double& variance) {
+    mid = 0, variance = 0;
+    for (const Candidate& c : candidates)
+      mid += c.weight / total * family_value(c.family, c.fit.p, at);
+    for (const Candidate& c : candidates) {
+      const double m = family_value(c.family, c.fit.p, at);
+      const double v =
+          c.fit.prediction_variance(c.family, at) + c.fit.residual_sigma * c.fit.residual_sigma;
+      variance += c.weight / total * (v + (m - mid) * (m - mid));
+    }
+  };
   Prediction p;
+  double variance;
+  combined(horizon, p.mid, variance);
   const Candidate* best = &candidates[0];
-  for (const Candidate& c : candidates) {
-    p.mid += c.weight / total * c.mid;
-    if (c.weight > best->weight) best = &c;
-  }
-  double variance = 0;
   for (const Candidate& c : candidates)
-    variance += c.weight / total * (c.variance + (c.mid - p.mid) * (c.mid - p.mid));
+    if (c.weight > best->weight) best = &c;
   p.family = family_name(best->family);  // the heavier one
   if (stepped) {  // X * D with D independent of X: var = D^2 var X + X^2 var D (+ var X var D)
     const double at_step = p.mid, var_step = variance, var_drop = kStepDropSd * kStepDropSd;
@@ -354,15 +361,8 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
       p.band.push_back({iteration, p.mid, p.low, p.high});
       continue;
     }
-    double mid = 0, var = 0;
-    for (const Candidate& c : candidates)
-      mid += c.weight / total * family_value(c.family, c.fit.p, at);
-    for (const Candidate& c : candidates) {
-      const double m = family_value(c.family, c.fit.p, at);
-      const double v =
-          c.fit.prediction_variance(c.family, at) + c.fit.residual_sigma * c.fit.residual_sigma;
-      var += c.weight / total * (v + (m - mid) * (m - mid));
-    }
+    double mid, var;
+    combined(at, mid, var);
     const double sigma = kSigmaScale * std::sqrt(var);
     p.band.push_back({iteration, mid, mid - 1.96 * sigma, mid + 1.96 * sigma});
   }

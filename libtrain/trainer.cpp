@@ -245,6 +245,7 @@ void Run::plan(double per_iteration) {
   const bool burnt_in = state_.iteration >= schedule_.burn_in;
   const int burn_in = schedule_.burn_in;
   const std::vector<int> steps = schedule_.steps;
+  const int planned = state_.planned;
   state_.planned = iterations_in_budget(left - evaluations * eval_seconds_ - final_work,
                                         per_iteration, state_.iteration);
   schedule_ = scale_schedule(net_->options(), state_.planned);
@@ -256,7 +257,9 @@ void Run::plan(double per_iteration) {
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
   last_plan_s_ = elapsed(), last_plan_iteration_ = state_.iteration;
-  write_run_json();
+  // Revised at every iteration of burn-in: written only when it changed.
+  if (state_.planned != planned || schedule_.burn_in != burn_in || schedule_.steps != steps)
+    write_run_json();
 }
 
 double Run::evaluate_validation() {
@@ -294,9 +297,8 @@ bool Run::check_early_abort() {
   const bool steps = schedule_.policy == "steps" && !schedule_.steps.empty();
   const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95,
                           steps ? schedule_.steps[0] : 0);
-  const std::string reason = v.verdict == "abort" && v.probability >= 0.95 ? v.reason : "";
-  if (reason.empty()) return false;
-  abort_reason_ = reason;
+  if (v.verdict != "abort") return false;  // judged at 0.95: an abort is that sure or a rule's
+  abort_reason_ = v.reason;
   nlohmann::json verdict = {
       {"verdict", "abort"},
       {"probability", v.probability},
@@ -305,7 +307,7 @@ bool Run::check_early_abort() {
       {"iterations_seen", v.iterations_seen},
       {"criteria", {{"burn_in", o_.criteria.burn_in_loss}, {"final", o_.criteria.final_loss}}},
       {"criteria_source", o_.criteria_source},
-      {"reason", reason}};
+      {"reason", v.reason}};
   dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
   dataset::write_image_atomically(
       (dir_ / "loss-check.png").string(),
