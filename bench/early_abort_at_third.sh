@@ -1,21 +1,24 @@
 #!/bin/bash
 # The early-abort verdict at a third of each finished run's time against its outcome.
-#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2] [--at F] RUN_DIR...
+#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2] [--at F] [--svg FILE] RUN_DIR...
 # For each RUN_DIR (an `xyolo train` output folder): the rows of loss.csv with elapsed_s up to a
 # third of the run's, `xyolo loss-check --json` on them (run.json beside them), and the outcome of
 # the whole run (average loss at the end of burn-in below L1 and at the end below L2; the paper's
 # 6 and 1.5 by default). --at F judges at that fraction of the time instead of a third. Prints
 # the prediction, its error, error / sigma and the verdict, then how many successes and failures
-# were aborted, and the root mean square of error / sigma.
+# were aborted, and the root mean square of error / sigma. --svg draws each run's prediction and
+# interval against its final loss, coloured by verdict, with the criterion on both axes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 x=${XYOLO:-build/apps/xyolo}
 criteria=burn-in=6,final=1.5
 at=0.3333333
+svg=""
 while [ $# -gt 0 ]; do
   case $1 in
     --criteria) criteria=$2; shift 2 ;;
     --at) at=$2; shift 2 ;;
+    --svg) svg=$2; shift 2 ;;
     *) break ;;
   esac
 done
@@ -29,13 +32,14 @@ for run in "$@"; do
   json=$($x loss-check "$work/loss.csv" --json --criteria "$criteria" 2>&1) || true
   printf '%s\t%s\n' "$run" "$json"
 done > "$work/verdicts.tsv"
-python3 - "$criteria" "$work/verdicts.tsv" <<'PY'
-import csv, json, math, sys
+python3 - "$criteria" "$work/verdicts.tsv" "$svg" "$at" <<'PY'
+import csv, json, math, os, sys
 criteria = dict(kv.split("=") for kv in sys.argv[1].split(","))
 burn_in_limit, final_limit = float(criteria["burn-in"]), float(criteria["final"])
 print(f"{'run':<32} {'final':>7} {'outcome':<8} {'predicted [95%]':>26} {'error':>7} {'z':>6}  verdict")
 counts = {"success": [0, 0, 0], "failure": [0, 0, 0]}  # runs, aborted, continued
 zs = []
+points = []  # (final, low, mid, high or None, verdict) for the picture
 for line in open(sys.argv[2]):
     run, text = line.rstrip("\n").split("\t", 1)
     rows = list(csv.DictReader(open(f"{run}/loss.csv")))
@@ -59,6 +63,7 @@ for line in open(sys.argv[2]):
         pred, err, z = f"{mid:.3f} [{low:.3f}, {high:.3f}]", f"{mid - final:+.3f}", f"{zs[-1]:+.2f}"
     else:
         pred = err = z = "-"
+    points.append((final, low, mid, high, v["verdict"]) if high > low else (final, 0, 0, None, v["verdict"]))
     print(f"{run[-32:]:<32} {final:7.3f} {outcome:<8} {pred:>26} {err:>7} {z:>6}  "
           f"{v['verdict']} {v['probability']:.2f}  "
           f"{v['reason'][:60] if high <= low or 'mAP' in v['reason'] else ''}")
@@ -68,4 +73,53 @@ if zs:
     rms = math.sqrt(sum(z * z for z in zs) / len(zs))
     print(f"error / sigma over {len(zs)} predictions: root mean square {rms:.2f}, "
           f"range {min(zs):+.2f} .. {max(zs):+.2f}")
+
+def draw(path, fraction):
+    """Prediction (with its 95% interval) against the final loss, one mark per run."""
+    lo, hi = 0.3, 2.7  # loss range shown; runs beyond it (a divergence) are counted in the title
+    w, h, left, right, top, bottom = 760, 560, 70, 20, 50, 90
+    X = lambda v: left + (min(max(v, lo), hi) - lo) / (hi - lo) * (w - left - right)
+    Y = lambda v: top + (hi - min(max(v, lo), hi)) / (hi - lo) * (h - top - bottom)
+    colour = {"abort": "#c0392b", "continue": "#27864a", "uncertain": "#e08a00"}
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="13">',
+           f'<rect width="{w}" height="{h}" fill="white"/>']
+    shown = [p for p in points if p[0] <= hi]
+    out.append(f'<text x="{w / 2}" y="22" text-anchor="middle" font-size="15">Verdict at {fraction} of each run\'s time '
+               f'against its outcome: {len(shown)} runs' + (f' ({len(points) - len(shown)} diverged, not shown)' if len(shown) < len(points) else '') + '</text>')
+    for k in range(int(lo * 2) + 1, int(hi * 2) + 1):  # grid every 0.5
+        v = k / 2
+        out.append(f'<line x1="{X(v)}" y1="{top}" x2="{X(v)}" y2="{h - bottom}" stroke="#eee"/>')
+        out.append(f'<line x1="{left}" y1="{Y(v)}" x2="{w - right}" y2="{Y(v)}" stroke="#eee"/>')
+        out.append(f'<text x="{X(v)}" y="{h - bottom + 16}" text-anchor="middle">{v:g}</text>')
+        out.append(f'<text x="{left - 6}" y="{Y(v) + 4}" text-anchor="end">{v:g}</text>')
+    out.append(f'<line x1="{X(lo)}" y1="{Y(lo)}" x2="{X(hi)}" y2="{Y(hi)}" stroke="#999" stroke-dasharray="4 4"/>')
+    out.append(f'<line x1="{X(final_limit)}" y1="{top}" x2="{X(final_limit)}" y2="{h - bottom}" stroke="#555"/>')
+    out.append(f'<line x1="{left}" y1="{Y(final_limit)}" x2="{w - right}" y2="{Y(final_limit)}" stroke="#555"/>')
+    out.append(f'<text x="{X(final_limit) - 6}" y="{top + 14}" text-anchor="end">success</text>')
+    out.append(f'<text x="{X(final_limit) + 6}" y="{top + 14}">failure</text>')
+    for final, low, mid, high, verdict in shown:
+        c = colour.get(verdict, "black")
+        if high is None:  # decided without a prediction (burn-in rule, mAP): a cross on the floor
+            x, y = X(final), Y(lo) - 8
+            out.append(f'<path d="M{x - 4},{y - 4}L{x + 4},{y + 4}M{x - 4},{y + 4}L{x + 4},{y - 4}" stroke="{c}" stroke-width="2"/>')
+            continue
+        out.append(f'<line x1="{X(final)}" y1="{Y(low)}" x2="{X(final)}" y2="{Y(high)}" stroke="{c}" stroke-opacity="0.45" stroke-width="2"/>')
+        out.append(f'<circle cx="{X(final)}" cy="{Y(mid)}" r="4" fill="{c}"/>')
+    out.append(f'<text x="{(left + w - right) / 2}" y="{h - bottom + 36}" text-anchor="middle">final average loss (the outcome)</text>')
+    out.append(f'<text transform="translate(18,{(top + h - bottom) / 2}) rotate(-90)" text-anchor="middle">predicted final average loss, 95% interval</text>')
+    x = left
+    for label, c in (("abort", colour["abort"]), ("continue", colour["continue"]), ("uncertain", colour["uncertain"])):
+        out.append(f'<circle cx="{x + 5}" cy="{h - 24}" r="5" fill="{c}"/><text x="{x + 15}" y="{h - 20}">{label}</text>')
+        x += 110
+    out.append(f'<text x="{x}" y="{h - 20}">x: aborted by the burn-in rule (no prediction)</text>')
+    out.append('</svg>')
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(out) + "\n")
+    os.replace(tmp, path)
+
+if sys.argv[3]:
+    names = {1 / 3: "a third", 0.5: "half"}
+    at = float(sys.argv[4])
+    draw(sys.argv[3], next((n for f, n in names.items() if abs(at - f) < 1e-3), f"{at:g}"))
 PY
