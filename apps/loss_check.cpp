@@ -67,21 +67,8 @@ static int run_loss_check(const LossCheckOptions& o) {
     dataset::write_image_atomically(o.plot,
                                     train::loss_check_chart(curve, v, planned, burn_in, criteria));
   if (o.json) {
-    nlohmann::json out = {
-        {"verdict", v.verdict},
-        {"probability", v.probability},
-        {"loss_at_burn_in_end", v.loss_at_burn_in_end},
-        {"predicted_final_loss", {v.prediction.low, v.prediction.mid, v.prediction.high}},
-        {"iterations_seen", v.iterations_seen},
-        {"criteria",
-         {{"burn_in", criteria.burn_in_loss},
-          {"final", criteria.final_loss},
-          {"source", criteria_source}}},
-        {"planned", planned},
-        {"burn_in", burn_in},
-        {"first_step", std::max(0, first_step)},
-        {"reason", v.reason},
-        {"unreadable_lines", curve.unreadable_lines}};
+    const nlohmann::json out =
+        train::verdict_document(v, curve, criteria, criteria_source, planned, burn_in, first_step);
     std::cout << out.dump() << "\n";
   } else {
     std::printf("%s: %s (probability %.2f) after %d of %d iterations\n  %s\n", o.log.c_str(),

@@ -56,7 +56,7 @@ for line in open(sys.argv[2]):
     counts[outcome][0] += 1
     counts[outcome][1] += v["verdict"] == "abort"
     counts[outcome][2] += v["verdict"] == "continue"
-    low, mid, high = v["predicted_final_loss"]
+    low, mid, high = v["predicted_final_loss"] or (0, 0, 0)  # null: a rule decided
     if high > low:
         sigma = (high - low) / 3.92
         zs.append((final - mid) / sigma)

@@ -53,14 +53,20 @@ for spec in "${runs[@]}"; do
   cp "$out/run.json" "$work/run.json"
   verdict=$($x loss-check "$work/third.csv" --criteria "$criteria" --json)
   final=$(tail -n 1 "$out/loss.csv" | cut -d, -f4)
-  python3 - "$data" "$cfg" "$planned" "$verdict" "$final" "$criteria" <<'PY'
-import json, sys
-data, cfg, planned, verdict, final, criteria = sys.argv[1:]
+  python3 - "$data" "$cfg" "$planned" "$verdict" "$final" "$criteria" "$out" <<'PY'
+import csv, json, sys
+data, cfg, planned, verdict, final, criteria, out = sys.argv[1:]
 v = json.loads(verdict); final = float(final)
 c = dict(kv.split("=") for kv in criteria.split(","))
-ok = v["loss_at_burn_in_end"] < float(c["burn-in"]) and final < float(c["final"])
-lo, mid, hi = v["predicted_final_loss"]
-err = f"{abs(mid - final):.2f}" if mid > 0 else "-"
-print(f"| {data} | {cfg} | {planned} | {v['verdict']} ({v['probability']:.2f}) | {mid:.2f} [{lo:.2f}, {hi:.2f}] | {final:.2f} | {'success' if ok else 'failure'} | {err} |")
+# The outcome from the whole run: its average loss at the end of burn-in and at the end.
+burn_in = json.load(open(f"{out}/run.json"))["burn_in"]
+at_burn_in = [float(r["avg_loss"]) for r in csv.DictReader(open(f"{out}/loss.csv")) if int(r["iteration"]) <= burn_in]
+ok = (not at_burn_in or at_burn_in[-1] < float(c["burn-in"])) and final < float(c["final"])
+if v["predicted_final_loss"]:
+    lo, mid, hi = v["predicted_final_loss"]
+    predicted, err = f"{mid:.2f} [{lo:.2f}, {hi:.2f}]", f"{abs(mid - final):.2f}"
+else:
+    predicted = err = "-"
+print(f"| {data} | {cfg} | {planned} | {v['verdict']} ({v['probability']:.2f}) | {predicted} | {final:.2f} | {'success' if ok else 'failure'} | {err} |")
 PY
 done

@@ -15,6 +15,7 @@ add_library(xyolo_train STATIC
   optimizer.cpp
   engine.cpp
   loss_curve.cpp
+  verdict_document.cpp
   augment_from_cfg.cpp
 )
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check

@@ -299,15 +299,9 @@ bool Run::check_early_abort() {
                           steps ? schedule_.steps[0] : 0);
   if (v.verdict != "abort") return false;  // judged at 0.95: an abort is that sure or a rule's
   abort_reason_ = v.reason;
-  nlohmann::json verdict = {
-      {"verdict", "abort"},
-      {"probability", v.probability},
-      {"loss_at_burn_in_end", v.loss_at_burn_in_end},
-      {"predicted_final_loss", {v.prediction.low, v.prediction.mid, v.prediction.high}},
-      {"iterations_seen", v.iterations_seen},
-      {"criteria", {{"burn_in", o_.criteria.burn_in_loss}, {"final", o_.criteria.final_loss}}},
-      {"criteria_source", o_.criteria_source},
-      {"reason", v.reason}};
+  const nlohmann::json verdict =
+      verdict_document(v, curve, o_.criteria, o_.criteria_source, state_.planned, schedule_.burn_in,
+                       steps ? schedule_.steps[0] : 0);
   dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
   dataset::write_image_atomically(
       (dir_ / "loss-check.png").string(),

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "test_support.h"
+#include "xyolo/dataset/schema.h"
 
 using namespace xyolo::testing;
 
@@ -33,16 +34,27 @@ TEST(LossCheck, VerdictsOnDarknetLogs) {
   auto verdict = [&](const std::string& file, const std::string& extra = "") {
     const CommandResult r = run_xyolo("loss-check '" + dir.str(file) + "' --json" + extra);
     EXPECT_EQ(r.exit_code, 0) << r.output;
-    return nlohmann::json::parse(r.output);
+    const nlohmann::json document = nlohmann::json::parse(r.output);
+    for (const auto& problem :
+         xyolo::dataset::validate_against_schema(document, "verdict.schema.json"))
+      ADD_FAILURE() << file << extra << ": " << problem.message << "\n" << document.dump();
+    return document;
   };
   const auto good = verdict("good.log");
   EXPECT_EQ(good["verdict"], "continue") << good.dump();
   EXPECT_EQ(good["iterations_seen"], 2000);
   EXPECT_LT(good["predicted_final_loss"][1].get<double>(), 1.5);
+  nlohmann::json broken = good;
+  broken["verdict"] = "maybe";
+  EXPECT_FALSE(xyolo::dataset::validate_against_schema(broken, "verdict.schema.json").empty())
+      << "the schema is not an empty promise";
   EXPECT_EQ(verdict("stuck.log")["verdict"], "abort");
   EXPECT_EQ(verdict("stuck.log", " --criteria burn-in=6,final=3.5")["verdict"], "continue")
       << "criteria from --criteria";
-  EXPECT_EQ(verdict("short.log")["verdict"], "uncertain") << "no verdict during burn-in";
+  const auto in_burn_in = verdict("short.log");
+  EXPECT_EQ(in_burn_in["verdict"], "uncertain") << "no verdict during burn-in";
+  EXPECT_TRUE(in_burn_in["loss_at_burn_in_end"].is_null()) << "not measured yet";
+  EXPECT_TRUE(in_burn_in["predicted_final_loss"].is_null()) << "nothing predicted";
   // Past a shorter burn-in, a prediction: 300 iterations say little of iteration 6,000 (uncertain,
   // the interval 20x the spread of the curve seen), enough for 1,000 against a looser criterion.
   const auto shorter = verdict("short.log", " --burn-in 100");
@@ -52,6 +64,15 @@ TEST(LossCheck, VerdictsOnDarknetLogs) {
   EXPECT_EQ(verdict("short.log",
                     " --burn-in 100 --planned 1000 --criteria burn-in=6,final=2.5")["verdict"],
             "continue");
+  // The burn-in rule decides without a prediction; the document says which criteria it used.
+  write_text(dir.path() / "high.log", darknet_log(7.0, 40, 1200));
+  const auto high = verdict("high.log");
+  EXPECT_EQ(high["verdict"], "abort");
+  EXPECT_GT(high["loss_at_burn_in_end"].get<double>(), 7.0);
+  EXPECT_TRUE(high["predicted_final_loss"].is_null()) << high.dump();
+  EXPECT_EQ(high["criteria"]["source"], "the paper's");
+  EXPECT_EQ(verdict("stuck.log", " --criteria burn-in=6,final=3.5")["criteria"]["source"],
+            "--criteria");
   const CommandResult bad = run_xyolo("loss-check '" + dir.str("good.log") + "' --criteria final");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("expected burn-in=L1,final=L2"), std::string::npos) << bad.output;

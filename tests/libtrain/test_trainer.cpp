@@ -226,7 +226,9 @@ TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
   const nlohmann::json verdict = json_of(dir / "verdict.json");
   EXPECT_EQ(verdict["verdict"], "abort");
   EXPECT_GT(verdict["iterations_seen"].get<int>(), 6) << "never during burn-in";
-  EXPECT_EQ(verdict["criteria_source"], "--criteria");
+  EXPECT_EQ(verdict["criteria"]["source"], "--criteria");
+  EXPECT_EQ(verdict["planned"], 40);
+  EXPECT_TRUE(dataset::validate_against_schema(verdict, "verdict.schema.json").empty()) << verdict;
   EXPECT_FALSE(cv::imread((dir / "loss-check.png").string()).empty());
   EXPECT_TRUE(fs::exists(dir / "model/model.json")) << "an aborted run still leaves its model";
   EXPECT_NE(r.message.find("early abort"), std::string::npos) << r.message;

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <utility>
 #include <vector>
@@ -62,7 +64,7 @@ Prediction predict_final_loss(const LossCurve& curve, int planned, int start, in
 struct Verdict {
   std::string verdict;     // "continue", "abort" or "uncertain"
   double probability = 0;  // of the verdict's outcome (success for continue, failure for abort)
-  double loss_at_burn_in_end = 0;
+  double loss_at_burn_in_end = NAN;  // NaN until the curve has reached the end of burn-in
   Prediction prediction;
   int iterations_seen = 0;
   std::string reason;
@@ -77,5 +79,15 @@ struct Verdict {
 // step (0: none).
 Verdict judge(const LossCurve& curve, int planned, int burn_in, const Criteria& criteria,
               double confidence = 0.95, int first_step = 0);
+
+// The verdict as a document (schemas/verdict.schema.json): what `xyolo loss-check --json` prints
+// and `xyolo train --early-abort` writes to RUN/verdict.json. loss_at_burn_in_end is null until it
+// was measured (in burn-in, or a divergence decided first), predicted_final_loss null when no
+// prediction was made (a rule decided, or too few points); criteria_source says where the criteria
+// came from ("the paper's", "--criteria",
+// "--criteria-from RUN").
+nlohmann::json verdict_document(const Verdict& verdict, const LossCurve& curve,
+                                const Criteria& criteria, const std::string& criteria_source,
+                                int planned, int burn_in, int first_step);
 
 }  // namespace xyolo::train

@@ -45,10 +45,10 @@ struct TrainOptions {
   double validation_fraction = 0.1;
   size_t cache_bytes = size_t(1) << 30;
   bool early_abort = false;
-  Criteria criteria;                        // for the early abort
-  std::string criteria_source;              // what run.json says the criteria came from
-  std::ostream* progress = nullptr;         // the one-line progress display (nullptr: silent)
-  const std::atomic<bool>* stop = nullptr;  // set (e.g. by Ctrl-C): checkpoint and return
+  Criteria criteria;                            // for the early abort
+  std::string criteria_source = "the paper's";  // what run.json and verdict.json say of them
+  std::ostream* progress = nullptr;             // the one-line progress display (nullptr: silent)
+  const std::atomic<bool>* stop = nullptr;      // set (e.g. by Ctrl-C): checkpoint and return
 };
 
 struct TrainResult {
