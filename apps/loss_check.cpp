@@ -74,11 +74,11 @@ static int run_loss_check(const LossCheckOptions& o) {
     std::printf("%s: %s (probability %.2f) after %d of %d iterations\n  %s\n", o.log.c_str(),
                 v.verdict.c_str(), v.probability, v.iterations_seen, planned, v.reason.c_str());
     if (v.prediction.sigma > 0)
-      std::printf(
-          "  predicted final average loss %.3f (95%%: %.3f .. %.3f); criteria (%s): burn-in < %g, "
-          "final < %g\n",
-          v.prediction.mid, v.prediction.low, v.prediction.high, criteria_source.c_str(),
-          criteria.burn_in_loss, criteria.final_loss);
+      std::printf("  predicted final average loss %.3f (95%%: %.3f .. %.3f)\n", v.prediction.mid,
+                  v.prediction.low, v.prediction.high);
+    // Said with every verdict, a rule's too: the criteria are part of the answer.
+    std::printf("  criteria (%s): burn-in < %g, final < %g\n", criteria_source.c_str(),
+                criteria.burn_in_loss, criteria.final_loss);
     if (!curve.unreadable_lines.empty())
       std::printf("  %zu line(s) looked like iterations but did not parse (first: line %d)\n",
                   curve.unreadable_lines.size(), curve.unreadable_lines.front());

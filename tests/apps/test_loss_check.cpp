@@ -71,6 +71,10 @@ TEST(LossCheck, VerdictsOnDarknetLogs) {
   EXPECT_GT(high["loss_at_burn_in_end"].get<double>(), 7.0);
   EXPECT_TRUE(high["predicted_final_loss"].is_null()) << high.dump();
   EXPECT_EQ(high["criteria"]["source"], "the paper's");
+  const CommandResult said = run_xyolo("loss-check '" + dir.str("high.log") + "'");
+  EXPECT_NE(said.output.find("criteria (the paper's): burn-in < 6, final < 1.5"), std::string::npos)
+      << "the plain report names the criteria with a rule's verdict too:\n"
+      << said.output;
   EXPECT_EQ(verdict("stuck.log", " --criteria burn-in=6,final=3.5")["criteria"]["source"],
             "--criteria");
   const CommandResult bad = run_xyolo("loss-check '" + dir.str("good.log") + "' --criteria final");
