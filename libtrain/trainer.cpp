@@ -294,14 +294,13 @@ bool Run::check_early_abort() {
   curve.iteration = iterations_, curve.loss = losses_, curve.avg_loss = avg_losses_;
   curve.validation_map = state_.validation_maps;
   curve.format = "xyolo";
-  const bool steps = schedule_.policy == "steps" && !schedule_.steps.empty();
-  const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95,
-                          steps ? schedule_.steps[0] : 0);
+  const int first_step =
+      schedule_.policy == "steps" && !schedule_.steps.empty() ? schedule_.steps[0] : 0;
+  const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95, first_step);
   if (v.verdict != "abort") return false;  // judged at 0.95: an abort is that sure or a rule's
   abort_reason_ = v.reason;
-  const nlohmann::json verdict =
-      verdict_document(v, curve, o_.criteria, o_.criteria_source, state_.planned, schedule_.burn_in,
-                       steps ? schedule_.steps[0] : 0);
+  const nlohmann::json verdict = verdict_document(v, curve, o_.criteria, o_.criteria_source,
+                                                  state_.planned, schedule_.burn_in, first_step);
   dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
   dataset::write_image_atomically(
       (dir_ / "loss-check.png").string(),
