@@ -17,6 +17,12 @@ add_executable(xyolo
   train_options.cpp
   train.cpp
   anchors.cpp
+  export.cpp
 )
 target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer xyolo_train CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)
+target_compile_definitions(xyolo PRIVATE XYOLO_VERSION="${PROJECT_VERSION}")
+if(TARGET xyolo_onnx)
+  target_link_libraries(xyolo PRIVATE xyolo_onnx)
+  target_compile_definitions(xyolo PRIVATE XYOLO_HAVE_ONNX)
+endif()

@@ -23,5 +23,6 @@ void add_augment(CLI::App& app, Run& run);
 void add_loss_check(CLI::App& app, Run& run);
 void add_train(CLI::App& app, Run& run);
 void add_anchors(CLI::App& app, Run& run);  // anchors and init-cfg
+void add_export(CLI::App& app, Run& run);
 
 }  // namespace xyolo::apps

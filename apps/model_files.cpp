@@ -49,6 +49,7 @@ ModelFiles from_manifest(const fs::path& manifest) {
                              (at.empty() ? "" : "at " + at + ": ") + problems.front().message);
   }
   ModelFiles files;
+  files.manifest = manifest.string();
   const fs::path base = manifest.parent_path();
   files.cfg = (base / json["cfg"].get<std::string>()).string();
   files.weights = (base / json["weights"].get<std::string>()).string();

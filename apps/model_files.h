@@ -23,6 +23,7 @@ struct ModelFiles {
   std::string cfg, weights;
   std::vector<std::string> names;  // from the manifest, --names, else "0", "1", ...
   infer::Thresholds thresholds;    // the manifest's defaults
+  std::string manifest;            // the model.json read, "" for a bare cfg/weights pair
 };
 
 // Checks the manifest against schemas/model.schema.json and the weights against its sha256.

@@ -10,10 +10,12 @@ packages=(
   libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
   libceres-dev libassimp-dev libyaml-dev libyaml-cpp-dev nlohmann-json3-dev libvalijson-dev libcli11-dev
   libdnnl-dev libssl-dev
+  # ONNX export (xyolo export --format onnx): onnx's protobuf schema and checker
+  libonnx-dev libprotobuf-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # golden peers, used only by tests and benchmarks
-  darknet libopencv-dnn-dev
+  darknet libopencv-dnn-dev python3-onnx
   # cross-compilation of libinfer for the Raspberry Pi, run under emulation
   g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user
 )

@@ -109,3 +109,10 @@ if(DARKNET_INCLUDE_DIR)
   target_include_directories(test_golden_darknet_train PRIVATE ${DARKNET_INCLUDE_DIR})
   target_compile_definitions(test_golden_darknet_train PRIVATE XYOLO_HAVE_DARKNET_H)
 endif()
+
+# ONNX export against OpenCV DNN's ONNX importer (and python3-onnx's checker where present).
+if(TARGET xyolo_onnx AND TARGET OpenCV::dnn)
+  xyolo_test(test_onnx_export libinfer/test_onnx_export.cpp)
+  target_link_libraries(test_onnx_export PRIVATE xyolo_onnx xyolo_infer_test_support OpenCV::dnn OpenCV::core_imgproc_imgcodecs)
+  add_dependencies(test_onnx_export xyolo)
+endif()
