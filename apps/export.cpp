@@ -71,13 +71,15 @@ static int run_export(const ExportOptions& o) {
   const infer::OnnxGraph graph = infer::export_onnx(net, output, options);
   if (!files.manifest.empty()) record_in_manifest(files.manifest, output, graph, o.decode);
   if (!o.quiet) {
-    std::cout << "wrote " << output << " (ONNX opset " << graph.opset << "; input "
-              << graph.input.name << ")";
-    for (const auto& t : graph.outputs) {
-      std::cout << "; output " << t.name << " [";
-      for (size_t k = 0; k < t.shape.size(); ++k) std::cout << (k ? "," : "") << t.shape[k];
-      std::cout << "]";
-    }
+    const auto dims = [](const infer::OnnxTensor& t) {
+      std::string text = t.name + " [";
+      for (size_t k = 0; k < t.shape.size(); ++k)
+        text += (k ? "," : "") + std::to_string(t.shape[k]);
+      return text + "]";
+    };
+    std::cout << "wrote " << output << " (ONNX opset " << graph.opset << "): " << dims(graph.input)
+              << " ->";
+    for (const auto& t : graph.outputs) std::cout << " " << dims(t);
     std::cout << (files.manifest.empty() ? "" : "; recorded in " + files.manifest) << "\n";
   }
   return 0;

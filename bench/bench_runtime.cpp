@@ -1,14 +1,17 @@
 // Runtime latency against the peers, all in one run on the same machine, single thread, batch 1,
 // one 256x256 frame: ours (frame -> final boxes, and the network alone), Debian's darknet
-// (network_predict, loaded with dlopen) and OpenCV DNN (float variant: it ignores xnor=1).
-// Usage: bench_runtime DIR [runs]  with DIR/{xnor,float}.cfg and DIR/{xnor,float}.weights
-// (bench/run_runtime_bench.sh makes them by training Debian's darknet briefly).
+// (network_predict, loaded with dlopen), OpenCV DNN's Darknet importer (float variant: it ignores
+// xnor=1) and OpenCV DNN on our ONNX export (both variants, XNOR layers exact).
+// Usage: bench_runtime DIR [runs]  with DIR/{xnor,float}.cfg and DIR/{xnor,float}.weights, and
+// DIR/{xnor,float}.onnx where present (bench/run_runtime_bench.sh makes them by training Debian's
+// darknet briefly, then `xyolo export`).
 #include <dlfcn.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <functional>
 #include <random>
 #include <string>
@@ -71,14 +74,14 @@ int main(int argc, char** argv) {
   Darknet* darknet = with_peers ? Darknet::load() : nullptr;
   std::printf("kernel: %s; %d timed runs each; medians in ms\n",
               xyolo::infer::kernels::active_kernel(), runs);
-  std::printf("%-6s %12s %12s %12s %12s %9s %9s\n", "cfg", "ours e2e", "ours net", "darknet",
-              "opencv", "dn/ours", "cv/ours");
+  std::printf("%-6s %12s %12s %12s %12s %12s %9s %9s %9s\n", "cfg", "ours e2e", "ours net",
+              "darknet", "opencv", "cv onnx", "dn/ours", "cv/ours", "onnx/net");
   for (const std::string variant : {"xnor", "float"}) {
     std::string cfg = dir + "/" + variant + ".cfg", weights = dir + "/" + variant + ".weights";
     xyolo::infer::Detector detector(cfg, weights);
     const double ours = median_ms([&] { detector.detect(rgb.data, 256, 256); }, runs);
     const double ours_net = median_ms([&] { detector.network().forward(input.data()); }, runs);
-    double dn = 0, cv_ms = 0;
+    double dn = 0, cv_ms = 0, onnx_ms = 0;
     if (darknet) {
       void* net = darknet->parse_network_cfg(cfg.data());
       darknet->load_weights(net, weights.data());
@@ -100,8 +103,24 @@ int main(int argc, char** argv) {
           },
           runs);
     }
-    std::printf("%-6s %12.3f %12.3f %12.3f %12.3f %9.1f %9.1f\n", variant.c_str(), ours, ours_net,
-                dn, cv_ms, dn > 0 ? dn / ours : 0, cv_ms > 0 ? cv_ms / ours : 0);
+    const std::string onnx = dir + "/" + variant + ".onnx";
+    if (with_opencv && std::ifstream(onnx)) {  // the network alone, as `ours net`
+      cv::dnn::Net net = cv::dnn::readNetFromONNX(onnx);
+      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+      const int shape[] = {1, 3, 256, 256};
+      const cv::Mat blob(4, shape, CV_32F, input.data());
+      const auto outputs = net.getUnconnectedOutLayersNames();
+      std::vector<cv::Mat> out;
+      onnx_ms = median_ms(
+          [&] {
+            net.setInput(blob);
+            net.forward(out, outputs);
+          },
+          runs);
+    }
+    std::printf("%-6s %12.3f %12.3f %12.3f %12.3f %12.3f %9.1f %9.1f %9.1f\n", variant.c_str(),
+                ours, ours_net, dn, cv_ms, onnx_ms, dn > 0 ? dn / ours : 0,
+                cv_ms > 0 ? cv_ms / ours : 0, onnx_ms > 0 ? onnx_ms / ours_net : 0);
   }
   if (!darknet) std::printf("darknet: /usr/lib/darknet/libdarknet.so absent, not measured\n");
   return 0;

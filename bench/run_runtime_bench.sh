@@ -23,6 +23,10 @@ if [ ! -f "$work/float.weights" ]; then
     cp "$work/backup-$variant/train-${variant}_final.weights" "$work/$variant.weights"
   done
 fi
+for variant in xnor float; do  # OpenCV DNN on our ONNX export, beside its Darknet importer
+  $x export --cfg "$work/$variant.cfg" --weights "$work/$variant.weights" -o "$work/$variant.onnx" --quiet
+done
+grep -m1 'model name' /proc/cpuinfo
 build/bench/bench_runtime "$work" "$runs"
 if [ -x build/bench/bench_onednn ]; then
   echo

@@ -9,6 +9,7 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -102,6 +103,37 @@ size_t zeros_at_xnor_inputs(const Network& net) {
     zeros += size_t(std::count(in, in + conv->in_shapes[0].size(), 0.f));
   }
   return zeros;
+}
+
+// The README's example (OpenCV alone: its blobFromImage, its NMSBoxes) finds what our Detector
+// finds on the same input floats: a frame already at the network's size (so that blobFromImage does
+// not resize it), scaled as blobFromImage scales it.
+void expect_example_finds(const std::string& frame, const std::string& onnx, Detector& ours,
+                          const Thresholds& thresholds) {
+  cv::Mat bgr = cv::imread(frame, cv::IMREAD_COLOR), rgb;
+  cv::resize(bgr, bgr, cv::Size(256, 256));
+  const std::string image = fs::path(onnx).parent_path().string() + "/frame256.png";
+  ASSERT_TRUE(cv::imwrite(image, bgr));
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const CommandResult run = run_shell(std::string(XYOLO_ONNX_EXAMPLE) + " " + onnx + " " + image +
+                                      " 256 256 " + std::to_string(thresholds.confidence));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  std::vector<Detection> printed;
+  std::istringstream lines(run.output);
+  for (Detection d; lines >> d.cls >> d.confidence >> d.box.x1 >> d.box.y1 >> d.box.x2 >> d.box.y2;)
+    printed.push_back(d);
+  const cv::Mat blob = cv::dnn::blobFromImage(bgr, 1 / 255.0, bgr.size(), cv::Scalar(), true);
+  const std::vector<Detection> expected =
+      ours.detect_input(blob.ptr<float>(), rgb.cols, rgb.rows, thresholds);
+  ASSERT_EQ(printed.size(), expected.size()) << run.output;
+  for (const Detection& e : expected)
+    EXPECT_TRUE(std::any_of(printed.begin(), printed.end(),
+                            [&](const Detection& p) {
+                              return p.cls == e.cls &&
+                                     std::fabs(p.confidence - e.confidence) < 1e-3f &&
+                                     iou(p.box, e.box) > .98f;  // printed to 0.01 px
+                            }))
+        << "class " << e.cls << " " << e.confidence << " at " << e.box.x1 << "," << e.box.y1;
 }
 
 }  // namespace
@@ -301,6 +333,8 @@ TEST(OnnxExport, TrainedModelSameDetectionsOnRealFrames) {
                          << e.box.y1;
     }
     detections += expected.size();
+    if (frames_seen == 1)
+      expect_example_finds(entry.path().string(), onnx.string(), ours, thresholds);
   }
   EXPECT_EQ(frames_seen, 5u);
   EXPECT_GT(detections, 0u);
