@@ -1,0 +1,160 @@
+#!/bin/bash
+# The accuracy protocol: RECIPEs trained and scored on 4 folds of ../shared/data/robocup_ml, split
+# by recording session, so that a gain can be told from noise (fold means and ranges).
+#   bash bench/accuracy.sh [--budget 5m] [--threads 1] [--jobs 2] [--folds 1,2,3,4]
+#                          [--out DIR] [--seed S] RECIPE...
+# RECIPE: a file of bench/recipes/ (or a path), lines of
+#   cfg: examples/xyolo.cfg             a cfg (default: none, xyolo train's own choice)
+#   cfg: init-cfg --size 320x416        or one made by `xyolo init-cfg` from the fold's dataset
+#   edit: learning_rate=0.01 burn_in=200   key=value lines of the cfg replaced (every section)
+#   train: --augment examples/augment-light.yaml   more `xyolo train` flags
+# Each fold puts whole sessions in three parts: test T, venue V (>= 100 images) and base B. Screening
+# runs train on B + V and are scored on T with `xyolo eval` (mAP@0.5, per-class AP, F1 at the
+# model's threshold). Every run is rerun by the command its folder's command.txt holds. Finished
+# runs (eval.json present) are not run again: a stopped sweep continues where it was.
+# Writes DIR/results.csv (a row per run) and DIR/summary.md (per recipe: mean and range over folds).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$(pwd)
+x=${XYOLO:-$root/build/apps/xyolo}
+budget=5m threads=1 jobs=2 folds=1,2,3,4 out=$root/out/accuracy seed=1
+while [ $# -gt 0 ]; do
+  case $1 in
+    --budget) budget=$2; shift 2 ;;
+    --threads) threads=$2; shift 2 ;;
+    --jobs) jobs=$2; shift 2 ;;
+    --folds) folds=$2; shift 2 ;;
+    --out) out=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
+    -*) echo "accuracy.sh: unknown option $1" >&2; exit 2 ;;
+    *) break ;;
+  esac
+done
+[ $# -gt 0 ] || { sed -n 2,16p "$0" >&2; exit 2; }
+shared=$root/../shared/data
+[ -f "$shared/robocup_ml.imagetagger.txt" ] || { echo "accuracy.sh: ../shared/data/robocup_ml is absent" >&2; exit 77; }
+grep -m1 'model name' /proc/cpuinfo
+mkdir -p "$out"
+
+# The folds: test sessions | venue sessions (the rest is the base). Every session but 20190606_r4
+# is a test session once; each venue part holds at least 100 images.
+fold_parts() {
+  case $1 in
+    1) echo "20190606_r2 20220716_r4|20220715_r7" ;;
+    2) echo "20230709_r6 20230709_r8|20190606_r4 20220716_r2" ;;
+    3) echo "20220715_r7 20220716_r2|20190606_r4 20190606_r2" ;;
+    4) echo "20220716_r6 20230709_r5|20220716_r4 20190606_r2" ;;
+    *) echo "accuracy.sh: no fold $1 (1-4)" >&2; exit 2 ;;
+  esac
+}
+
+# One conversion of the whole export with convert's defaults; each fold is a folder of lists over
+# its images (symlinked), so that every fold sees the same labels.
+data=$out/data
+if [ ! -f "$data/all/obj.data" ]; then
+  rm -rf "$data/all.tmp" && mkdir -p "$data"
+  "$x" convert "$shared/robocup_ml.imagetagger.txt" --images "$shared/robocup_ml/images" \
+    -o "$data/all.tmp" --quiet > /dev/null
+  mv "$data/all.tmp" "$data/all"
+fi
+make_fold() {  # make_fold K PART DIR: PART = bv (train B + V) or b (train B); test T
+  local k=$1 part=$2 dir=$3 parts test venue
+  parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
+  [ -f "$dir/obj.data" ] && return
+  mkdir -p "$dir.tmp"
+  ln -sfn "$data/all/images" "$dir.tmp/images"
+  ln -sfn "$data/all/labels" "$dir.tmp/labels"
+  cp "$data/all/obj.names" "$dir.tmp/"
+  printf 'classes = 2\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\nbackup = backup/\n' > "$dir.tmp/obj.data"
+  cat "$data/all/train.txt" "$data/all/test.txt" | sort > "$dir.tmp/all.txt"
+  local t_pattern v_pattern
+  t_pattern=$(echo "$test" | sed 's/ /|/g'); v_pattern=$(echo "$venue" | sed 's/ /|/g')
+  grep -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/test.txt"
+  if [ "$part" = b ]; then
+    grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
+  else
+    grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
+  fi
+  rm "$dir.tmp/all.txt"
+  mv "$dir.tmp" "$dir"
+}
+
+# recipe_value FILE KEY: the value of "KEY:" (empty when absent).
+recipe_value() { sed -n "s/^$2:[[:space:]]*//p" "$1" | head -1; }
+
+run_one() {  # run_one RECIPE_FILE FOLD
+  local recipe=$1 k=$2 name dir ds cfg edit flags
+  name=$(basename "$recipe" .recipe)
+  dir=$out/runs/$name/fold$k
+  [ -f "$dir/eval.json" ] && return
+  ds=$data/fold$k-bv
+  make_fold "$k" bv "$ds"
+  mkdir -p "$dir"
+  cfg=$(recipe_value "$recipe" cfg); edit=$(recipe_value "$recipe" edit); flags=$(recipe_value "$recipe" train)
+  local cfg_flag=""
+  if [[ $cfg == init-cfg* ]]; then
+    "$x" init-cfg "$ds" ${cfg#init-cfg} -o "$dir/recipe.cfg" > /dev/null
+    cfg_flag="--cfg $dir/recipe.cfg"
+  elif [ -n "$cfg" ]; then
+    cp "$root/$cfg" "$dir/recipe.cfg" 2> /dev/null || cp "$cfg" "$dir/recipe.cfg"
+    cfg_flag="--cfg $dir/recipe.cfg"
+  fi
+  if [ -n "$edit" ]; then
+    [ -n "$cfg_flag" ] || { "$x" init-cfg "$ds" -o "$dir/recipe.cfg" > /dev/null; cfg_flag="--cfg $dir/recipe.cfg"; }
+    for kv in $edit; do sed -i "s/^${kv%%=*}[[:space:]]*=.*/$kv/" "$dir/recipe.cfg"; done
+  fi
+  local command="$x train $ds -o $dir/run $cfg_flag --budget $budget --threads $threads --seed $seed --quiet $flags"
+  echo "$command" > "$dir/command.txt"
+  rm -rf "$dir/run"
+  (cd "$root" && eval "$command") > "$dir/train.log" 2>&1 || { echo "$name fold $k: train failed (see $dir/train.log)" >&2; return; }
+  "$x" eval "$dir/run/model" "$ds" --json --threads "$threads" --quiet > "$dir/eval.json.tmp" 2> "$dir/eval.log" &&
+    mv "$dir/eval.json.tmp" "$dir/eval.json"
+  echo "$name fold $k: $(python3 -c 'import json,sys; print("test mAP@0.5 %.1f%%" % (100 * json.load(open(sys.argv[1]))["map50"]))' "$dir/eval.json")"
+}
+
+# The queue: every recipe on every fold, `jobs` at a time.
+queue=()
+for recipe in "$@"; do
+  [ -f "$recipe" ] || recipe=$root/bench/recipes/$recipe.recipe
+  [ -f "$recipe" ] || { echo "accuracy.sh: no recipe $recipe" >&2; exit 2; }
+  for k in ${folds//,/ }; do queue+=("$recipe $k"); done
+done
+for item in "${queue[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do sleep 5; done
+  run_one $item &
+  sleep 2
+done
+wait
+
+python3 - "$out" <<'PY'
+import csv, glob, json, os, sys
+out = sys.argv[1]
+rows = []
+for path in sorted(glob.glob(os.path.join(out, "runs", "*", "fold*", "eval.json"))):
+    e = json.load(open(path))
+    run_dir = os.path.join(os.path.dirname(path), "run")
+    loss_csv = os.path.join(run_dir, "loss.csv")
+    last = list(csv.DictReader(open(loss_csv)))[-1:] if os.path.exists(loss_csv) else []
+    per_class = {c["name"]: c["ap50"] for c in e.get("per_class", [])}
+    rows.append({
+        "recipe": path.split(os.sep)[-3], "fold": path.split(os.sep)[-2][4:],
+        "map50": e["map50"], "ball_ap": per_class.get("ball", ""), "goalpost_ap": per_class.get("goalpost", ""),
+        "f1": e.get("f1", ""), "iterations": last[0]["iteration"] if last else "",
+        "command": open(os.path.join(os.path.dirname(path), "command.txt")).read().strip()})
+with open(os.path.join(out, "results.csv.tmp"), "w", newline="") as f:
+    w = csv.DictWriter(f, fieldnames=list(rows[0].keys()) if rows else ["recipe"])
+    w.writeheader(); w.writerows(rows)
+os.replace(os.path.join(out, "results.csv.tmp"), os.path.join(out, "results.csv"))
+def pct(v): return f"{100 * v:.1f}"
+lines = ["| recipe | folds | test mAP@0.5 mean [min, max] | ball AP | post-foot AP | F1 | iterations |", "|---|---|---|---|---|---|---|"]
+for recipe in sorted({r["recipe"] for r in rows}):
+    rs = [r for r in rows if r["recipe"] == recipe]
+    m = [r["map50"] for r in rs]
+    mean = lambda key: sum(float(r[key] or 0) for r in rs) / len(rs)
+    lines.append(f"| {recipe} | {len(rs)} | **{pct(sum(m) / len(m))}** [{pct(min(m))}, {pct(max(m))}] | "
+                 f"{pct(mean('ball_ap'))} | {pct(mean('goalpost_ap'))} | {mean('f1'):.2f} | "
+                 f"{int(mean('iterations')) if all(r['iterations'] != '' for r in rs) else ''} |")
+open(os.path.join(out, "summary.md.tmp"), "w").write("\n".join(lines) + "\n")
+os.replace(os.path.join(out, "summary.md.tmp"), os.path.join(out, "summary.md"))
+print("\n".join(lines))
+PY
