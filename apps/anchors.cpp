@@ -1,8 +1,10 @@
 // xyolo anchors DATASET -n 6 --size 256x256: k-means anchors (1 - IoU) for a dataset, and
 // xyolo init-cfg DATASET -o xyolo.cfg: the xYOLO cfg for its classes with those anchors.
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <regex>
+#include <sstream>
 
 #include "command.h"
 #include "xyolo/dataset/anchors.h"
@@ -15,7 +17,7 @@ namespace xyolo::apps {
 namespace {
 
 struct AnchorOptions {
-  std::string dataset, size = "256x256", out, xnor = "paper";
+  std::string dataset, size = "256x256", out, xnor = "paper", network;
   int count = 6;
   uint64_t seed = 1;
   bool default_anchors = false;
@@ -27,6 +29,14 @@ std::pair<int, int> parse_size(const std::string& text) {
   if (!std::regex_match(text, m, form))
     throw std::invalid_argument("--size " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
   return {std::stoi(m[1].str()), std::stoi(m[2].str())};
+}
+
+std::string read_network_cfg(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot read the network's cfg");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 // Every box of the train list, stretched to the network size as training sees it.
@@ -57,6 +67,9 @@ int run_anchors(const AnchorOptions& o) {
 int run_init_cfg(const AnchorOptions& o) {
   const auto [width, height] = parse_size(o.size);
   train::XyoloCfgOptions cfg;
+  if (!o.network.empty()) cfg.base = read_network_cfg(o.network);
+  const int count = train::anchor_count(cfg.base.empty() ? train::xyolo_example_cfg() : cfg.base);
+  if (count < 1) throw std::invalid_argument(o.network + ": no [yolo] layer with num=");
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
   cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
@@ -66,16 +79,17 @@ int run_init_cfg(const AnchorOptions& o) {
                                    : train::XnorLayers::kPaper;
   double iou = -1;
   if (!o.default_anchors) {
-    const dataset::Anchors a = dataset_anchors(o, width, height, 6);
+    const dataset::Anchors a = dataset_anchors(o, width, height, count);
     cfg.anchors = a.anchors, iou = a.average_iou;
   }
   dataset::write_file_atomically(o.out, train::xyolo_cfg(cfg));
-  std::printf("%s: xYOLO for %d classes at %dx%d, XNOR layers %s, %s\n", o.out.c_str(), cfg.classes,
-              width, height, o.xnor.c_str(),
-              iou < 0 ? "the example's anchors"
-                      : ("anchors from the dataset (average IoU " +
-                         std::to_string(int(100 * iou + .5)) + "%)")
-                            .c_str());
+  std::printf(
+      "%s: %s for %d classes at %dx%d, XNOR layers %s, %s\n", o.out.c_str(),
+      o.network.empty() ? "xYOLO" : o.network.c_str(), cfg.classes, width, height, o.xnor.c_str(),
+      iou < 0
+          ? "the example's anchors"
+          : ("anchors from the dataset (average IoU " + std::to_string(int(100 * iou + .5)) + "%)")
+                .c_str());
   return 0;
 }
 
@@ -99,7 +113,9 @@ void add_anchors(CLI::App& app, Run& run) {
   s->add_option("--xnor", i->xnor, "XNOR layers: paper (m-p), float-p (m-o), none")
       ->check(CLI::IsMember({"paper", "float-p", "none"}))
       ->capture_default_str();
-  s->add_flag("--default-anchors", i->default_anchors, "keep the example's anchors");
+  s->add_option("--network", i->network,
+                "the cfg to adapt (default: the paper's xYOLO, examples/xyolo.cfg)");
+  s->add_flag("--default-anchors", i->default_anchors, "keep the network's own anchors");
   s->add_option("--seed", i->seed, "k-means seed")->capture_default_str();
   s->callback([i, &run] { run = [i] { return run_init_cfg(*i); }; });
 }

@@ -37,14 +37,26 @@ void drop_xnor(std::vector<std::string>& lines) {
 
 }  // namespace
 
+int anchor_count(std::string_view cfg) {
+  std::istringstream in{std::string(cfg)};
+  bool in_yolo = false;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] == '[') in_yolo = line.rfind("[yolo]", 0) == 0;
+    if (in_yolo && trimmed_key(line) == "num") return std::stoi(line.substr(line.find('=') + 1));
+  }
+  return 0;
+}
+
 std::string xyolo_cfg(const XyoloCfgOptions& o) {
   if (o.classes < 1) throw std::invalid_argument("a cfg needs at least one class");
-  if (!o.anchors.empty() && o.anchors.size() != 6)
-    throw std::invalid_argument("xYOLO has 6 anchors (3 per head), got " +
+  const std::string base = o.base.empty() ? std::string(xyolo_example_cfg()) : o.base;
+  const int count = anchor_count(base);
+  if (!o.anchors.empty() && int(o.anchors.size()) != count)
+    throw std::invalid_argument("the network has " + std::to_string(count) + " anchors, got " +
                                 std::to_string(o.anchors.size()));
   // Sections as lists of lines, so a head's output convolution can be found from its [yolo].
   std::vector<std::vector<std::string>> sections(1);
-  std::istringstream in{std::string(xyolo_example_cfg())};
+  std::istringstream in{base};
   for (std::string line; std::getline(in, line);) {
     if (!line.empty() && line[0] == '[') sections.emplace_back();
     sections.back().push_back(line);

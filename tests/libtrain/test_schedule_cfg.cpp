@@ -1,7 +1,10 @@
 // The budget's plan, the cfg generator, anchors, initialisation and --init-from.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <random>
+
+#include "test_support.h"
 
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/infer/cfg.h"
@@ -12,11 +15,16 @@
 
 using namespace xyolo;
 using namespace xyolo::train;
+using xyolo::testing::message_of;
 
 namespace {
 
 infer::Network network_of(const std::string& text) {
   return infer::Network::from_cfg(infer::parse_cfg(text, "test.cfg"));
+}
+
+std::string read_source_file(const std::string& relative) {
+  return xyolo::testing::read_text(std::filesystem::path(xyolo::testing::source_dir()) / relative);
 }
 
 int count_of(const std::string& text, const std::string& what) {
@@ -70,6 +78,33 @@ TEST(XyoloCfg, ClassesFiltersAnchorsAndXnorLayers) {
       << "2 classes and the example's anchors give the example back";
   o.anchors.pop_back();
   EXPECT_THROW(xyolo_cfg(o), std::invalid_argument);
+}
+
+// Another network's cfg adapted the same way: a member with three heads and nine anchors.
+TEST(XyoloCfg, AnotherNetworkWithThreeHeads) {
+  XyoloCfgOptions o;
+  o.base = read_source_file("examples/xyolo-3head.cfg");
+  EXPECT_EQ(anchor_count(o.base), 9);
+  EXPECT_EQ(anchor_count(xyolo_example_cfg()), 6);
+  o.classes = 4;
+  o.width = 288, o.height = 384;
+  for (int k = 1; k <= 9; ++k) o.anchors.push_back({double(2 * k), double(3 * k)});
+  infer::Network net = network_of(xyolo_cfg(o));
+  EXPECT_EQ(net.options().width, 288);
+  EXPECT_EQ(net.options().height, 384);
+  int heads = 0;
+  for (const auto& layer : net.layers())
+    if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get())) {
+      ++heads;
+      EXPECT_EQ(yolo->classes, 4);
+      EXPECT_EQ(yolo->anchors.size(), 18u);
+      EXPECT_EQ(yolo->anchors[16], 18);
+      EXPECT_EQ(yolo->in_shapes[0].c, (4 + 5) * 3);
+    }
+  EXPECT_EQ(heads, 3);
+  o.anchors.resize(6);
+  EXPECT_NE(message_of<std::invalid_argument>([&] { xyolo_cfg(o); }).find("has 9 anchors, got 6"),
+            std::string::npos);
 }
 
 TEST(Anchors, KMeansFindsTheClusters) {

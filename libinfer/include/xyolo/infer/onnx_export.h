@@ -31,8 +31,8 @@
 
 namespace xyolo::infer {
 
-// ONNX opset 11: the newest whose Resize, Slice and Split forms OpenCV 4.6's importer reads, and
-// what OpenVINO and TensorRT have read since 2020.
+// ONNX opset 11: OpenCV 4.6's importer reads it (the tests run every kind of export through it), and
+// IR version 6, its own, so that older runtimes read the file too.
 constexpr int kOnnxOpset = 11;
 
 struct OnnxOptions {

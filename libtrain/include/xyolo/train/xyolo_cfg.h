@@ -1,5 +1,6 @@
-// The xYOLO cfg for a dataset: examples/xyolo.cfg (built in) with the dataset's class count, each
-// YOLO head's filters = (classes + 5) x its masks, its anchors and input size.
+// A network's cfg for a dataset: examples/xyolo.cfg (built in) or another YOLO v3 cfg, with the
+// dataset's class count, each YOLO head's filters = (classes + 5) x its masks, its anchors and
+// input size.
 #pragma once
 
 #include <string>
@@ -15,8 +16,9 @@ namespace xyolo::train {
 enum class XnorLayers { kPaper, kFloatP, kNone };
 
 struct XyoloCfgOptions {
+  std::string base;  // the cfg text to adapt; empty: examples/xyolo.cfg
   int classes = 2;
-  std::vector<dataset::BoxSize> anchors;  // empty: the example's (robocup_ml + TORSO at 256x256)
+  std::vector<dataset::BoxSize> anchors;  // empty: the base's (the example's: robocup_ml + TORSO)
   int width = 256, height = 256;
   XnorLayers xnor = XnorLayers::kPaper;
 };
@@ -24,7 +26,11 @@ struct XyoloCfgOptions {
 // examples/xyolo.cfg as it was built in.
 std::string_view xyolo_example_cfg();
 
-// Throws std::invalid_argument when classes < 1 or the anchor count is not the cfg's num (6).
+// The anchor count of a cfg: num= of its first [yolo] (0 when it has none).
+int anchor_count(std::string_view cfg);
+
+// Throws std::invalid_argument when classes < 1 or the anchor count is not the base's num (xYOLO:
+// 6). XnorLayers::kPaper keeps the base's own xnor=1 lines; kFloatP drops the first head's.
 std::string xyolo_cfg(const XyoloCfgOptions& options);
 
 }  // namespace xyolo::train
