@@ -11,13 +11,19 @@
 namespace xyolo::dataset {
 namespace {
 
-// "20190606_r2_cam0_20190606_204236.jpg" -> "20190606_r2".
-std::string first_two_fields(const std::string& name) {
-  const std::string base = name.substr(name.find_last_of('/') + 1);
+// The file name without folder, extension and frame counter: a trailing number, with the camera
+// word some recorders put after it ("marvin_ball0013.png" -> "marvin_ball", "rec_0042_upper.png"
+// -> "rec"), then its first two '_'/'-' fields ("20190606_r2_cam0_20190606_204236.jpg" ->
+// "20190606_r2", a recording session of robocup_ml).
+std::string recording_of(const std::string& name) {
+  std::string base = name.substr(name.find_last_of('/') + 1);
+  base = base.substr(0, base.find('.'));
+  static const std::regex frame_counter(R"(([_-]?[0-9]+)([_-][A-Za-z]+)?$)");
+  const std::string stripped = std::regex_replace(base, frame_counter, "");
+  if (!stripped.empty()) base = stripped;
   const size_t first = base.find_first_of("_-");
-  if (first == std::string::npos) return base.substr(0, base.find('.'));
-  const size_t second = base.find_first_of("_-.", first + 1);
-  return base.substr(0, second);
+  if (first == std::string::npos) return base;
+  return base.substr(0, base.find_first_of("_-", first + 1));
 }
 
 }  // namespace
@@ -31,7 +37,7 @@ std::string group_of(const std::string& name, const std::string& imageset,
       throw std::invalid_argument("--group-by imageset: the export names no imageset for " + name);
     return imageset;
   }
-  if (by == "auto") return imageset.empty() ? first_two_fields(name) : imageset;
+  if (by == "auto") return imageset.empty() ? recording_of(name) : imageset;
   if (by.rfind("regex:", 0) == 0) {
     std::regex pattern;
     try {
@@ -87,6 +93,14 @@ Split split_by_groups(const std::vector<std::string>& image_groups, const SplitO
                                std::to_string(int(options.large_group_warning * 100)) +
                                "%): the split cannot be balanced; consider --group-by");
   }
+  size_t single = 0;
+  for (const auto& [name, indices] : members) single += indices.size() == 1;
+  if (options.group_by != "none" && members.size() >= 10 && 2 * single > members.size())
+    split.warnings.push_back(
+        std::to_string(single) + " of " + std::to_string(members.size()) +
+        " groups hold a single image: the groups look like frames, so frames of one recording "
+        "can fall on both sides of the split; give --group-by regex:PATTERN (e.g. "
+        "'regex:^([a-z]+_[a-z]+)') or --group-by imageset");
   if (members.size() == 1 && target > 0)
     split.warnings.push_back("all images are in one group ('" + members.begin()->first +
                              "'): nothing goes to test; choose another --group-by");

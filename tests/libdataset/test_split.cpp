@@ -14,6 +14,13 @@ TEST(SplitGroups, DefaultGroupIsImagesetElseFirstTwoFields) {
   EXPECT_EQ(group_of("sub/a-b-c.png", "", options), "a-b");
   EXPECT_EQ(group_of("1028-img00691.png", "1028", options), "1028");
   EXPECT_EQ(group_of("plain.png", "", options), "plain");
+  // Frame counters are not part of the recording: another team's ROBOT_RECORDINGNNNN frames.
+  EXPECT_EQ(group_of("marvin_ball0013.png", "", options), "marvin_ball");
+  EXPECT_EQ(group_of("imgs/marvin_ball0014.png", "", options), "marvin_ball");
+  EXPECT_EQ(group_of("rec_0042_upper.png", "", options), "rec");
+  EXPECT_EQ(group_of("rec_0043_lower.png", "", options), "rec");
+  EXPECT_EQ(group_of("1028-img00691.png", "", options), "1028-img");
+  EXPECT_EQ(group_of("0017.png", "", options), "0017") << "a name that is all counter stays";
   SplitOptions by_regex;
   by_regex.group_by = "regex:_(r[0-9]+)_";
   EXPECT_EQ(group_of("20190606_r2_cam0.jpg", "", by_regex), "r2");
@@ -56,10 +63,10 @@ TEST(SplitGroups, SeededWholeGroupsNearTheFraction) {
 
 TEST(SplitGroups, WarnsAboutLargeAndSingleGroups) {
   std::vector<std::string> groups(40, "big");
-  for (int i = 0; i < 10; ++i) groups.push_back("small" + std::to_string(i));
+  for (int i = 0; i < 10; ++i) groups.insert(groups.end(), 2, "small" + std::to_string(i));
   const Split split = split_by_groups(groups, {});
   ASSERT_EQ(split.warnings.size(), 1u);
-  EXPECT_NE(split.warnings[0].find("group 'big' holds 40 of 50 images"), std::string::npos);
+  EXPECT_NE(split.warnings[0].find("group 'big' holds 40 of 60 images"), std::string::npos);
   EXPECT_FALSE(split.test.empty());
   const Split one = split_by_groups(std::vector<std::string>(10, "only"), {});
   EXPECT_TRUE(one.test.empty());
@@ -68,4 +75,19 @@ TEST(SplitGroups, WarnsAboutLargeAndSingleGroups) {
   SplitOptions bad;
   bad.test_fraction = 1.5;
   EXPECT_THROW(split_by_groups(groups, bad), std::invalid_argument);
+}
+
+// Groups of one frame each (a naming rule the automatic grouping does not know) let frames of one
+// recording fall on both sides of the split: say so, and how to group instead.
+TEST(SplitGroups, WarnsWhenTheGroupsLookLikeFrames) {
+  std::vector<std::string> groups;
+  for (int i = 0; i < 30; ++i) groups.push_back("frame" + std::to_string(i) + "_of_a_recording");
+  groups.insert(groups.end(), 5, "a_session");
+  const Split split = split_by_groups(groups, {});
+  ASSERT_EQ(split.warnings.size(), 1u);
+  EXPECT_NE(split.warnings[0].find("30 of 31 groups hold a single image"), std::string::npos);
+  EXPECT_NE(split.warnings[0].find("--group-by"), std::string::npos);
+  std::vector<std::string> sessions;
+  for (int i = 0; i < 30; ++i) sessions.insert(sessions.end(), 3, "session" + std::to_string(i));
+  EXPECT_TRUE(split_by_groups(sessions, {}).warnings.empty());
 }

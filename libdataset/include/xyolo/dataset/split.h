@@ -10,9 +10,11 @@ namespace xyolo::dataset {
 struct SplitOptions {
   double test_fraction = 0.1;
   uint64_t seed = 1;
-  // "auto": the imageset where the export knows it, else the file name's first two '_'/'-'
-  // separated fields (robocup_ml: DATE_ROBOT, a recording session); "imageset"; "none" (each image
-  // its own group); "regex:PATTERN" (the first capture group, else the whole match).
+  // "auto": the imageset where the export knows it, else the file name without its frame counter
+  // (a trailing number, and a camera word after it: "marvin_ball0013", "rec_0042_upper"), cut to
+  // its first two '_'/'-' separated fields (robocup_ml: DATE_ROBOT, a recording session);
+  // "imageset"; "none" (each image its own group); "regex:PATTERN" (the first capture group, else
+  // the whole match).
   std::string group_by = "auto";
   double large_group_warning = 0.3;  // warn when one group holds more than this share of the images
 };
