@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
+#include <unordered_set>
 
 #include "text_util.h"
 
@@ -86,8 +87,18 @@ std::string point_text(const Point& p) {
   return text;
 }
 
-bool same_annotation(const Annotation& a, const Annotation& b) {
-  return to_lower(a.type) == to_lower(b.type) && a.vector == b.vector;
+// Two annotations are the same when their types (in any case) and points are: the key holds the
+// lower-case type and the points' bits (+ 0.0 makes -0 and 0 one key). A hash set of keys replaced
+// comparing each annotation with every kept one: a million annotations over 10 images took over 5
+// minutes that way.
+std::string annotation_key(const Annotation& a) {
+  std::string key = to_lower(a.type);
+  key.push_back('\0');
+  for (const Point& p : a.vector) {
+    const double xy[2] = {p.x + 0.0, p.y + 0.0};
+    key.append(reinterpret_cast<const char*>(xy), sizeof xy);
+  }
+  return key;
 }
 
 }  // namespace
@@ -97,7 +108,7 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
   Counts c;
   c.images = 1;
   std::vector<LabelBox> boxes;
-  std::vector<const Annotation*> kept;
+  std::unordered_set<std::string> kept;  // annotation_key of every annotation kept so far
   const double W = image.width, H = image.height;
   const bool foot_rule = options.goalpost_boxes == GoalpostBoxes::kFoot ||
                          (options.goalpost_boxes == GoalpostBoxes::kAuto && !boxes_are_labels);
@@ -137,14 +148,12 @@ std::vector<LabelBox> convert_annotations(const ImageEntry& image, bool boxes_ar
             std::to_string(n));
       continue;
     }
-    if (std::any_of(kept.begin(), kept.end(),
-                    [&](const Annotation* k) { return same_annotation(*k, a); })) {
+    if (!kept.insert(annotation_key(a)).second) {
       ++c.duplicates;
       report.warning(a.where, image.name, int(i),
                      "duplicate of an earlier " + a.type + " annotation (dropped)");
       continue;
     }
-    kept.push_back(&a);
     std::vector<Point> points = a.vector;
     bool outside = false, clipped = false;
     for (Point& p : points) {

@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <chrono>
 
 #include <gtest/gtest.h>
 
@@ -180,6 +181,28 @@ TEST(Labels, ReportsBadAnnotations) {
   EXPECT_EQ(report.counts().clipped, 2);
   EXPECT_EQ(report.counts().duplicates, 1);
   EXPECT_EQ(report.counts().unknown_types.at("referee"), 1);
+}
+
+// Duplicates are found through a hash of the annotations, not by comparing each with every kept
+// one: 200,000 on one image (20 billion comparisons the old way, minutes) take well under a second.
+// Case of the type and the sign of a zero do not make annotations different.
+TEST(Labels, DuplicatesAmongManyAnnotations) {
+  std::vector<Annotation> many;
+  for (int k = 0; k < 200000; ++k) {
+    const double x = k % 600, y = (k / 600) % 440 + (k / 264000.0);
+    many.push_back(annotation("ball", {{x, y}, {x + 3 + k % 7, y + 3}}));
+  }
+  many.push_back(annotation("Ball", {{0, 0}, {3, 3}}));     // = annotation 0 but for the case
+  many.push_back(annotation("ball", {{-0.0, 0}, {3, 3}}));  // = annotation 0: -0 is 0
+  many.push_back(annotation("goalpost", {{0, 0}, {3, 3}}));
+  Report report;
+  const auto start = std::chrono::steady_clock::now();
+  const auto lines = lines_of(image_with(many, 640, 480), report);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(report.counts().duplicates, 2) << "the 200,000 are distinct";
+  EXPECT_EQ(lines.size(), 200001u) << "and the goal post is kept";
+  EXPECT_LT(seconds, 10.0) << "quadratic again?";
 }
 
 TEST(Labels, ClassAliases) {
