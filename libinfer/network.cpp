@@ -62,8 +62,42 @@ Network Network::from_cfg_file(const std::string& path) {
   return from_cfg(read_cfg_file(path));
 }
 
+namespace {
+
+// A weights file that cannot be this cfg's, refused before any layer is read: how many floats it
+// holds against how many the cfg needs, and where it would run out.
+void check_weights_size(const WeightsReader& reader,
+                        const std::vector<std::unique_ptr<Layer>>& layers, const std::string& cfg) {
+  uint64_t needed = 0;
+  for (const auto& layer : layers) needed += layer->parameter_count();
+  const uint64_t bytes = reader.bytes_after_header(), held = bytes / sizeof(float);
+  if (bytes == needed * sizeof(float)) return;
+  std::string where;
+  uint64_t so_far = 0;
+  for (const auto& layer : layers) {
+    so_far += layer->parameter_count();
+    if (so_far > held) {
+      where = "; it runs out in the [" + std::string(layer->type()) + "] at line " +
+              std::to_string(layer->cfg_line);
+      break;
+    }
+  }
+  const std::string odd =
+      bytes % sizeof(float) ? " and " + std::to_string(bytes % sizeof(float)) + " stray bytes" : "";
+  throw ModelError(cfg, 0,
+                   "weights file " + reader.path() + " holds " + std::to_string(held) + " floats" +
+                       odd + " after its header, the cfg needs " + std::to_string(needed) + " (" +
+                       (held < needed   ? std::to_string(needed - held) + " too few"
+                        : held > needed ? std::to_string(held - needed) + " too many"
+                                        : "the floats fit, the stray bytes do not") +
+                       where + "): a cfg/weights mismatch");
+}
+
+}  // namespace
+
 void Network::load_weights(const std::string& path) {
   WeightsReader reader(path);
+  check_weights_size(reader, layers_, cfg_file_);
   header_ = reader.header();
   for (auto& layer : layers_) layer->load(reader);
   reader.finish(cfg_file_);

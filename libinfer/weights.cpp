@@ -24,6 +24,12 @@ WeightsReader::WeightsReader(const std::string& path)
       throw ModelError(path, 0, "weights header cut short");
     header_.seen = seen;
   }
+  const long start = std::ftell(file_);
+  if (start >= 0 && std::fseek(file_, 0, SEEK_END) == 0) {
+    const long end = std::ftell(file_);
+    bytes_after_header_ = end > start ? uint64_t(end - start) : 0;
+    std::fseek(file_, start, SEEK_SET);
+  }
 }
 
 WeightsReader::~WeightsReader() {

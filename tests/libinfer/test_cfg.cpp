@@ -92,11 +92,20 @@ TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {
   const std::string short_error =
       message_of<ModelError>([&] { again.load_weights(dir.str("short.weights")); });
   EXPECT_NE(short_error.find(dir.str("m.cfg") + ":"), std::string::npos) << short_error;
-  EXPECT_NE(short_error.find("ends after"), std::string::npos) << short_error;
+  EXPECT_NE(short_error.find("holds 138847 floats after its header, the cfg needs 138848 (1 too "
+                             "few; it runs out in the [convolutional] at line "),
+            std::string::npos)
+      << short_error;
   write_text(dir.path() / "long.weights", bytes + std::string(8, '\0'));
   EXPECT_EQ(message_of<ModelError>([&] { again.load_weights(dir.str("long.weights")); }),
             dir.str("m.cfg") + ": weights file " + dir.str("long.weights") +
-                " has 2 floats more than the cfg's 138848 (a cfg/weights mismatch)");
+                " holds 138850 floats after its header, the cfg needs 138848 (2 too many): a "
+                "cfg/weights mismatch");
+  write_text(dir.path() / "odd.weights", bytes + std::string(3, '\0'));
+  EXPECT_NE(message_of<ModelError>([&] {
+              again.load_weights(dir.str("odd.weights"));
+            }).find("138848 floats and 3 stray bytes"),
+            std::string::npos);
   // An old header (minor 1) stores `seen` in 4 bytes.
   std::string old = bytes;
   old[4] = 1;

@@ -22,6 +22,9 @@ class WeightsReader {
   explicit WeightsReader(const std::string& path);
   ~WeightsReader();
   const WeightsHeader& header() const { return header_; }
+  // Bytes after the header, what the layers' floats must fill exactly.
+  uint64_t bytes_after_header() const { return bytes_after_header_; }
+  const std::string& path() const { return path_; }
   // Reads count floats for `what` of the layer at cfg_line; throws ModelError when the file ends.
   void read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file,
             int cfg_line);
@@ -33,6 +36,7 @@ class WeightsReader {
   FILE* file_ = nullptr;
   WeightsHeader header_;
   size_t floats_read_ = 0;
+  uint64_t bytes_after_header_ = 0;
 };
 
 class WeightsWriter {
