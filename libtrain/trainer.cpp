@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "run_lock.h"
 #include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/dataset.h"
 #include "xyolo/dataset/draw.h"
@@ -138,12 +139,14 @@ class Run {
   int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
   bool terminal_ = false;
   std::string abort_reason_;
+  std::unique_ptr<RunLock> lock_;  // held from open_folder() on
 };
 
 void Run::open_folder() {
   if (o_.resume) {
     if (!fs::exists(dir_ / "run.json"))
       throw std::runtime_error(dir_.string() + ": no run.json to resume");
+    lock_ = std::make_unique<RunLock>(dir_);
     run_json_ = read_run_json(dir_ / "run.json");
     if (o_.dataset.empty()) o_.dataset = run_json_["dataset"];
     o_.seed = run_json_["seed"];
@@ -161,6 +164,7 @@ void Run::open_folder() {
     throw std::invalid_argument("a run needs a dataset and a cfg");
   const std::string cfg_text = o_.cfg.empty() ? o_.cfg_text : read_text(o_.cfg);
   fs::create_directories(dir_);
+  lock_ = std::make_unique<RunLock>(dir_);
   dataset::write_file_atomically((dir_ / "train.cfg").string(), cfg_text);
   run_json_ = {{"version", 1},
                {"xyolo_version", "0.1"},

@@ -100,3 +100,30 @@ TEST_F(TrainCommand, BadOptionsNameThemselves) {
   EXPECT_EQ(resume.exit_code, 1);
   EXPECT_NE(resume.output.find("run.json"), std::string::npos) << resume.output;
 }
+
+// A second `xyolo train` on a folder in use refuses, naming the holder; after kill -9 the lock is
+// gone with the process and --resume continues the run.
+TEST_F(TrainCommand, OneRunPerFolderAndNoStaleLockAfterKill9) {
+  const std::string run = dir_->str("locked");
+  const CommandResult started = run_shell("'" XYOLO_BINARY "' train " + dir_->str("data") +
+                                          " --cfg " + dir_->str("x.cfg") + " -o " + run +
+                                          " --iterations 1000000 --checkpoint-every 1it --quiet "
+                                          "> /dev/null 2>&1 & echo $!");
+  const std::string pid = started.output.substr(0, started.output.find('\n'));
+  for (int tries = 0; tries < 300 && !fs::exists(fs::path(run) / "checkpoint.bin"); ++tries)
+    run_shell("sleep 0.1");
+  ASSERT_TRUE(fs::exists(fs::path(run) / "checkpoint.bin")) << "the first run never checkpointed";
+  const CommandResult second =
+      run_shell("timeout -s KILL 30 '" XYOLO_BINARY "' train --resume -o " + run + " --quiet 2>&1");
+  EXPECT_EQ(second.exit_code, 1) << second.output;
+  EXPECT_NE(second.output.find("another xyolo train (pid " + pid + ") is using this run folder"),
+            std::string::npos)
+      << second.output;
+  run_shell("kill -9 " + pid + "; while kill -0 " + pid + " 2>/dev/null; do sleep 0.05; done");
+  const CommandResult resumed =
+      run_shell("timeout --preserve-status -s INT 3 '" XYOLO_BINARY "' train --resume -o " + run +
+                " --quiet 2>&1");
+  EXPECT_EQ(resumed.exit_code, 130)
+      << "the resumed run should train until Ctrl-C: " << resumed.output;
+  EXPECT_EQ(resumed.output.find("another xyolo train"), std::string::npos) << resumed.output;
+}
