@@ -68,7 +68,8 @@ void add_convert(CLI::App& app, Run& run) {
   c->add_flag("--absolute-paths", o->absolute_paths, "absolute paths in obj.data and the lists");
   c->add_option("--image-mode", o->image_mode, "hardlink, symlink or copy (without --resize)")
       ->capture_default_str();
-  c->add_flag("--overwrite", o->overwrite, "replace an existing output folder");
+  c->add_flag("--overwrite", o->overwrite,
+              "replace an existing dataset xyolo wrote (one with a valid dataset.json)");
   c->callback([o, &run] { run = [o] { return run_convert(*o); }; });
 }
 

@@ -168,6 +168,18 @@ std::string WriteSummary::text() const {
   return out.str();
 }
 
+// Our marker: the dataset.json every dataset we write holds, valid against its schema. --overwrite
+// deletes nothing else (a mistyped -o must not take a user's folder with it).
+static bool is_our_dataset(const fs::path& folder) {
+  std::ifstream in(folder / "dataset.json");
+  if (!in) return false;
+  try {
+    return validate_against_schema(nlohmann::json::parse(in), "dataset.schema.json").empty();
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::string& out_dir,
                                    const DatasetOptions& options, const WriteOptions& write,
                                    Report& report) {
@@ -178,6 +190,10 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
   const fs::path out = fs::absolute(out_dir).lexically_normal();
   if (fs::exists(out) && !write.overwrite)
     throw std::runtime_error(out.string() + " exists: choose another -o or pass --overwrite");
+  if (fs::exists(out) && !is_our_dataset(out))
+    throw std::runtime_error(out.string() +
+                             " exists and is not a dataset xyolo wrote (no valid dataset.json): "
+                             "--overwrite replaces only those; choose another -o");
   if (write.resize && (write.resize->first < 1 || write.resize->second < 1))
     throw std::invalid_argument("--resize needs a positive WxH");
 

@@ -69,6 +69,25 @@ TEST_F(ConvertFixture, WritesBothDarknetLayouts) {
   EXPECT_EQ(read_text(fs::path(out()) / "obj.names"), "ball\ngoalpost\n");
 }
 
+// --overwrite replaces a dataset xyolo wrote, and refuses any other folder, leaving it whole.
+TEST_F(ConvertFixture, OverwriteReplacesOnlyOurDatasets) {
+  ASSERT_EQ(convert(ball).exit_code, 0);
+  const CommandResult again =
+      convert(ball + "b.jpg|ball|not in image\n", "export.txt", "--overwrite");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_TRUE(fs::exists(fs::path(out()) / "labels/b.txt")) << "the new dataset replaced the old";
+  const fs::path mine = dir.path() / "my-photos";
+  write_text(mine / "holiday.jpg", "not ours");
+  write_text(dir.path() / "export.txt", ball);
+  const CommandResult refused =
+      run_xyolo("convert '" + dir.str("export.txt") + "' --images '" + dir.str("images") +
+                "' -o '" + mine.string() + "' --quiet --overwrite");
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("is not a dataset xyolo wrote"), std::string::npos)
+      << refused.output;
+  EXPECT_EQ(read_text(mine / "holiday.jpg"), "not ours");
+}
+
 TEST_F(ConvertFixture, MalformedLine) {
   expect_failure(convert(ball + "a.jpg|ball\n"), dir.str("export.txt") + ":2:", "field(s)");
 }
