@@ -32,6 +32,9 @@ void add_export_options(CLI::App& c, ExportOptions& o) {
       ->capture_default_str();
   c.add_option("--foot-side-scale", o.side_scale, "goal-post foot box: side = scale x foot width")
       ->capture_default_str();
+  c.add_option("--max-megapixels", o.max_megapixels,
+               "refuse images whose header claims more pixels than this (before decoding them)")
+      ->capture_default_str();
   c.add_flag("--quiet", o.quiet, "no progress lines");
 }
 
@@ -68,6 +71,7 @@ dataset::DatasetOptions dataset_options(const ExportOptions& o) {
   d.strict = o.strict;
   d.use_images = !o.no_images;
   d.threads = o.threads;
+  d.max_megapixels = o.max_megapixels;
   d.progress = o.quiet ? nullptr : &std::cerr;
   return d;
 }

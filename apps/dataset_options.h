@@ -26,6 +26,7 @@ struct ExportOptions {
   int threads = 0;
   double min_side = 2.0;
   double side_scale = 1.0;
+  double max_megapixels = 100;
   bool quiet = false;
 };
 

@@ -1,5 +1,6 @@
 #include "xyolo/dataset/dataset.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -26,7 +27,8 @@ std::string unsafe_name_reason(const std::string& name) {
   return "";
 }
 
-void check_image_file(PreparedImage& image, const ImageEntry& entry, Report& report) {
+void check_image_file(PreparedImage& image, const ImageEntry& entry, double max_megapixels,
+                      Report& report) {
   const auto error = [&](const std::string& message) {
     report.error(entry.where, entry.name, -1, message);
   };
@@ -41,6 +43,15 @@ void check_image_file(PreparedImage& image, const ImageEntry& entry, Report& rep
   if (header.kind == ImageKind::kUnknown) return error("not a JPEG or PNG image: " + image.source);
   if (header.width <= 0 || header.height <= 0 || !header.complete)
     return error("truncated image: " + image.source);
+  const double megapixels = double(header.width) * double(header.height) / 1e6;
+  if (megapixels > max_megapixels) {
+    char amount[64];
+    std::snprintf(amount, sizeof amount, "%.0f MP, over the limit of %g MP", megapixels,
+                  max_megapixels);
+    return error("image " + image.source + " claims " + std::to_string(header.width) + "x" +
+                 std::to_string(header.height) + " pixels in its header (" + amount +
+                 "): not decoded; --max-megapixels raises the limit");
+  }
   if (entry.width > 0 && (header.width != entry.width || header.height != entry.height))
     return error("image " + image.source + " is " + std::to_string(header.width) + "x" +
                  std::to_string(header.height) + " but the export says " +
@@ -100,7 +111,7 @@ PreparedDataset prepare_dataset(const std::vector<ExportInput>& inputs,
     const auto& [e, entry] = entries[i];
     if (image.usable && options.use_images) {
       image.usable = false;
-      check_image_file(image, *entry, report);
+      check_image_file(image, *entry, options.max_megapixels, report);
     }
     if (!image.usable) return progress.advance();
     if (entry->width > 0) {

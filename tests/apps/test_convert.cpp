@@ -145,6 +145,19 @@ TEST_F(ConvertFixture, TruncatedImage) {
   expect_failure(convert(ball), dir.str("export.txt") + ":1: error:", "truncated image");
 }
 
+// A header that claims 400 megapixels (a decompression bomb, or a broken writer) is refused from
+// the header alone, before anything decodes it.
+TEST_F(ConvertFixture, ImageClaimingTooManyPixelsIsRefusedBeforeDecoding) {
+  cv::imwrite(dir.str("images/a.png"), cv::Mat(48, 64, CV_8UC3, cv::Scalar(1, 2, 3)));
+  std::string png = read_text(dir.path() / "images/a.png");
+  for (int k : {16, 20}) png.replace(size_t(k), 4, std::string("\x00\x00\x4e\x20", 4));  // 20000
+  write_text(dir.path() / "images/a.png", png);
+  const std::string line = "a.png|ball|{\"x1\": 10, \"y1\": 10, \"x2\": 20, \"y2\": 20}|\n";
+  expect_failure(convert(line), dir.str("export.txt") + ":1: error:",
+                 "claims 20000x20000 pixels in its header (400 MP, over the limit of 100 MP): not "
+                 "decoded; --max-megapixels raises the limit");
+}
+
 TEST_F(ConvertFixture, UnreadableImage) {
   write_text(dir.path() / "images/a.jpg", "this is not a picture");
   expect_failure(convert(ball), dir.str("export.txt") + ":1: error:", "not a JPEG or PNG");

@@ -35,6 +35,7 @@ struct DatasetOptions {
   bool use_images = true;            // false (--no-images): labels only, sizes from the export
   bool decode_images = false;        // decode every image to prove it readable (validate)
   int threads = 0;                   // 0: all cores
+  double max_megapixels = 100;       // images whose header claims more are errors, never decoded
   std::ostream* progress = nullptr;  // progress lines (nullptr: silent)
 };
 
