@@ -34,14 +34,20 @@ add_executable(xyolo_infer_selftest tools/infer_selftest.cpp)
 target_link_libraries(xyolo_infer_selftest PRIVATE xyolo_infer)
 add_executable(xyolo_infer_bench tools/infer_bench.cpp)
 target_link_libraries(xyolo_infer_bench PRIVATE xyolo_infer)
+# Random frames through Detector::detect(Frame); scripts/asan_frames.sh runs it under ASan + UBSan.
+add_executable(xyolo_frame_torture tools/frame_torture.cpp)
+target_link_libraries(xyolo_frame_torture PRIVATE xyolo_infer)
 
 # ONNX export (xyolo export --format onnx): only where Debian's libonnx-dev and libprotobuf-dev are
 # found, so that the runtime above still builds with nothing but a compiler.
-find_package(Protobuf QUIET)
-if(Protobuf_FOUND)
-  find_package(ONNX QUIET)
+# Never for a cross build: the host's libraries would not link for the robot.
+if(NOT CMAKE_CROSSCOMPILING)
+  find_package(Protobuf QUIET)
+  if(Protobuf_FOUND)
+    find_package(ONNX QUIET)
+  endif()
 endif()
-if(ONNX_FOUND OR TARGET onnx)
+if(ONNX_FOUND)
   add_library(xyolo_onnx STATIC onnx/onnx_export.cpp)
   target_link_libraries(xyolo_onnx PUBLIC xyolo_infer PRIVATE onnx onnx_proto protobuf::libprotobuf)
   target_compile_options(xyolo_onnx PRIVATE -Wall -Wextra)

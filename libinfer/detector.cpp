@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <new>
+#include <stdexcept>
 
 #include "xyolo/infer/error.h"
 
@@ -66,8 +68,9 @@ void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms) {
   }
 }
 
-std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
-                                     int width, int height, int net_w, int net_h, bool letterbox) {
+void append_detections(const std::vector<Candidate>& candidates, float threshold, int width,
+                       int height, int net_w, int net_h, bool letterbox,
+                       std::vector<Detection>& detections) {
   // Letterbox: the image was scaled by s into the middle of the network input (correct_yolo_boxes).
   float sx = 1, sy = 1, ox = 0, oy = 0;
   if (letterbox) {
@@ -75,7 +78,6 @@ std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, f
     sx = float(net_w) / (width * s), sy = float(net_h) / (height * s);
     ox = (net_w - width * s) / 2 / net_w, oy = (net_h - height * s) / 2 / net_h;
   }
-  std::vector<Detection> detections;
   for (const Candidate& c : candidates)
     for (size_t k = 0; k < c.probabilities.size(); ++k) {
       if (!(c.probabilities[k] > threshold)) continue;
@@ -86,6 +88,12 @@ std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, f
                (c.box.x2 - ox) * sx * width, (c.box.y2 - oy) * sy * height};
       detections.push_back(d);
     }
+}
+
+std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
+                                     int width, int height, int net_w, int net_h, bool letterbox) {
+  std::vector<Detection> detections;
+  append_detections(candidates, threshold, width, height, net_w, net_h, letterbox, detections);
   return detections;
 }
 
@@ -109,8 +117,11 @@ void rgb_to_planes(const uint8_t* __restrict rgb, size_t plane, float* __restric
 
 }  // namespace
 
-void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net_h, bool letterbox,
-                   float* input) {
+namespace {
+
+// prepare_input for any frame: `channels` bytes a pixel (the first three RGB), rows `stride` apart.
+void prepare_frame(const uint8_t* pixels, int width, int height, int channels, size_t stride,
+                   int net_w, int net_h, bool letterbox, float* input) {
   int new_w = net_w, new_h = net_h;
   if (letterbox) {
     const float s = std::min(float(net_w) / width, float(net_h) / height);
@@ -118,9 +129,9 @@ void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net
     std::fill(input, input + size_t(3) * net_w * net_h, .5f);
   }
   const size_t plane = size_t(net_w) * net_h;
-  if (new_w == width && new_h == height &&
-      !letterbox) {  // network-sized: a conversion, no resampling
-    rgb_to_planes(rgb, plane, input);
+  if (new_w == width && new_h == height && !letterbox && channels == 3 &&
+      stride == size_t(width) * 3) {  // network-sized and packed: a conversion, no resampling
+    rgb_to_planes(pixels, plane, input);
     return;
   }
   const int dx = (net_w - new_w) / 2, dy = (net_h - new_h) / 2;
@@ -135,7 +146,7 @@ void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net
       const float wx = fx - x0;
       for (int c = 0; c < 3; ++c) {
         const auto at = [&](int yy, int xx) {
-          return float(rgb[(size_t(yy) * width + xx) * 3 + c]);
+          return float(pixels[size_t(yy) * stride + size_t(xx) * channels + c]);
         };
         const float top = at(y0, x0) * (1 - wx) + at(y0, x1) * wx,
                     bottom = at(y1, x0) * (1 - wx) + at(y1, x1) * wx;
@@ -143,6 +154,39 @@ void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net
             (top * (1 - wy) + bottom * wy) / 255.f;
       }
     }
+  }
+}
+
+DetectStatus check_frame(const Frame& f) {
+  if (!f.pixels) return DetectStatus::kNoPixels;
+  if (f.channels != 3 && f.channels != 4) return DetectStatus::kUnsupportedChannels;
+  constexpr int kLargest = 32768;
+  if (f.width < 1 || f.height < 1 || f.width > kLargest || f.height > kLargest)
+    return DetectStatus::kBadSize;
+  if (f.stride != 0 && f.stride < size_t(f.width) * size_t(f.channels))
+    return DetectStatus::kBadSize;
+  return DetectStatus::kOk;
+}
+
+}  // namespace
+
+void prepare_input(const uint8_t* rgb, int width, int height, int net_w, int net_h, bool letterbox,
+                   float* input) {
+  prepare_frame(rgb, width, height, 3, size_t(width) * 3, net_w, net_h, letterbox, input);
+}
+
+const char* to_string(DetectStatus status) {
+  switch (status) {
+    case DetectStatus::kOk:
+      return "ok";
+    case DetectStatus::kNoPixels:
+      return "the frame has no pixels (null pointer)";
+    case DetectStatus::kBadSize:
+      return "the frame's width, height or stride is impossible";
+    case DetectStatus::kUnsupportedChannels:
+      return "the frame is neither RGB (3 channels) nor RGBA (4)";
+    default:
+      return "out of memory";
   }
 }
 
@@ -163,15 +207,36 @@ int Detector::classes() const {
   return 0;
 }
 
-std::vector<Detection> Detector::detect(const uint8_t* rgb, int width, int height,
-                                        const Thresholds& t) {
-  const NetOptions& o = network_.options();
-  prepare_input(rgb, width, height, o.width, o.height, o.letter_box, input_.data());
-  return detect_input(input_.data(), width, height, t);
+DetectStatus Detector::detect(const Frame& frame, std::vector<Detection>& out,
+                              const Thresholds& t) noexcept {
+  out.clear();
+  const DetectStatus status = check_frame(frame);
+  if (status != DetectStatus::kOk) return status;
+  try {
+    const NetOptions& o = network_.options();
+    const size_t stride = frame.stride ? frame.stride : size_t(frame.width) * frame.channels;
+    prepare_frame(frame.pixels, frame.width, frame.height, frame.channels, stride, o.width,
+                  o.height, o.letter_box, input_.data());
+    run_network(input_.data(), t);
+    const NetOptions& net = network_.options();
+    append_detections(candidates_, t.confidence, frame.width, frame.height, net.width, net.height,
+                      net.letter_box, out);
+  } catch (const std::bad_alloc&) {
+    out.clear();
+    return DetectStatus::kOutOfMemory;
+  }
+  return DetectStatus::kOk;
 }
 
-std::vector<Detection> Detector::detect_input(const float* input, int width, int height,
-                                              const Thresholds& t) {
+std::vector<Detection> Detector::detect(const uint8_t* rgb, int width, int height,
+                                        const Thresholds& t) {
+  std::vector<Detection> out;
+  const DetectStatus status = detect(Frame{rgb, width, height, 3, 0}, out, t);
+  if (status != DetectStatus::kOk) throw std::invalid_argument(to_string(status));
+  return out;
+}
+
+void Detector::run_network(const float* input, const Thresholds& t) {
   const NetOptions& o = network_.options();
   network_.forward(input);
   candidates_.clear();
@@ -179,6 +244,12 @@ std::vector<Detection> Detector::detect_input(const float* input, int width, int
     if (auto* y = dynamic_cast<const YoloLayer*>(network_.layers()[i].get()))
       decode_yolo(*y, network_.output(i), o.width, o.height, t.confidence, candidates_);
   if (t.nms < 1) nms_per_class(candidates_, classes(), t.nms);
+}
+
+std::vector<Detection> Detector::detect_input(const float* input, int width, int height,
+                                              const Thresholds& t) {
+  run_network(input, t);
+  const NetOptions& o = network_.options();
   return to_detections(candidates_, t.confidence, width, height, o.width, o.height, o.letter_box);
 }
 

@@ -95,6 +95,12 @@ foreach(arch aarch64 armhf)
   set_tests_properties(libinfer_cross_${arch} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endforeach()
 
+# The runtime's detect(Frame) on 100,000 random frames, libinfer built under ASan and UBSan.
+add_test(NAME libinfer_asan_random_frames
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/asan_frames.sh ${CMAKE_BINARY_DIR}/asan-infer 100000
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(libinfer_asan_random_frames PROPERTIES TIMEOUT 900)
+
 # SERIAL: the budget test measures its own speed, other tests beside it would move the plan.
 xyolo_test(test_train SERIAL libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
   libtrain/test_loss_curve.cpp libtrain/test_schedule_cfg.cpp libtrain/test_trainer.cpp

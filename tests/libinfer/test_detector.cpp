@@ -1,7 +1,9 @@
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
+#include "infer_support.h"
 #include "xyolo/infer/detector.h"
 
 using namespace xyolo::infer;
@@ -88,4 +90,56 @@ TEST(PrepareInput, NetworkSizedIsExactAndLetterboxRoundTrips) {
   EXPECT_NEAR(d[0].box.y1, 0, 1e-5);
   EXPECT_NEAR(d[0].box.x2, 8, 1e-5);
   EXPECT_NEAR(d[0].box.y2, 4, 1e-5);
+}
+
+// The robot's form of detect: packed RGB, RGBA and padded rows give the same boxes; frames it
+// cannot use give a status, no boxes and no exception; `out` keeps its buffer between frames.
+TEST(DetectFrame, LayoutsStatusesAndNoThrow) {
+  Network net = Network::from_cfg(parse_cfg(xyolo::testing::xyolo_cfg_text(true), "x.cfg"));
+  xyolo::testing::randomize(net, 5);
+  Detector detector(std::move(net));
+  const int w = 300, h = 200;
+  std::mt19937 rng(3);
+  std::vector<uint8_t> rgb(size_t(w) * h * 3), rgba(size_t(w) * h * 4),
+      padded(size_t(w * 3 + 17) * h);
+  for (auto& v : rgb) v = uint8_t(rng());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      for (int c = 0; c < 4; ++c) {
+        const uint8_t v = c < 3 ? rgb[(size_t(y) * w + x) * 3 + c] : uint8_t(rng());
+        rgba[(size_t(y) * w + x) * 4 + c] = v;
+        if (c < 3) padded[size_t(y) * (w * 3 + 17) + x * 3 + c] = v;
+      }
+  std::vector<Detection> packed, alpha, strided;
+  ASSERT_EQ(detector.detect({rgb.data(), w, h}, packed), DetectStatus::kOk);
+  ASSERT_FALSE(packed.empty()) << "random weights find something at 0.25";
+  ASSERT_EQ(detector.detect({rgba.data(), w, h, 4}, alpha), DetectStatus::kOk);
+  ASSERT_EQ(detector.detect({padded.data(), w, h, 3, size_t(w * 3 + 17)}, strided),
+            DetectStatus::kOk);
+  ASSERT_EQ(alpha.size(), packed.size());
+  ASSERT_EQ(strided.size(), packed.size());
+  for (size_t i = 0; i < packed.size(); ++i) {
+    EXPECT_EQ(alpha[i].confidence, packed[i].confidence);
+    EXPECT_EQ(strided[i].box.x1, packed[i].box.x1);
+  }
+  EXPECT_EQ(detector.detect(rgb.data(), w, h).size(), packed.size()) << "the older form agrees";
+
+  const Detection* buffer = packed.data();
+  ASSERT_EQ(detector.detect({rgb.data(), w, h}, packed), DetectStatus::kOk);
+  EXPECT_EQ(packed.data(), buffer) << "the same frame again refills the same buffer";
+
+  const std::pair<Frame, DetectStatus> bad[] = {
+      {{nullptr, w, h}, DetectStatus::kNoPixels},
+      {{rgb.data(), 0, h}, DetectStatus::kBadSize},
+      {{rgb.data(), w, -3}, DetectStatus::kBadSize},
+      {{rgb.data(), 40000, 2}, DetectStatus::kBadSize},
+      {{rgb.data(), w, h, 3, size_t(w * 3 - 1)}, DetectStatus::kBadSize},
+      {{rgb.data(), w, h, 1}, DetectStatus::kUnsupportedChannels},
+      {{rgb.data(), w, h, 2}, DetectStatus::kUnsupportedChannels}};
+  for (const auto& [frame, status] : bad) {
+    std::vector<Detection> out(3);
+    EXPECT_EQ(detector.detect(frame, out), status) << to_string(status);
+    EXPECT_TRUE(out.empty());
+  }
+  EXPECT_THROW(detector.detect(nullptr, w, h), std::invalid_argument);
 }

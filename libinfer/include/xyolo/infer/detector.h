@@ -50,7 +50,11 @@ void decode_yolo(const YoloLayer& layer, const float* output, int net_width, int
 void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms);
 
 // One detection per class entry above `threshold`, boxes scaled to an image of width x height
-// (the network saw it stretched, or letterboxed when `letterbox`).
+// (the network saw it stretched, or letterboxed when `letterbox`). append_detections adds them
+// to `detections` instead.
+void append_detections(const std::vector<Candidate>& candidates, float threshold, int width,
+                       int height, int net_width, int net_height, bool letterbox,
+                       std::vector<Detection>& detections);
 std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
                                      int width, int height, int net_width, int net_height,
                                      bool letterbox);
@@ -61,10 +65,35 @@ std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, f
 void prepare_input(const uint8_t* rgb, int width, int height, int net_width, int net_height,
                    bool letterbox, float* input);
 
+// A camera frame as a robot's vision code has it: 8-bit interleaved pixels, rows `stride` bytes
+// apart (0: packed, width x channels).
+struct Frame {
+  const uint8_t* pixels = nullptr;
+  int width = 0, height = 0;
+  int channels = 3;  // 3: RGB; 4: RGBA, the alpha ignored
+  size_t stride = 0;
+};
+
+enum class DetectStatus {
+  kOk,
+  kNoPixels,             // pixels is null
+  kBadSize,              // width or height below 1 or above 32768, or stride < width x channels
+  kUnsupportedChannels,  // channels other than 3 or 4 (a grey or BGR565 frame, say)
+  kOutOfMemory,
+};
+const char* to_string(DetectStatus status);
+
 class Detector {
  public:
   Detector(const std::string& cfg_path, const std::string& weights_path);
   explicit Detector(Network network);
+  // The robot's form: never throws. A frame it cannot use gives its status and no detections;
+  // `out` is cleared and refilled, so its capacity is reused from frame to frame.
+  //   std::vector<Detection> boxes;
+  //   if (detector.detect({rgb, 640, 480}, boxes) != DetectStatus::kOk) ...
+  DetectStatus detect(const Frame& frame, std::vector<Detection>& out,
+                      const Thresholds& thresholds = {}) noexcept;
+  // Packed RGB; throws std::invalid_argument for a frame detect(Frame) would refuse.
   std::vector<Detection> detect(const uint8_t* rgb, int width, int height,
                                 const Thresholds& thresholds = {});
   // Runs an already prepared network-sized input (3 x H x W floats).
@@ -74,6 +103,8 @@ class Detector {
   int classes() const;
 
  private:
+  // input (the network's size) -> candidates_, after NMS
+  void run_network(const float* input, const Thresholds& thresholds);
   Network network_;
   std::vector<float> input_;
   std::vector<Candidate> candidates_;
