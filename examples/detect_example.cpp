@@ -22,8 +22,13 @@ int main(int argc, char** argv) {
       !ppm.read(reinterpret_cast<char*>(rgb.data()), rgb.size()))
     return std::fprintf(stderr, "%s: not an 8-bit binary PPM\n", argv[3]), 1;
   try {
-    xyolo::infer::Detector detector(argv[1], argv[2]);
-    for (const auto& d : detector.detect(rgb.data(), width, height, {0.25f, 0.45f}))
+    xyolo::infer::Detector detector(argv[1], argv[2]);  // throws for a bad cfg or weights file
+    std::vector<xyolo::infer::Detection> boxes;          // reused from frame to frame
+    // The frame loop's call never throws: a frame it cannot use gives a status.
+    const auto status = detector.detect({rgb.data(), width, height}, boxes, {0.25f, 0.45f});
+    if (status != xyolo::infer::DetectStatus::kOk)
+      return std::fprintf(stderr, "%s\n", xyolo::infer::to_string(status)), 1;
+    for (const auto& d : boxes)
       std::printf("class %d  %.2f  %.0f %.0f %.0f %.0f\n", d.cls, d.confidence, d.box.x1, d.box.y1,
                   d.box.x2, d.box.y2);
   } catch (const std::exception& e) {
