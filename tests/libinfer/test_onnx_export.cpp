@@ -171,8 +171,11 @@ TEST(OnnxExport, XnorFirstLayerOnAnImageWithZeros) {
   expect_heads_match(net, image, dir.str("model.onnx"));
 }
 
-TEST(OnnxExport, YoloV3TinyFloatAndXnor) {
-  for (const std::string name : {"yolov3-tiny.cfg", "yolov3-tiny-xnor.cfg"}) {
+// yolov3-tiny as a team would otherwise pick it, and the candidate members of the family (three
+// heads, nine anchors, wider layers).
+TEST(OnnxExport, YoloV3TinyAndTheCandidateMembers) {
+  for (const std::string name : {"yolov3-tiny.cfg", "yolov3-tiny-xnor.cfg", "xyolo-3head.cfg",
+                                 "xyolo-2x.cfg", "xyolo-2x-3head.cfg"}) {
     SCOPED_TRACE(name);
     TempDir dir{"xyolo-onnx-tiny"};
     Network net = random_network(example_cfg(name), dir, 34);
