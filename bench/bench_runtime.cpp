@@ -21,15 +21,28 @@
 #include <opencv2/dnn.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "timing.h"
 #include "xyolo/dataset/synth.h"
 #include "xyolo/infer/detector.h"
-#include "timing.h"
 #include "xyolo/infer/kernels.h"
 
 namespace {
 
 double median_ms(const std::function<void()>& run, int runs) {
   return xyolo::bench::median_ms(run, runs, std::max(5, runs / 10));
+}
+
+// OpenCV DNN's forward of every output of `net` on `blob`, one thread.
+double opencv_ms(cv::dnn::Net& net, const cv::Mat& blob, int runs) {
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  const auto outputs = net.getUnconnectedOutLayersNames();
+  std::vector<cv::Mat> out;
+  return median_ms(
+      [&] {
+        net.setInput(blob);
+        net.forward(out, outputs);
+      },
+      runs);
 }
 
 // The few libdarknet.so entry points needed, by their C signatures in darknet.h.
@@ -91,32 +104,16 @@ int main(int argc, char** argv) {
     }
     if (variant == "float" && with_opencv) {
       cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, weights);
-      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
-      const cv::Mat blob =
-          cv::dnn::blobFromImage(bgr, 1 / 255.0, cv::Size(256, 256), cv::Scalar(), true, false);
-      const auto outputs = net.getUnconnectedOutLayersNames();
-      std::vector<cv::Mat> out;
-      cv_ms = median_ms(
-          [&] {
-            net.setInput(blob);
-            net.forward(out, outputs);
-          },
+      cv_ms = opencv_ms(
+          net,
+          cv::dnn::blobFromImage(bgr, 1 / 255.0, cv::Size(256, 256), cv::Scalar(), true, false),
           runs);
     }
     const std::string onnx = dir + "/" + variant + ".onnx";
     if (with_opencv && std::ifstream(onnx)) {  // the network alone, as `ours net`
       cv::dnn::Net net = cv::dnn::readNetFromONNX(onnx);
-      net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
       const int shape[] = {1, 3, 256, 256};
-      const cv::Mat blob(4, shape, CV_32F, input.data());
-      const auto outputs = net.getUnconnectedOutLayersNames();
-      std::vector<cv::Mat> out;
-      onnx_ms = median_ms(
-          [&] {
-            net.setInput(blob);
-            net.forward(out, outputs);
-          },
-          runs);
+      onnx_ms = opencv_ms(net, cv::Mat(4, shape, CV_32F, input.data()), runs);
     }
     std::printf("%-6s %12.3f %12.3f %12.3f %12.3f %12.3f %9.1f %9.1f %9.1f\n", variant.c_str(),
                 ours, ours_net, dn, cv_ms, onnx_ms, dn > 0 ? dn / ours : 0,
