@@ -65,12 +65,14 @@ Network Network::from_cfg_file(const std::string& path) {
 namespace {
 
 // A weights file that cannot be this cfg's, refused before any layer is read: how many floats it
-// holds against how many the cfg needs, and where it would run out.
+// holds against how many the cfg needs, and where it would run out. Where the file's size cannot
+// be known (a pipe), WeightsReader::read and finish find the mismatch instead.
 void check_weights_size(const WeightsReader& reader,
                         const std::vector<std::unique_ptr<Layer>>& layers, const std::string& cfg) {
   uint64_t needed = 0;
   for (const auto& layer : layers) needed += layer->parameter_count();
-  const uint64_t bytes = reader.bytes_after_header(), held = bytes / sizeof(float);
+  if (reader.bytes_after_header() < 0) return;  // unknown: the reader checks as it reads
+  const uint64_t bytes = uint64_t(reader.bytes_after_header()), held = bytes / sizeof(float);
   if (bytes == needed * sizeof(float)) return;
   std::string where;
   uint64_t so_far = 0;

@@ -27,8 +27,7 @@ WeightsReader::WeightsReader(const std::string& path)
   const long start = std::ftell(file_);
   if (start >= 0 && std::fseek(file_, 0, SEEK_END) == 0) {
     const long end = std::ftell(file_);
-    bytes_after_header_ = end > start ? uint64_t(end - start) : 0;
-    std::fseek(file_, start, SEEK_SET);
+    if (end >= start && std::fseek(file_, start, SEEK_SET) == 0) bytes_after_header_ = end - start;
   }
 }
 

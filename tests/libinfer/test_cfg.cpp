@@ -1,4 +1,8 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <thread>
 
 #include "infer_support.h"
 #include "test_support.h"
@@ -105,6 +109,32 @@ TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {
   EXPECT_NE(message_of<ModelError>([&] {
               again.load_weights(dir.str("odd.weights"));
             }).find("138848 floats and 3 stray bytes"),
+            std::string::npos);
+  // From a pipe, whose size is unknown beforehand, the reader finds the same mismatches as it
+  // reads.
+  std::signal(SIGPIPE,
+              SIG_IGN);  // a reader that stops early makes the writer's write fail, not kill
+  const auto load_through_pipe = [&](const std::string& content) {
+    int ends[2];
+    EXPECT_EQ(pipe(ends), 0);
+    std::thread writer([&] {
+      for (size_t at = 0; at < content.size();) {
+        const ssize_t n = write(ends[1], content.data() + at, content.size() - at);
+        if (n <= 0) break;
+        at += size_t(n);
+      }
+      close(ends[1]);
+    });
+    const std::string error =
+        message_of<ModelError>([&] { again.load_weights("/dev/fd/" + std::to_string(ends[0])); });
+    close(ends[0]);  // a reader that stopped early: the writer's next write fails and it ends
+    writer.join();
+    return error;
+  };
+  EXPECT_EQ(load_through_pipe(bytes), "no error");
+  EXPECT_NE(load_through_pipe(bytes.substr(0, bytes.size() - 4)).find("ends after"),
+            std::string::npos);
+  EXPECT_NE(load_through_pipe(bytes + std::string(8, '\0')).find("has 2 floats more"),
             std::string::npos);
   // An old header (minor 1) stores `seen` in 4 bytes.
   std::string old = bytes;

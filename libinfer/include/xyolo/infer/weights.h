@@ -22,8 +22,9 @@ class WeightsReader {
   explicit WeightsReader(const std::string& path);
   ~WeightsReader();
   const WeightsHeader& header() const { return header_; }
-  // Bytes after the header, what the layers' floats must fill exactly.
-  uint64_t bytes_after_header() const { return bytes_after_header_; }
+  // Bytes after the header, what the layers' floats must fill exactly; -1 when the file cannot
+  // tell (a pipe): then read() and finish() find a mismatch as they go.
+  int64_t bytes_after_header() const { return bytes_after_header_; }
   const std::string& path() const { return path_; }
   // Reads count floats for `what` of the layer at cfg_line; throws ModelError when the file ends.
   void read(std::vector<float>& into, size_t count, const char* what, const std::string& cfg_file,
@@ -36,7 +37,7 @@ class WeightsReader {
   FILE* file_ = nullptr;
   WeightsHeader header_;
   size_t floats_read_ = 0;
-  uint64_t bytes_after_header_ = 0;
+  int64_t bytes_after_header_ = -1;
 };
 
 class WeightsWriter {
