@@ -115,10 +115,6 @@ void rgb_to_planes(const uint8_t* __restrict rgb, size_t plane, float* __restric
   }
 }
 
-}  // namespace
-
-namespace {
-
 // prepare_input for any frame: `channels` bytes a pixel (the first three RGB), rows `stride` apart.
 void prepare_frame(const uint8_t* pixels, int width, int height, int channels, size_t stride,
                    int net_w, int net_h, bool letterbox, float* input) {

@@ -295,8 +295,9 @@ OnnxGraph export_onnx(const Network& net, const std::string& path, const OnnxOpt
                   "1 x 3 x H x W: RGB planes in [0, 1], the image resized to the network's input"};
   declare(*graph.add_input(), result.input);
   const NetOptions& o = net.options();
-  std::vector<std::string> tensors;  // each layer's output
-  std::vector<std::string> candidates;
+  std::vector<std::string> tensors;     // each layer's output
+  std::vector<std::string> candidates;  // with decode: each head's rows
+  int64_t rows = 0, classes = 0;        // and their count and width
   for (size_t i = 0; i < net.layers().size(); ++i) {
     const Layer& layer = *net.layers()[i];
     const std::string hint = "layer" + std::to_string(i);
@@ -315,6 +316,8 @@ OnnxGraph export_onnx(const Network& net, const std::string& path, const OnnxOpt
       out = yolo_head(g, *yolo, in[0], hint);
       if (options.decode) {
         candidates.push_back(decode_head(g, *yolo, out, o.width, o.height, hint));
+        rows += int64_t(yolo->mask.size()) * yolo->out_shape.h * yolo->out_shape.w;
+        classes = yolo->classes;
       } else {
         const std::string name = "yolo_" + std::to_string(i);
         g.node("Identity", {out}, hint).set_output(0, name);
@@ -326,13 +329,7 @@ OnnxGraph export_onnx(const Network& net, const std::string& path, const OnnxOpt
     }
     tensors.push_back(out);
   }
-  if (options.decode && !candidates.empty()) {
-    int64_t rows = 0, classes = 0;
-    for (const auto& layer : net.layers())
-      if (auto* yolo = dynamic_cast<const YoloLayer*>(layer.get())) {
-        rows += int64_t(yolo->mask.size()) * yolo->out_shape.h * yolo->out_shape.w;
-        classes = yolo->classes;
-      }
+  if (!candidates.empty()) {
     const std::string all =
         candidates.size() == 1 ? candidates[0] : concat(g, candidates, 1, "detections");
     g.node("Identity", {all}, "detections").set_output(0, "detections");
