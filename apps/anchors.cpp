@@ -67,8 +67,9 @@ int run_anchors(const AnchorOptions& o) {
 int run_init_cfg(const AnchorOptions& o) {
   const auto [width, height] = parse_size(o.size);
   train::XyoloCfgOptions cfg;
-  if (!o.network.empty()) cfg.base = read_network_cfg(o.network);
-  const int count = train::anchor_count(cfg.base.empty() ? train::xyolo_example_cfg() : cfg.base);
+  cfg.base =
+      o.network.empty() ? std::string(train::xyolo_example_cfg()) : read_network_cfg(o.network);
+  const int count = train::anchor_count(cfg.base);
   if (count < 1) throw std::invalid_argument(o.network + ": no [yolo] layer with num=");
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
