@@ -8,6 +8,11 @@
 #   cfg: init-cfg --size 320x416        or one made by `xyolo init-cfg` from the fold's dataset
 #   edit: learning_rate=0.01 burn_in=200   key=value lines of the cfg replaced (every section)
 #   train: --augment examples/augment-light.yaml   more `xyolo train` flags
+#   base: RECIPE 15m   first train the fold's base: RECIPE on B + 2,000 synthetic scenes (seed
+#                      1001, as scripts/make-base-models.sh) for 15m; then `cfg: base` is the base's
+#                      cfg, and BASE in `train:` its model folder (e.g. `--init-from BASE`)
+#   budget: 5m         this recipe's budget (default: --budget)
+#   train-on: v100     what the run trains on: bv (B + V, default), or v100 (100 images of V)
 # Each fold puts whole sessions in three parts: test T, venue V (>= 100 images) and base B. Screening
 # runs train on B + V and are scored on T with `xyolo eval` (mAP@0.5, per-class AP, F1 at the
 # model's threshold). Every run is rerun by the command its folder's command.txt holds. Finished
@@ -57,7 +62,7 @@ if [ ! -f "$data/all/obj.data" ]; then
     -o "$data/all.tmp" --quiet > /dev/null
   mv "$data/all.tmp" "$data/all"
 fi
-make_fold() {  # make_fold K PART DIR: PART = bv (train B + V) or b (train B); test T
+make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V) or bs (B + synthetic); test T
   local k=$1 part=$2 dir=$3 parts test venue
   parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
   [ -f "$dir/obj.data" ] && return
@@ -70,8 +75,11 @@ make_fold() {  # make_fold K PART DIR: PART = bv (train B + V) or b (train B); t
   local t_pattern v_pattern
   t_pattern=$(echo "$test" | sed 's/ /|/g'); v_pattern=$(echo "$venue" | sed 's/ /|/g')
   grep -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/test.txt"
-  if [ "$part" = b ]; then
+  if [ "$part" = b ] || [ "$part" = bs ]; then
     grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
+    [ "$part" = b ] || sed "s|^|$data/synth-ds/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt"
+  elif [ "$part" = v100 ]; then  # the first 100 images of V in a fixed shuffle
+    grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" | shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt"
   else
     grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
   fi
@@ -79,20 +87,36 @@ make_fold() {  # make_fold K PART DIR: PART = bv (train B + V) or b (train B); t
   mv "$dir.tmp" "$dir"
 }
 
+# The synthetic scenes of the fold bases (the shipped bases' seed: never the demo's).
+if [ ! -f "$data/synth-ds/obj.data" ]; then
+  rm -rf "$data/synth" "$data/synth-ds.tmp"
+  "$x" synth -n 2000 --seed 1001 -o "$data/synth" --quiet
+  "$x" convert "$data/synth/annotations.yaml" --images "$data/synth/images" --test-fraction 0 \
+    -o "$data/synth-ds.tmp" --quiet > /dev/null
+  mv "$data/synth-ds.tmp" "$data/synth-ds"
+fi
+
 # recipe_value FILE KEY: the value of "KEY:" (empty when absent).
 recipe_value() { sed -n "s/^$2:[[:space:]]*//p" "$1" | head -1; }
 
-run_one() {  # run_one RECIPE_FILE FOLD
-  local recipe=$1 k=$2 name dir ds cfg edit flags
-  name=$(basename "$recipe" .recipe)
-  dir=$out/runs/$name/fold$k
-  [ -f "$dir/eval.json" ] && return
-  ds=$data/fold$k-bv
-  make_fold "$k" bv "$ds"
+recipe_file() {  # recipe_file NAME: the recipe's path
+  local recipe=$1
+  [ -f "$recipe" ] || recipe=$root/bench/recipes/$recipe.recipe
+  [ -f "$recipe" ] || { echo "accuracy.sh: no recipe $recipe" >&2; exit 2; }
+  echo "$recipe"
+}
+
+# train_run RECIPE_FILE FOLD DIR DATASET BUDGET [BASE_MODEL]: DIR/run trained by the recipe.
+train_run() {
+  local recipe=$1 k=$2 dir=$3 ds=$4 run_budget=$5 base_model=${6:-} cfg edit flags
   mkdir -p "$dir"
   cfg=$(recipe_value "$recipe" cfg); edit=$(recipe_value "$recipe" edit); flags=$(recipe_value "$recipe" train)
+  flags=${flags//BASE/$base_model}
   local cfg_flag=""
-  if [[ $cfg == init-cfg* ]]; then
+  if [ "$cfg" = base ]; then
+    cp "$base_model/model.cfg" "$dir/recipe.cfg"
+    cfg_flag="--cfg $dir/recipe.cfg"
+  elif [[ $cfg == init-cfg* ]]; then
     "$x" init-cfg "$ds" ${cfg#init-cfg} -o "$dir/recipe.cfg" > /dev/null
     cfg_flag="--cfg $dir/recipe.cfg"
   elif [ -n "$cfg" ]; then
@@ -103,10 +127,37 @@ run_one() {  # run_one RECIPE_FILE FOLD
     [ -n "$cfg_flag" ] || { "$x" init-cfg "$ds" -o "$dir/recipe.cfg" > /dev/null; cfg_flag="--cfg $dir/recipe.cfg"; }
     for kv in $edit; do sed -i "s/^${kv%%=*}[[:space:]]*=.*/$kv/" "$dir/recipe.cfg"; done
   fi
-  local command="$x train $ds -o $dir/run $cfg_flag --budget $budget --threads $threads --seed $seed --quiet $flags"
+  local command="$x train $ds -o $dir/run $cfg_flag --budget $run_budget --threads $threads --seed $seed --quiet $flags"
   echo "$command" > "$dir/command.txt"
   rm -rf "$dir/run"
-  (cd "$root" && eval "$command") > "$dir/train.log" 2>&1 || { echo "$name fold $k: train failed (see $dir/train.log)" >&2; return; }
+  (cd "$root" && eval "$command") > "$dir/train.log" 2>&1
+}
+
+run_one() {  # run_one RECIPE_FILE FOLD
+  local recipe=$1 k=$2 name dir ds base base_model="" part
+  name=$(basename "$recipe" .recipe)
+  dir=$out/runs/$name/fold$k
+  [ -f "$dir/eval.json" ] && return
+  base=$(recipe_value "$recipe" base)
+  if [ -n "$base" ]; then  # the fold's base, trained once per base recipe and budget
+    local base_recipe base_dir
+    base_recipe=$(recipe_file "${base% *}")
+    base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }/fold$k
+    base_model=$base_dir/run/model
+    if [ ! -f "$base_dir/done" ]; then
+      make_fold "$k" bs "$data/fold$k-bs"
+      train_run "$base_recipe" "$k" "$base_dir" "$data/fold$k-bs" "${base#* }" ||
+        { echo "$name fold $k: the base failed (see $base_dir/train.log)" >&2; return; }
+      touch "$base_dir/done"
+    fi
+  fi
+  part=$(recipe_value "$recipe" train-on); part=${part:-bv}
+  ds=$data/fold$k-$part
+  make_fold "$k" "$part" "$ds"
+  local run_budget
+  run_budget=$(recipe_value "$recipe" budget)
+  train_run "$recipe" "$k" "$dir" "$ds" "${run_budget:-$budget}" "$base_model" ||
+    { echo "$name fold $k: train failed (see $dir/train.log)" >&2; return; }
   "$x" eval "$dir/run/model" "$ds" --json --threads "$threads" --quiet > "$dir/eval.json.tmp" 2> "$dir/eval.log" &&
     mv "$dir/eval.json.tmp" "$dir/eval.json"
   echo "$name fold $k: $(python3 -c 'import json,sys; print("test mAP@0.5 %.1f%%" % (100 * json.load(open(sys.argv[1]))["map50"]))' "$dir/eval.json")"
@@ -115,8 +166,7 @@ run_one() {  # run_one RECIPE_FILE FOLD
 # The queue: every recipe on every fold, `jobs` at a time.
 queue=()
 for recipe in "$@"; do
-  [ -f "$recipe" ] || recipe=$root/bench/recipes/$recipe.recipe
-  [ -f "$recipe" ] || { echo "accuracy.sh: no recipe $recipe" >&2; exit 2; }
+  recipe=$(recipe_file "$recipe")
   for k in ${folds//,/ }; do queue+=("$recipe $k"); done
 done
 for item in "${queue[@]}"; do
