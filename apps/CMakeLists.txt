@@ -21,7 +21,8 @@ add_executable(xyolo
 )
 target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer xyolo_train CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)
-target_compile_definitions(xyolo PRIVATE XYOLO_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(xyolo PRIVATE XYOLO_VERSION="${PROJECT_VERSION}"
+  XYOLO_MODELS_DIR="${PROJECT_SOURCE_DIR}/examples/models")
 if(TARGET xyolo_onnx)
   target_link_libraries(xyolo PRIVATE xyolo_onnx)
   target_compile_definitions(xyolo PRIVATE XYOLO_HAVE_ONNX)

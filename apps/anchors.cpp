@@ -1,6 +1,7 @@
 // xyolo anchors DATASET -n 6 --size 256x256: k-means anchors (1 - IoU) for a dataset, and
 // xyolo init-cfg DATASET -o xyolo.cfg: the xYOLO cfg for its classes with those anchors.
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <regex>
@@ -10,6 +11,7 @@
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/dataset.h"
+#include "xyolo/train/family.h"
 #include "xyolo/train/xyolo_cfg.h"
 
 namespace xyolo::apps {
@@ -17,7 +19,7 @@ namespace xyolo::apps {
 namespace {
 
 struct AnchorOptions {
-  std::string dataset, size = "256x256", out, xnor = "paper", network;
+  std::string dataset, size = "256x256", out, xnor, network;
   int count = 6;
   uint64_t seed = 1;
   bool default_anchors = false;
@@ -66,31 +68,44 @@ int run_anchors(const AnchorOptions& o) {
 
 int run_init_cfg(const AnchorOptions& o) {
   const auto [width, height] = parse_size(o.size);
+  // A family member by name (the default recipe's keys included), or a cfg file to adapt.
+  const train::FamilyMember* member =
+      o.network.empty()                    ? &train::default_member()
+      : train::is_family_member(o.network) ? &train::family_member(o.network)
+      : std::filesystem::exists(o.network) ? nullptr
+                                           : &train::family_member(o.network);  // throws
   train::XyoloCfgOptions cfg;
-  cfg.base =
-      o.network.empty() ? std::string(train::xyolo_example_cfg()) : read_network_cfg(o.network);
+  cfg.base = member ? std::string(train::xyolo_example_cfg()) : read_network_cfg(o.network);
   const int count = train::anchor_count(cfg.base);
   if (count < 1) throw std::invalid_argument(o.network + ": no [yolo] layer with num=");
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
   cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
   cfg.width = width, cfg.height = height;
-  cfg.xnor = o.xnor == "none"      ? train::XnorLayers::kNone
-             : o.xnor == "float-p" ? train::XnorLayers::kFloatP
-                                   : train::XnorLayers::kPaper;
+  train::FamilyMember adapted{member ? member->name : o.network, "",
+                              member ? member->xnor : train::XnorLayers::kPaper};
+  if (!o.xnor.empty())
+    adapted.xnor = o.xnor == "none"      ? train::XnorLayers::kNone
+                   : o.xnor == "float-p" ? train::XnorLayers::kFloatP
+                                         : train::XnorLayers::kPaper;
+  const char* xnor_names[] = {"paper", "float-p", "none"};
   double iou = -1;
   if (!o.default_anchors) {
     const dataset::Anchors a = dataset_anchors(o, width, height, count);
     cfg.anchors = a.anchors, iou = a.average_iou;
   }
-  dataset::write_file_atomically(o.out, train::xyolo_cfg(cfg));
-  std::printf(
-      "%s: %s for %d classes at %dx%d, XNOR layers %s, %s\n", o.out.c_str(),
-      o.network.empty() ? "xYOLO" : o.network.c_str(), cfg.classes, width, height, o.xnor.c_str(),
-      iou < 0
-          ? "the example's anchors"
-          : ("anchors from the dataset (average IoU " + std::to_string(int(100 * iou + .5)) + "%)")
-                .c_str());
+  if (member) {
+    dataset::write_file_atomically(o.out, train::member_cfg(adapted, cfg));
+  } else {
+    cfg.xnor = adapted.xnor;
+    dataset::write_file_atomically(o.out, train::xyolo_cfg(cfg));
+  }
+  std::printf("%s: %s for %d classes at %dx%d, XNOR layers %s, %s\n", o.out.c_str(),
+              adapted.name.c_str(), cfg.classes, width, height, xnor_names[int(adapted.xnor)],
+              iou < 0 ? "the example's anchors"
+                      : ("anchors from the dataset (average IoU " +
+                         std::to_string(int(100 * iou + .5)) + "%)")
+                            .c_str());
   return 0;
 }
 
@@ -111,11 +126,14 @@ void add_anchors(CLI::App& app, Run& run) {
   s->add_option("dataset", i->dataset, "Darknet dataset (folder or obj.data)")->required();
   s->add_option("-o,--out", i->out, "the cfg to write")->required();
   s->add_option("--size", i->size, "network input, WIDTHxHEIGHT")->capture_default_str();
-  s->add_option("--xnor", i->xnor, "XNOR layers: paper (m-p), float-p (m-o), none")
-      ->check(CLI::IsMember({"paper", "float-p", "none"}))
-      ->capture_default_str();
+  s->add_option("--xnor", i->xnor,
+                "XNOR layers: paper (m-p), float-p (m-o), none (default: the network's own)")
+      ->check(CLI::IsMember({"paper", "float-p", "none"}));
+  std::string members;
+  for (const auto& m : train::network_family()) members += (members.empty() ? "" : ", ") + m.name;
   s->add_option("--network", i->network,
-                "the cfg to adapt (default: the paper's xYOLO, examples/xyolo.cfg)");
+                "a member of the family (" + members + "; default " + train::default_member().name +
+                    ", with xyolo train's default recipe) or a YOLO v3 cfg to adapt");
   s->add_flag("--default-anchors", i->default_anchors, "keep the network's own anchors");
   s->add_option("--seed", i->seed, "k-means seed")->capture_default_str();
   s->callback([i, &run] { run = [i] { return run_init_cfg(*i); }; });

@@ -1,4 +1,5 @@
 #include "model_files.h"
+#include <cstdlib>
 
 #include <filesystem>
 #include <fstream>
@@ -92,6 +93,11 @@ ModelFiles resolve_model(const ModelOptions& o) {
     files = from_manifest(o.model);
   }
   return files;
+}
+
+std::string shipped_models_dir() {
+  if (const char* dir = std::getenv("XYOLO_MODELS"); dir && *dir) return dir;
+  return XYOLO_MODELS_DIR;
 }
 
 }  // namespace xyolo::apps

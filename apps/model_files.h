@@ -29,4 +29,8 @@ struct ModelFiles {
 // Checks the manifest against schemas/model.schema.json and the weights against its sha256.
 ModelFiles resolve_model(const ModelOptions& options);
 
+// The folder of the shipped base models (examples/models/NAME/): $XYOLO_MODELS, else the source
+// tree's examples/models, as built in.
+std::string shipped_models_dir();
+
 }  // namespace xyolo::apps

@@ -3,12 +3,14 @@
 #include <time.h>
 
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 
 #include "command.h"
 #include "model_files.h"
 #include "train_options.h"
 #include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/train/family.h"
 #include "xyolo/train/trainer.h"
 #include "xyolo/train/xyolo_cfg.h"
 
@@ -35,11 +37,41 @@ void on_interrupt(int) {
 
 struct TrainCommand {
   train::TrainOptions train;
-  std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from;
+  std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from, network;
   std::vector<std::string> init_from;
   double margin = 1.1;
-  bool quiet = false;
+  bool quiet = false, from_scratch = false;
 };
+
+// A family member's cfg for the dataset's classes, the default recipe's augmentation, and its
+// shipped base to start from (unless --from-scratch or --init-from).
+void use_family_member(TrainCommand& c) {
+  train::TrainOptions& o = c.train;
+  const train::FamilyMember& member =
+      c.network.empty() ? train::default_member() : train::family_member(c.network);
+  dataset::ReadOptions read;
+  read.darknet_lists = {"train"};
+  train::XyoloCfgOptions cfg;
+  cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
+  o.cfg_text = train::member_cfg(member, cfg);
+  o.cfg_source = "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes";
+  if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
+  if (c.from_scratch || !o.init_weights.empty()) return;
+  const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;
+  if (!std::filesystem::exists(base / "model.json")) {
+    if (!c.quiet)
+      std::cerr << "train: no shipped base " << base.string()
+                << " (scripts/make-base-models.sh makes it): training from scratch\n";
+    return;
+  }
+  ModelOptions model;
+  model.model = base.string();
+  const ModelFiles files = resolve_model(model);
+  o.init_cfg = files.cfg, o.init_weights = files.weights;
+  if (!c.quiet)
+    std::cerr << "train: " << member.name << ", starting from its shipped base " << base.string()
+              << " (--from-scratch to opt out)\n";
+}
 
 int run_train(TrainCommand c) {
   train::TrainOptions& o = c.train;
@@ -64,14 +96,11 @@ int run_train(TrainCommand c) {
     o.init_cfg = files.cfg, o.init_weights = files.weights;
   }
   if (!o.resume && o.dataset.empty()) throw std::invalid_argument("give DATASET (or --resume)");
-  if (!o.resume && o.cfg.empty()) {  // the paper's network for the dataset's classes
-    dataset::ReadOptions read;
-    read.darknet_lists = {"train"};
-    train::XyoloCfgOptions cfg;
-    cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
-    o.cfg_text = train::xyolo_cfg(cfg);
-    o.cfg_source = "built in: examples/xyolo.cfg for " + std::to_string(cfg.classes) + " classes";
-  }
+  if (!c.network.empty() && !o.cfg.empty())
+    throw std::invalid_argument("give --cfg or --network, not both");
+  if (c.from_scratch && !c.init_from.empty())
+    throw std::invalid_argument("give --from-scratch or --init-from, not both");
+  if (!o.resume && o.cfg.empty()) use_family_member(c);
   o.progress = c.quiet ? nullptr : &std::cerr;
   o.stop = &interrupted;
   std::signal(SIGINT, on_interrupt);
@@ -94,7 +123,15 @@ void add_train(CLI::App& app, Run& run) {
   s->add_option("dataset", c->train.dataset, "Darknet dataset (folder or obj.data)");
   s->add_option("-o,--out", c->train.out, "the run folder")->required();
   s->add_option("--cfg", c->train.cfg,
-                "Darknet cfg (default: xYOLO, examples/xyolo.cfg, for the dataset's classes)");
+                "Darknet cfg (default: --network's, for the dataset's classes)");
+  std::string members;
+  for (const auto& m : train::network_family()) members += (members.empty() ? "" : ", ") + m.name;
+  s->add_option("--network", c->network,
+                "a member of the family (" + members + "; default " + train::default_member().name +
+                    "): its cfg for the dataset's classes with the default recipe, from its "
+                    "shipped base");
+  s->add_flag("--from-scratch", c->from_scratch,
+              "do not start from the network's shipped base (examples/models/NAME)");
   s->add_option("--budget", c->budget, "time budget, e.g. 45m: plans the iterations that fit");
   s->add_option("--iterations", c->train.iterations,
                 "a fixed number of iterations (default: the cfg's max_batches)");
@@ -103,8 +140,10 @@ void add_train(CLI::App& app, Run& run) {
                 "start from a model: its folder or model.json, or CFG WEIGHTS; layers whose "
                 "shapes match are loaded")
       ->expected(1, 2);
-  s->add_option("--augment", c->train.augment_config,
-                "augmentation config (YAML; default: the cfg's hue, saturation, exposure, jitter)");
+  s->add_option(
+      "--augment", c->train.augment_config,
+      "augmentation: light (built in), cfg (the cfg's hue, saturation, exposure, jitter) or "
+      "a YAML file; default: light for a --network, cfg for a --cfg");
   s->add_option("--seed", c->train.seed, "seed of initialisation, order and augmentation")
       ->capture_default_str();
   s->add_option("--threads", c->train.threads, "threads")->capture_default_str();

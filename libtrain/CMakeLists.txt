@@ -18,6 +18,7 @@ add_library(xyolo_train STATIC
   loss_curve.cpp
   verdict_document.cpp
   augment_from_cfg.cpp
+  family.cpp
 )
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)
@@ -30,9 +31,12 @@ target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset OpenMP::OpenM
   PRIVATE Ceres::ceres ${DNNL_LIBRARY})
 target_compile_options(xyolo_train PRIVATE -Wall -Wextra)
 
-# examples/xyolo.cfg built in: `xyolo init-cfg` and `xyolo train` without --cfg start from it.
+# examples/xyolo.cfg built in: `xyolo init-cfg` and `xyolo train` without --cfg start from it;
+# examples/augment-light.yaml too: the default recipe's augmentation (`--augment light`).
 file(READ ${PROJECT_SOURCE_DIR}/examples/xyolo.cfg XYOLO_EXAMPLE_CFG)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/xyolo.cfg)
+file(READ ${PROJECT_SOURCE_DIR}/examples/augment-light.yaml XYOLO_LIGHT_AUGMENT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/xyolo.cfg
+  ${PROJECT_SOURCE_DIR}/examples/augment-light.yaml)
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/example_cfg.cpp CONTENT
-  "// Generated from examples/xyolo.cfg by libtrain/CMakeLists.txt. Do not edit.\nnamespace xyolo::train {\nextern const char* const kXyoloExampleCfg;\nconst char* const kXyoloExampleCfg = R\"xyolo_cfg(${XYOLO_EXAMPLE_CFG})xyolo_cfg\";\n}\n")
+  "// Generated from examples/xyolo.cfg and examples/augment-light.yaml by libtrain/CMakeLists.txt. Do not edit.\nnamespace xyolo::train {\nextern const char* const kXyoloExampleCfg;\nconst char* const kXyoloExampleCfg = R\"xyolo_cfg(${XYOLO_EXAMPLE_CFG})xyolo_cfg\";\nextern const char* const kLightAugmentYaml;\nconst char* const kLightAugmentYaml = R\"xyolo_yaml(${XYOLO_LIGHT_AUGMENT})xyolo_yaml\";\n}\n")
 target_sources(xyolo_train PRIVATE xyolo_cfg.cpp ${CMAKE_CURRENT_BINARY_DIR}/example_cfg.cpp)

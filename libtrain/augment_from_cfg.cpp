@@ -2,6 +2,8 @@
 
 namespace xyolo::train {
 
+extern const char* const kLightAugmentYaml;  // generated from examples/augment-light.yaml
+
 dataset::AugmentConfig augment_config_from(const infer::Network& network,
                                            dataset::AugmentConfig c) {
   const infer::NetOptions& net = network.options();
@@ -17,6 +19,15 @@ dataset::AugmentConfig augment_config_from(const infer::Network& network,
     if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get()))
       c.geometric.jitter = yolo->jitter;
   c.validate();
+  return c;
+}
+
+dataset::AugmentConfig training_augment(const std::string& choice, const infer::Network& network) {
+  if (choice.empty() || choice == "cfg") return augment_config_from(network);
+  dataset::AugmentConfig c = choice == "light"
+                                 ? dataset::parse_augment_config(kLightAugmentYaml, "light")
+                                 : dataset::read_augment_config(choice);
+  c.output.width = network.options().width, c.output.height = network.options().height;
   return c;
 }
 

@@ -475,14 +475,7 @@ TrainResult Run::go() {
   // training): nice 19 against 5 and 10, 660-730 against 530-610 images/s, with the app's short
   // OpenMP spin (apps/main.cpp) that lets the step's threads sleep in its gaps.
   loader_options.worker_nice = 19;
-  dataset::AugmentConfig augment;
-  if (!o_.augment_config.empty()) {
-    augment = dataset::read_augment_config(o_.augment_config);
-    augment.output.width = cfg.width, augment.output.height = cfg.height;
-  } else {
-    augment = augment_config_from(*net_);
-  }
-  loader_options.augment = augment;
+  loader_options.augment = training_augment(o_.augment_config, *net_);
   dataset::BatchLoader loader(data_.train, loader_options);
 
   start_ = Clock::now();

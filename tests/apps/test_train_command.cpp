@@ -127,3 +127,50 @@ TEST_F(TrainCommand, OneRunPerFolderAndNoStaleLockAfterKill9) {
       << "the resumed run should train until Ctrl-C: " << resumed.output;
   EXPECT_EQ(resumed.output.find("another xyolo train"), std::string::npos) << resumed.output;
 }
+
+// Without --cfg, `xyolo train` trains the family's default member with the default recipe and
+// starts from the member's shipped base (XYOLO_MODELS/NAME); --from-scratch opts out, and a missing
+// base is said, not silent.
+TEST_F(TrainCommand, TheDefaultNetworkStartsFromItsShippedBase) {
+  const std::string models = dir_->str("models");
+  const std::string env = "XYOLO_MODELS='" + models + "' ";
+  const auto train = [&](const std::string& run, const std::string& flags) {
+    return run_shell(env + "'" XYOLO_BINARY "' train " + dir_->str("data") + " -o " +
+                     dir_->str(run) + " --iterations 2 --threads 1 " + flags + " 2>&1");
+  };
+  fs::create_directories(models);
+  const CommandResult none = train("no-base", "");
+  ASSERT_EQ(none.exit_code, 0) << none.output;
+  EXPECT_NE(none.output.find("no shipped base " + models + "/xyolo-float"), std::string::npos)
+      << none.output;
+  const nlohmann::json first = nlohmann::json::parse(read_text(dir_->path() / "no-base/run.json"));
+  EXPECT_EQ(first["cfg_source"], "built in: xyolo-float for 2 classes");
+  EXPECT_EQ(first["augment"], "light");
+  EXPECT_EQ(first["init_from"], "");
+  EXPECT_EQ(read_text(dir_->path() / "no-base/train.cfg").find("xnor=1"), std::string::npos);
+
+  fs::copy(dir_->path() / "no-base/model", fs::path(models) / "xyolo-float");
+  const CommandResult based = train("from-base", "");
+  ASSERT_EQ(based.exit_code, 0) << based.output;
+  EXPECT_NE(based.output.find("xyolo-float, starting from its shipped base"), std::string::npos)
+      << based.output;
+  const nlohmann::json run = nlohmann::json::parse(read_text(dir_->path() / "from-base/run.json"));
+  EXPECT_EQ(run["init_from"], models + "/xyolo-float/model.weights");
+
+  const CommandResult scratch = train("scratch", "--from-scratch");
+  ASSERT_EQ(scratch.exit_code, 0) << scratch.output;
+  EXPECT_EQ(scratch.output.find("shipped base"), std::string::npos) << scratch.output;
+  EXPECT_EQ(nlohmann::json::parse(read_text(dir_->path() / "scratch/run.json"))["init_from"], "");
+
+  const CommandResult paper = train("paper", "--network xyolo-paper --from-scratch");
+  ASSERT_EQ(paper.exit_code, 0) << paper.output;
+  EXPECT_NE(read_text(dir_->path() / "paper/train.cfg").find("xnor=1"), std::string::npos);
+  const CommandResult unknown = train("unknown", "--network xyolo-huge");
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.output.find("no network xyolo-huge in the family (xyolo-paper, xyolo-float"),
+            std::string::npos)
+      << unknown.output;
+  const CommandResult both = train("both", "--from-scratch --init-from " + models + "/xyolo-float");
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.output.find("not both"), std::string::npos) << both.output;
+}

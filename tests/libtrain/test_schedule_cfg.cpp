@@ -8,6 +8,8 @@
 
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/infer/cfg.h"
+#include "xyolo/train/augment_from_cfg.h"
+#include "xyolo/train/family.h"
 #include "xyolo/train/init.h"
 #include "xyolo/train/loss_curve.h"
 #include "xyolo/train/schedule.h"
@@ -78,6 +80,57 @@ TEST(XyoloCfg, ClassesFiltersAnchorsAndXnorLayers) {
       << "2 classes and the example's anchors give the example back";
   o.anchors.pop_back();
   EXPECT_THROW(xyolo_cfg(o), std::invalid_argument);
+}
+
+// The family: the default member's cfg is the paper's network without XNOR layers, with the
+// default recipe's keys; xyolo-paper keeps its four XNOR layers; an unknown name lists the members.
+TEST(Family, MembersAndTheDefaultRecipe) {
+  EXPECT_EQ(default_member().name, "xyolo-float");
+  XyoloCfgOptions o;
+  const std::string float_cfg = member_cfg(default_member(), o);
+  EXPECT_EQ(count_of(float_cfg, "xnor=1"), 0);
+  EXPECT_EQ(count_of(float_cfg, "learning_rate=0.01\n"), 1);
+  EXPECT_EQ(count_of(float_cfg, "burn_in=200\n"), 1);
+  infer::Network net = network_of(float_cfg);
+  EXPECT_FLOAT_EQ(net.options().learning_rate, 0.01f);
+  EXPECT_EQ(net.options().burn_in, 200);
+  const std::string paper_cfg = member_cfg(family_member("xyolo-paper"), o);
+  EXPECT_EQ(count_of(paper_cfg, "xnor=1"), 4);
+  EXPECT_EQ(network_of(paper_cfg).layers().size(), net.layers().size());
+  EXPECT_EQ(message_of<std::invalid_argument>([] { family_member("xyolo-huge"); }),
+            "no network xyolo-huge in the family (xyolo-paper, xyolo-float), and no such cfg file");
+  EXPECT_TRUE(is_family_member("xyolo-paper"));
+  EXPECT_FALSE(is_family_member("examples/xyolo.cfg"));
+}
+
+TEST(Family, WithCfgKeyReplacesEveryLineOfTheKeyAndNothingElse) {
+  const std::string cfg =
+      "[net]\nlearning_rate = 0.001\n# learning_rate=5\nburn_in=1000\n[yolo]\njitter=.3\n";
+  EXPECT_EQ(with_cfg_key(cfg, "learning_rate", "0.01"),
+            "[net]\nlearning_rate=0.01\n# learning_rate=5\nburn_in=1000\n[yolo]\njitter=.3\n");
+  EXPECT_EQ(with_cfg_key(cfg, "momentum", "0.8"), cfg);
+}
+
+// The default recipe's augmentation, "light" (examples/augment-light.yaml built in): small jitter,
+// mild colour, none of the mission's blur, shadows or sunlight; "cfg" and "" read the cfg's keys.
+TEST(Family, TheLightAugmentationPreset) {
+  const infer::Network net = network_of(member_cfg(default_member(), {}));
+  const dataset::AugmentConfig light = training_augment("light", net);
+  EXPECT_DOUBLE_EQ(light.geometric.jitter, 0.1);
+  EXPECT_DOUBLE_EQ(light.photometric.hue, 0.05);
+  EXPECT_DOUBLE_EQ(light.motion_blur.probability, 0);
+  EXPECT_DOUBLE_EQ(light.shadows.probability, 0);
+  EXPECT_DOUBLE_EQ(light.sunlight.probability, 0);
+  EXPECT_EQ(light.output.width, 256);
+  const dataset::AugmentConfig file = training_augment(
+      (std::filesystem::path(xyolo::testing::source_dir()) / "examples/augment-light.yaml")
+          .string(),
+      net);
+  EXPECT_DOUBLE_EQ(file.geometric.jitter, light.geometric.jitter);
+  EXPECT_DOUBLE_EQ(file.photometric.saturation, light.photometric.saturation);
+  const dataset::AugmentConfig cfg = training_augment("cfg", net);
+  EXPECT_FLOAT_EQ(float(cfg.geometric.jitter), 0.3f) << "the cfg's [yolo] jitter";
+  EXPECT_FLOAT_EQ(float(training_augment("", net).geometric.jitter), 0.3f);
 }
 
 // Another network's cfg adapted the same way: a member with three heads and nine anchors.

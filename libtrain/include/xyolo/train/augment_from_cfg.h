@@ -1,4 +1,5 @@
-// The cfg's augmentation keys onto libdataset's AugmentConfig (libdataset does not parse cfgs).
+// The augmentation a run trains with: the cfg's keys onto libdataset's AugmentConfig (libdataset
+// does not parse cfgs), a built-in preset, or a YAML file.
 #pragma once
 
 #include "xyolo/dataset/augment.h"
@@ -11,5 +12,10 @@ namespace xyolo::train {
 // layer's jitter, as both Darknets read it. Everything else keeps `base`'s values.
 dataset::AugmentConfig augment_config_from(const infer::Network& network,
                                            dataset::AugmentConfig base = {});
+
+// `choice`: "" or "cfg", the cfg's keys (above); "light", the built-in preset
+// (examples/augment-light.yaml: jitter .1, mild colour, no blur, shadows or sunlight); otherwise a
+// YAML file (schemas/augment-config.schema.json). The output is the network's input size.
+dataset::AugmentConfig training_augment(const std::string& choice, const infer::Network& network);
 
 }  // namespace xyolo::train

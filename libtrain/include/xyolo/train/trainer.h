@@ -37,7 +37,7 @@ struct TrainOptions {
   int iterations = 0;      // > 0 (without budget): this many; neither: the cfg's max_batches
   bool resume = false;     // continue the run in `out` (its run.json and checkpoint)
   std::string init_cfg, init_weights;  // --init-from: copy matching layers of this model
-  std::string augment_config;  // YAML (schemas/augment-config.schema.json), else the cfg's keys
+  std::string augment_config;  // "light", a YAML file or "" (the cfg's keys): training_augment()
   uint64_t seed = 1;
   int threads = 2;
   Every checkpoint_every{120, 0};

@@ -1,0 +1,70 @@
+#include "xyolo/train/family.h"
+
+#include <sstream>
+#include <stdexcept>
+
+namespace xyolo::train {
+
+const std::vector<FamilyMember>& network_family() {
+  static const std::vector<FamilyMember> family = {
+      {"xyolo-paper", "the paper's xYOLO: 256x256, XNOR layers m-p (examples/xyolo.cfg)",
+       XnorLayers::kPaper},
+      {"xyolo-float", "xYOLO with every layer in float: 1.2x xyolo-paper's latency, the default",
+       XnorLayers::kNone},
+  };
+  return family;
+}
+
+const FamilyMember& default_member() {
+  return family_member("xyolo-float");
+}
+
+bool is_family_member(std::string_view name) {
+  for (const auto& m : network_family())
+    if (m.name == name) return true;
+  return false;
+}
+
+const FamilyMember& family_member(std::string_view name) {
+  std::string names;
+  for (const auto& m : network_family()) {
+    if (m.name == name) return m;
+    names += (names.empty() ? "" : ", ") + m.name;
+  }
+  throw std::invalid_argument("no network " + std::string(name) + " in the family (" + names +
+                              "), and no such cfg file");
+}
+
+const std::vector<std::pair<std::string, std::string>>& default_recipe_keys() {
+  // Screening, 5-minute runs, fold means (docs/accuracy.md): lr 0.01 with burn-in 200 and light
+  // augmentation took the paper's network from 0.0% to 2.0%, and without XNOR to 12.5%.
+  static const std::vector<std::pair<std::string, std::string>> keys = {{"learning_rate", "0.01"},
+                                                                        {"burn_in", "200"}};
+  return keys;
+}
+
+std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value) {
+  std::istringstream in(cfg);
+  std::string text;
+  for (std::string line; std::getline(in, line);) {
+    const size_t eq = line.find('=');
+    if (eq != std::string::npos && line[0] != '#') {
+      std::string k = line.substr(0, eq);
+      k.erase(k.find_last_not_of(" \t") + 1);
+      if (k == key) line = key + "=" + value;
+    }
+    text += line + "\n";
+  }
+  return text;
+}
+
+std::string member_cfg(const FamilyMember& member, XyoloCfgOptions o) {
+  o.xnor = member.xnor;
+  std::string cfg = xyolo_cfg(o);
+  for (const auto& [key, value] : default_recipe_keys()) cfg = with_cfg_key(cfg, key, value);
+  return "# " + member.name + " (xyolo init-cfg --network " + member.name +
+         "), with xyolo train's default recipe; train it with --augment " + kDefaultAugment +
+         " as xyolo train does by default\n" + cfg;
+}
+
+}  // namespace xyolo::train

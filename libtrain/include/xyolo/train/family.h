@@ -1,0 +1,47 @@
+// The family of networks `xyolo init-cfg --network NAME` writes and `xyolo train` trains, and the
+// recipe `xyolo train` uses by default. The choice is measured in docs/accuracy.md: members,
+// fold means over 4 session folds of robocup_ml, latency against xyolo-paper.
+//
+//   const FamilyMember& m = family_member("xyolo-float");
+//   XyoloCfgOptions o;  o.classes = 2;
+//   std::string cfg = member_cfg(m, o);            // its cfg, with the default recipe's keys
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "xyolo/train/xyolo_cfg.h"
+
+namespace xyolo::train {
+
+struct FamilyMember {
+  std::string name;
+  std::string summary;  // one line for --help and the README's table
+  XnorLayers xnor = XnorLayers::kPaper;
+};
+
+// The members, smallest first. xyolo-paper is the paper's network, unchanged.
+const std::vector<FamilyMember>& network_family();
+
+// The member `xyolo train` trains when no --cfg or --network is given.
+const FamilyMember& default_member();
+
+// Throws std::invalid_argument naming the members when `name` is none of them.
+const FamilyMember& family_member(std::string_view name);
+bool is_family_member(std::string_view name);
+
+// The default recipe, measured on the folds (docs/accuracy.md): cfg keys replaced in every
+// section that has them (lr 0.01, burn-in 200) and the augmentation preset "light".
+const std::vector<std::pair<std::string, std::string>>& default_recipe_keys();
+inline constexpr const char* kDefaultAugment = "light";
+
+// The member's cfg for o.classes, o.anchors and the input size, with the recipe's keys.
+std::string member_cfg(const FamilyMember& member, XyoloCfgOptions o);
+
+// Replaces the value of every `key=` line (in any section) by `value`; the text is unchanged where
+// no line has the key.
+std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value);
+
+}  // namespace xyolo::train
