@@ -5,11 +5,13 @@
 #     never sees the demo's scenes);
 #   - every image of ../shared/data that has labels and may be shipped: robocup_ml's 573 frames
 #     (Apache-2.0). YOEO's 2 labelled frames are left out: GPL-3.0, and too few to matter.
-# Each member trains for a fixed wall-clock budget (BUDGET, default 40m) with the default recipe
-# (lr 0.01, burn-in 200, light augmentation), all images in train (the trainer holds out its
-# validation groups), and its model.json records the data, their licences, the command and commit.
+# Each member trains for a fixed wall-clock budget (--budget, default 40m) from scratch with the
+# default recipe (lr 0.01, burn-in 200, light augmentation), every image in train (the trainer
+# holds out its validation groups). Its model.json records the data, their licences, the command
+# and the commit; its loss.csv ships beside it (`xyolo train --criteria-from`). A stopped run
+# continues where its checkpoint is when the script is run again.
 #   bash scripts/make-base-models.sh [--budget 40m] [--threads N] [--out DIR] [MEMBER...]
-# MEMBER: xyolo-float (default) and xyolo-paper. Members given together train one after another
+# MEMBER: a member of `xyolo train --network` (default: xyolo-float and xyolo-paper). Members given together train one after another
 # unless --parallel, which runs them at once with --threads each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,28 +45,22 @@ if [ ! -f "$work/data/obj.data" ]; then
 fi
 
 train_member() {  # train_member NAME: trains it in $work/NAME and ships it in examples/models/NAME
-  local name=$1 dir=$work/$1 xnor
-  case $name in
-    xyolo-float) xnor=none ;;
-    xyolo-paper) xnor=paper ;;
-    *) echo "make-base-models.sh: no member $name (xyolo-float, xyolo-paper)" >&2; return 2 ;;
-  esac
+  local name=$1 dir=$work/$1
   mkdir -p "$dir"
-  "$x" init-cfg "$work/data" --xnor "$xnor" -o "$dir/base.cfg"
-  sed -i 's/^learning_rate[[:space:]]*=.*/learning_rate=0.01/; s/^burn_in[[:space:]]*=.*/burn_in=200/' "$dir/base.cfg"
-  local command="xyolo train DATA -o RUN --cfg base.cfg --budget $budget --from-scratch --augment examples/augment-light.yaml --seed 1"
-  local resume=()
-  [ -f "$dir/run/checkpoint/state.json" ] && resume=(--resume)
-  if [ ${#resume[@]} -gt 0 ]; then
-    "$x" train --resume -o "$dir/run" --threads "$threads" --quiet
-  else
-    rm -rf "$dir/run"
-    "$x" train "$work/data" -o "$dir/run" --cfg "$dir/base.cfg" --budget "$budget" --from-scratch \
-      --augment examples/augment-light.yaml --seed 1 --threads "$threads" --quiet
+  local flags=(--network "$name" --budget "$budget" --from-scratch --seed 1)
+  local command="xyolo train DATA -o RUN ${flags[*]}"
+  if [ ! -f "$dir/done" ]; then  # a stopped run continues
+    if [ -f "$dir/run/checkpoint.bin" ]; then
+      "$x" train --resume -o "$dir/run" --threads "$threads" --quiet
+    else
+      rm -rf "$dir/run"
+      "$x" train "$work/data" -o "$dir/run" "${flags[@]}" --threads "$threads" --quiet
+    fi
+    touch "$dir/done"
   fi
   local ship=examples/models/$name
   rm -rf "$ship.tmp" && mkdir -p "$ship.tmp"
-  cp "$dir/run/model/model.cfg" "$dir/run/model/model.weights" "$ship.tmp/"
+  cp "$dir/run/model/"* "$ship.tmp/"
   cp "$dir/run/loss.csv" "$ship.tmp/loss.csv"
   # The run's manifest, with where the weights came from.
   /usr/bin/env python3 - "$dir/run/model/model.json" "$ship.tmp/model.json" "$command" \
