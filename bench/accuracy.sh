@@ -12,6 +12,7 @@
 #                      1001, as scripts/make-base-models.sh) for 15m; then `cfg: base` is the base's
 #                      cfg, and BASE in `train:` its model folder (e.g. `--init-from BASE`)
 #   budget: 5m         this recipe's budget (default: --budget)
+#   convert: --foot-side-scale 2   `xyolo convert` flags of the recipe's data (and test labels)
 #   train-on: v100     what the run trains on: bv (B + V, default), or v100 (100 images of V)
 # Each fold puts whole sessions in three parts: test T, venue V (>= 100 images) and base B. Screening
 # runs train on B + V and are scored on T with `xyolo eval` (mAP@0.5, per-class AP, F1 at the
@@ -37,6 +38,9 @@ while [ $# -gt 0 ]; do
 done
 [ $# -gt 0 ] || { sed -n 2,16p "$0" >&2; exit 2; }
 shared=$root/../shared/data
+# The shipped bases saw every session, the test sessions too: a fold's run never starts from them
+# (a recipe's `base:` trains the fold's own base instead).
+export XYOLO_MODELS=$out/no-shipped-models
 [ -f "$shared/robocup_ml.imagetagger.txt" ] || { echo "accuracy.sh: ../shared/data/robocup_ml is absent" >&2; exit 77; }
 grep -m1 'model name' /proc/cpuinfo
 mkdir -p "$out"
@@ -53,15 +57,29 @@ fold_parts() {
   esac
 }
 
-# One conversion of the whole export with convert's defaults; each fold is a folder of lists over
-# its images (symlinked), so that every fold sees the same labels.
-data=$out/data
-if [ ! -f "$data/all/obj.data" ]; then
-  rm -rf "$data/all.tmp" && mkdir -p "$data"
-  "$x" convert "$shared/robocup_ml.imagetagger.txt" --images "$shared/robocup_ml/images" \
-    -o "$data/all.tmp" --quiet > /dev/null
-  mv "$data/all.tmp" "$data/all"
-fi
+# One conversion of the whole export (convert's defaults, or a recipe's `convert:` flags) per data
+# folder; each fold is a folder of lists over its images (symlinked), so that every fold sees the
+# same labels. ensure_data DIR FLAGS also converts the fold bases' synthetic scenes (the shipped
+# bases' seed, never the demo's) with the same flags.
+ensure_data() {
+  local dir=$1 flags=$2
+  if [ ! -f "$dir/all/obj.data" ]; then
+    rm -rf "$dir/all.tmp" && mkdir -p "$dir"
+    "$x" convert "$shared/robocup_ml.imagetagger.txt" --images "$shared/robocup_ml/images" \
+      -o "$dir/all.tmp" --quiet $flags > /dev/null
+    mv "$dir/all.tmp" "$dir/all"
+  fi
+  if [ ! -f "$dir/synth-ds/obj.data" ]; then
+    [ -f "$out/synth/annotations.yaml" ] || "$x" synth -n 2000 --seed 1001 -o "$out/synth" --quiet
+    rm -rf "$dir/synth-ds.tmp"
+    "$x" convert "$out/synth/annotations.yaml" --images "$out/synth/images" --test-fraction 0 \
+      -o "$dir/synth-ds.tmp" --quiet $flags > /dev/null
+    mv "$dir/synth-ds.tmp" "$dir/synth-ds"
+  fi
+}
+data_folder() {  # data_folder FLAGS: where a conversion with FLAGS lives
+  if [ -z "$1" ]; then echo "$out/data"; else echo "$out/data-$(echo "$1" | md5sum | cut -c1-8)"; fi
+}
 make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V) or bs (B + synthetic); test T
   local k=$1 part=$2 dir=$3 parts test venue
   parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
@@ -86,15 +104,6 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   rm "$dir.tmp/all.txt"
   mv "$dir.tmp" "$dir"
 }
-
-# The synthetic scenes of the fold bases (the shipped bases' seed: never the demo's).
-if [ ! -f "$data/synth-ds/obj.data" ]; then
-  rm -rf "$data/synth" "$data/synth-ds.tmp"
-  "$x" synth -n 2000 --seed 1001 -o "$data/synth" --quiet
-  "$x" convert "$data/synth/annotations.yaml" --images "$data/synth/images" --test-fraction 0 \
-    -o "$data/synth-ds.tmp" --quiet > /dev/null
-  mv "$data/synth-ds.tmp" "$data/synth-ds"
-fi
 
 # recipe_value FILE KEY: the value of "KEY:" (empty when absent).
 recipe_value() { sed -n "s/^$2:[[:space:]]*//p" "$1" | head -1; }
@@ -134,15 +143,18 @@ train_run() {
 }
 
 run_one() {  # run_one RECIPE_FILE FOLD
-  local recipe=$1 k=$2 name dir ds base base_model="" part
+  local recipe=$1 k=$2 name dir ds base base_model="" part data conversion
   name=$(basename "$recipe" .recipe)
   dir=$out/runs/$name/fold$k
   [ -f "$dir/eval.json" ] && return
+  conversion=$(recipe_value "$recipe" convert)
+  data=$(data_folder "$conversion")  # make_fold reads it
+  ensure_data "$data" "$conversion"
   base=$(recipe_value "$recipe" base)
   if [ -n "$base" ]; then  # the fold's base, trained once per base recipe and budget
     local base_recipe base_dir
     base_recipe=$(recipe_file "${base% *}")
-    base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }/fold$k
+    base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }$(basename "$data" | sed 's/^data//')/fold$k
     base_model=$base_dir/run/model
     if [ ! -f "$base_dir/done" ]; then
       make_fold "$k" bs "$data/fold$k-bs"

@@ -14,7 +14,11 @@ int iterations_in_budget(double remaining_seconds, double seconds_per_iteration,
 infer::NetOptions scale_schedule(const infer::NetOptions& cfg, int planned) {
   infer::NetOptions o = cfg;
   o.max_batches = planned;
-  o.burn_in = std::min(cfg.burn_in, planned / 6);
+  // A sixth of the plan, but not under 100 iterations (or the whole of a shorter plan): with the
+  // default recipe's lr 0.01, 20-second runs whose burn-in was a sixth (4 and 13 iterations)
+  // exploded at iterations 17 and 27.
+  constexpr int kShortestBurnIn = 100;
+  o.burn_in = std::min(cfg.burn_in, std::max(planned / 6, std::min(kShortestBurnIn, planned)));
   if (cfg.max_batches > 0)
     for (int& step : o.steps) step = int(std::lround(double(step) / cfg.max_batches * planned));
   return o;

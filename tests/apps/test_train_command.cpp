@@ -63,8 +63,8 @@ TEST_F(TrainCommand, AShortRunGivesAModelEvalReads) {
   EXPECT_NE(eval.output.find("mAP@0.5 = "), std::string::npos) << eval.output;
   const CommandResult check = run_xyolo("loss-check " + dir_->str("run/loss.csv") + " --json");
   EXPECT_EQ(check.exit_code, 0) << check.output;
-  // run.json says 4 planned iterations and burn-in 0 (a sixth of 4): the loss after 4 iterations
-  // is far above the paper's 6, so the verdict is abort.
+  // run.json says 4 planned iterations, all of them burn-in: the loss after 4 iterations is far
+  // above the paper's 6, so the verdict is abort.
   const nlohmann::json verdict = nlohmann::json::parse(check.output);
   EXPECT_EQ(verdict["planned"], 4) << check.output;
   EXPECT_EQ(verdict["verdict"], "abort") << check.output;

@@ -51,6 +51,8 @@ TEST(Schedule, ThePapersFractionsOnThePlan) {
   EXPECT_EQ(plan.steps, (std::vector<int>{2400, 2700})) << "80% and 90%";
   EXPECT_EQ(plan.burn_in, 500) << "burn-in capped at a sixth of the plan";
   EXPECT_EQ(scale_schedule(cfg, 12000).burn_in, 1000) << "else kept as an iteration count";
+  EXPECT_EQ(scale_schedule(cfg, 300).burn_in, 100) << "never under 100 iterations";
+  EXPECT_EQ(scale_schedule(cfg, 40).burn_in, 40) << "or the whole of a shorter plan";
   EXPECT_EQ(scale_schedule(cfg, 12000).steps, (std::vector<int>{9600, 10800}));
 }
 
