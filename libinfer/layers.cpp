@@ -3,7 +3,6 @@
 #include <cmath>
 #include <cstring>
 
-#include "xyolo/infer/kernels.h"
 #include "xyolo/infer/error.h"
 #include "xyolo/infer/kernels.h"
 #include "xyolo/infer/layer.h"
@@ -308,6 +307,15 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   ignore_thresh = s.get_float("ignore_thresh", .5f);
   truth_thresh = s.get_float("truth_thresh", 1);
   random = s.get_int("random", 0);
+  scale_x_y = s.get_float("scale_x_y", 1);
+  iou_thresh = s.get_float("iou_thresh", 1);
+  iou_normalizer = s.get_float("iou_normalizer", 1);
+  obj_normalizer = s.get_float("obj_normalizer", 1);
+  cls_normalizer = s.get_float("cls_normalizer", 1);
+  if (s.get_string("iou_loss", "mse") != "mse")
+    s.fail("iou_loss=" + s.get_string("iou_loss", "mse") +
+           " is not supported (mse is; giou, diou and ciou are not yet)");
+  if (!(scale_x_y >= 1)) s.fail("scale_x_y must be at least 1");
   s.ignore({"max"});
   if (mask.empty())
     for (int i = 0; i < total; ++i) mask.push_back(i);
@@ -341,6 +349,9 @@ void YoloLayer::forward(const std::vector<const float*>& in, float* out) const {
       if (entry == 2 || entry == 3) continue;  // w, h stay raw
       float* plane = base + entry * spatial;
       for (size_t p = 0; p < spatial; ++p) plane[p] = logistic(plane[p]);
+      if (entry < 2 && scale_x_y != 1)
+        for (size_t p = 0; p < spatial; ++p)
+          plane[p] = plane[p] * scale_x_y - .5f * (scale_x_y - 1);
     }
   }
 }

@@ -177,12 +177,15 @@ std::string upsample(GraphBuilder& g, const UpsampleLayer& l, const std::string&
 
 // Darknet's [yolo] forward: logistic on every entry but w and h. As y = x * m + sigmoid(x) * (1 -
 // m) with m = 1 on the w and h channels: per-channel constants, which every importer reads.
+// AlexeyAB's scale_x_y s: the x and y channels' factor is s, and -(s - 1) / 2 is added to them.
 std::string yolo_head(GraphBuilder& g, const YoloLayer& l, const std::string& x,
                       const std::string& hint) {
   const int entries = l.classes + 5, channels = int(l.mask.size()) * entries;
-  std::vector<float> raw(channels, 0.f), squashed(channels, 1.f);
-  for (int c = 0; c < channels; ++c)
+  std::vector<float> raw(channels, 0.f), squashed(channels, 1.f), shift(channels, 0.f);
+  for (int c = 0; c < channels; ++c) {
     if (c % entries == 2 || c % entries == 3) raw[c] = 1, squashed[c] = 0;
+    if (c % entries < 2) squashed[c] = l.scale_x_y, shift[c] = -.5f * (l.scale_x_y - 1);
+  }
   const std::string kept = g.apply("Mul", {x, g.constant(hint + "_raw", {1, channels, 1, 1}, raw)},
                                    hint),
                     logistic =
@@ -190,7 +193,9 @@ std::string yolo_head(GraphBuilder& g, const YoloLayer& l, const std::string& x,
                                 {g.apply("Sigmoid", {x}, hint),
                                  g.constant(hint + "_squashed", {1, channels, 1, 1}, squashed)},
                                 hint);
-  return g.apply("Add", {kept, logistic}, hint);
+  const std::string head = g.apply("Add", {kept, logistic}, hint);
+  if (l.scale_x_y == 1) return head;
+  return g.apply("Add", {head, g.constant(hint + "_shift", {1, channels, 1, 1}, shift)}, hint);
 }
 
 std::string slice(GraphBuilder& g, const std::string& x, int64_t begin, int64_t end, int64_t axis,

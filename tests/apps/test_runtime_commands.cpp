@@ -135,3 +135,24 @@ TEST(RuntimeCommands, TheRobotExampleAgreesWithXyoloDetect) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("a.cfg: cannot open cfg"), std::string::npos) << bad.output;
 }
+
+// The shipped base models (scripts/make-base-models.sh): each manifest passes its schema and its
+// weights' sha256 (xyolo info reads it through both), names its data with their licences, and is
+// a member of the family for 2 classes, so that `xyolo train` can start from it.
+TEST(RuntimeCommands, TheShippedBaseModelsLoad) {
+  const fs::path models = fs::path(source_dir()) / "examples/models";
+  ASSERT_TRUE(fs::exists(models / "xyolo-float/model.json")) << "the default member's base";
+  int checked = 0;
+  for (const auto& entry : fs::directory_iterator(models)) {
+    const CommandResult info = run_xyolo("info " + entry.path().string());
+    EXPECT_EQ(info.exit_code, 0) << entry.path() << ": " << info.output;
+    const nlohmann::json m = nlohmann::json::parse(read_text(entry.path() / "model.json"));
+    EXPECT_EQ(m["classes"], nlohmann::json({"ball", "goalpost"})) << entry.path();
+    ASSERT_TRUE(m.contains("provenance")) << entry.path();
+    for (const auto& data : m["provenance"]["data"])
+      EXPECT_FALSE(data["licence"].get<std::string>().empty()) << entry.path();
+    EXPECT_TRUE(fs::exists(entry.path() / "loss.csv")) << "for --criteria-from: " << entry.path();
+    ++checked;
+  }
+  EXPECT_GE(checked, 1);
+}

@@ -171,6 +171,18 @@ TEST(OnnxExport, XnorFirstLayerOnAnImageWithZeros) {
   expect_heads_match(net, image, dir.str("model.onnx"));
 }
 
+// AlexeyAB's scale_x_y in a head: x and y = logistic * s - (s - 1) / 2, in the graph too.
+TEST(OnnxExport, ScaleXYHeads) {
+  TempDir dir{"xyolo-onnx-scale"};
+  Network net = random_network(
+      "[net]\nwidth=32\nheight=24\nchannels=3\n"
+      "[convolutional]\nbatch_normalize=1\nfilters=8\nsize=3\nstride=2\npad=1\nactivation=leaky\n"
+      "[convolutional]\nsize=1\nstride=1\nfilters=14\nactivation=linear\n"
+      "[yolo]\nmask=0,1\nanchors=4,6, 9,9\nclasses=2\nnum=2\nscale_x_y=1.2\n",
+      dir, 36);
+  expect_heads_match(net, random_image(net.input_shape(), 14), dir.str("model.onnx"));
+}
+
 // yolov3-tiny as a team would otherwise pick it, and the candidate members of the family (three
 // heads, nine anchors, wider layers).
 TEST(OnnxExport, YoloV3TinyAndTheCandidateMembers) {

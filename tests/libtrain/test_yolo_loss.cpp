@@ -100,3 +100,75 @@ TEST(YoloLoss, NoTruthsAndTheTruthListEnd) {
   for (int cell = 0; cell < 4; ++cell) EXPECT_NEAR(at(d, 0, 4, cell), .2f, 1e-6);
   EXPECT_FLOAT_EQ(darknet_iou(0, 0, .5f, .5f, 0, 0, .25f, .25f), .25f);
 }
+
+namespace {
+
+// layer() with AlexeyAB's keys appended to its [yolo] section.
+YoloLayer layer_with(const char* mask, const std::string& keys) {
+  const std::string text = std::string("[yolo]\nmask=") + mask +
+                           "\nanchors=8,8, 32,32\nclasses=2\nnum=2\nignore_thresh=.7\n" + keys;
+  YoloLayer l(parse_cfg(text, "t.cfg").sections[0]);
+  l.plan({{int(l.mask.size()) * 7, 2, 2}});
+  return l;
+}
+
+}  // namespace
+
+// AlexeyAB's iou_thresh: anchor 0 (8 px, shape IoU .1736 with a 0.3-wide truth) passes .15 and
+// learns the truth beside the best anchor 1 (IoU .36); iou_normalizer and obj_normalizer scale
+// the box and objectness deltas. Computed by hand from AlexeyAB's forward_yolo_layer.
+TEST(YoloLoss, AlexeyABsIouThreshAndNormalizers) {
+  const YoloLayer l =
+      layer_with("0,1", "iou_thresh=.15\niou_normalizer=.5\nobj_normalizer=2\ncls_normalizer=3\n");
+  const std::vector<float> out = output(2);
+  std::vector<float> d(out.size(), 0.f);
+  const YoloStats s = yolo_loss(l, out.data(), 1, {{{1, .3f, .3f, .3f, .3f}}}, 64, 64, d.data());
+  EXPECT_EQ(s.count, 2) << "both anchors learn the truth";
+  const float scale = (2 - .09f) * .5f;  // (2 - w h) x iou_normalizer
+  EXPECT_NEAR(at(d, 0, 0, 0), -scale * (.6f - .5f), 1e-6);
+  EXPECT_NEAR(at(d, 0, 2, 0), -scale * std::log(.3f * 64 / 8), 1e-6);
+  EXPECT_NEAR(at(d, 1, 2, 0), -scale * std::log(.3f * 64 / 32), 1e-6);
+  for (int n = 0; n < 2; ++n) {
+    EXPECT_NEAR(at(d, n, 4, 0), -2 * (1 - .2f), 1e-6) << "obj_normalizer x (1 - o), anchor " << n;
+    EXPECT_NEAR(at(d, n, 5, 0), .3f, 1e-6) << "cls_normalizer changes nothing, as in AlexeyAB's";
+    EXPECT_NEAR(at(d, n, 6, 0), -.4f, 1e-6);
+  }
+  EXPECT_NEAR(at(d, 0, 4, 3), 2 * .2f, 1e-6) << "no object: obj_normalizer x (0 - o)";
+}
+
+// With iou_thresh < 1, two truths in one cell add their box deltas, which are then divided by the
+// cell's classes with a positive delta (AlexeyAB's averages_yolo_deltas); the second truth, of
+// another class, sets only its own class.
+TEST(YoloLoss, AlexeyABsAccumulatedDeltasAreAveraged) {
+  const YoloLayer l = layer_with("1", "iou_thresh=.9\n");
+  const std::vector<float> out = output(1);
+  std::vector<float> d(out.size(), 0.f);
+  yolo_loss(l, out.data(), 1, {{{1, .3f, .3f, .5f, .5f}, {0, .35f, .2f, .5f, .5f}}}, 64, 64,
+            d.data());
+  // x: 1.75 (.6 - .5) + 1.75 (.7 - .5) = .525; y: 1.75 (.6 - .5) + 1.75 (.4 - .5) = 0; / 2 classes
+  EXPECT_NEAR(at(d, 0, 0, 0), -.525f / 2, 1e-6);
+  EXPECT_NEAR(at(d, 0, 1, 0), 0, 1e-6);
+  EXPECT_NEAR(at(d, 0, 5, 0), -(1 - .3f), 1e-6);
+  EXPECT_NEAR(at(d, 0, 6, 0), -(1 - .6f), 1e-6);
+}
+
+// scale_x_y: x, y = logistic * s - (s - 1) / 2 (AlexeyAB's forward); w, h stay raw.
+TEST(YoloLoss, AlexeyABsScaleXYInTheForward) {
+  const YoloLayer l = layer_with("1", "scale_x_y=2\n");
+  std::vector<float> in(7 * 4, 0.f), out(in.size());
+  in[0] = std::log(3.f);  // logistic .75 -> 1.0
+  in[2 * 4] = .7f;        // w
+  l.forward({in.data()}, out.data());
+  EXPECT_NEAR(out[0], 1.f, 1e-6);
+  EXPECT_NEAR(out[1], .5f, 1e-6) << "logistic(0) = .5 stays .5";
+  EXPECT_NEAR(out[4], .5f, 1e-6) << "y";
+  EXPECT_FLOAT_EQ(out[2 * 4], .7f);
+  EXPECT_NEAR(out[4 * 4], .5f, 1e-6) << "objectness is not scaled";
+  try {
+    layer_with("1", "iou_loss=ciou\n");
+    FAIL() << "iou_loss=ciou is not implemented and must be refused";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("iou_loss=ciou is not supported"), std::string::npos)
+        << e.what();
+  }
+}

@@ -117,7 +117,13 @@ class RouteLayer : public Layer {
 };
 
 // Darknet v3's [yolo]: logistic on x, y, objectness and class scores; w, h stay raw. Its training
-// keys are kept for the trainer.
+// keys are kept for the trainer. AlexeyAB's keys: scale_x_y (x, y = logistic * s - (s - 1) / 2, so
+// that a centre can reach its cell's edges), and for training iou_thresh (every anchor of the
+// layer whose shape has IoU > iou_thresh with a truth learns it too, deltas averaged),
+// iou_normalizer and obj_normalizer (factors on the box and objectness deltas), cls_normalizer
+// (read; as in AlexeyAB's darknet it changes nothing without counters_per_class, which we do not
+// read) and iou_loss (mse only). Where a key is absent, the original Darknet's loss applies: its
+// factors are 1, not AlexeyAB's iou_normalizer default of 0.75.
 class YoloLayer : public Layer {
  public:
   explicit YoloLayer(const CfgSection& section);
@@ -130,6 +136,7 @@ class YoloLayer : public Layer {
   std::vector<float> anchors;  // total pairs (w, h) in network pixels
   float jitter = 0.2f, ignore_thresh = 0.5f, truth_thresh = 1;
   int random = 0;
+  float scale_x_y = 1, iou_thresh = 1, iou_normalizer = 1, obj_normalizer = 1, cls_normalizer = 1;
 };
 
 // The layer of a section type; throws ModelError listing the known types.
