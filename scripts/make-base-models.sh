@@ -6,8 +6,7 @@
 #   - every image of ../shared/data that has labels and may be shipped: robocup_ml's 573 frames
 #     (Apache-2.0). YOEO's 2 labelled frames are left out: GPL-3.0, and too few to matter.
 # Each member trains for a fixed wall-clock budget (--budget, default 40m) from scratch with the
-# default recipe (lr 0.01, burn-in 200, light augmentation), every image in train (the trainer
-# holds out its validation groups). Its model.json records the data, their licences, the command
+# default recipe (lr 0.01, burn-in 200, light augmentation), every image in train. Its model.json records the data, their licences, the command
 # and the commit; its loss.csv ships beside it (`xyolo train --criteria-from`). A stopped run
 # continues where its checkpoint is when the script is run again.
 #   bash scripts/make-base-models.sh [--budget 40m] [--threads N] [--out DIR] [MEMBER...]
@@ -47,7 +46,9 @@ fi
 train_member() {  # train_member NAME: trains it in $work/NAME and ships it in examples/models/NAME
   local name=$1 dir=$work/$1
   mkdir -p "$dir"
-  local flags=(--network "$name" --budget "$budget" --from-scratch --seed 1)
+  # No validation split: held out by whole groups, it took 4 of robocup_ml's 9 sessions (259 of
+  # its 573 frames) from a base that is to see every session. The model is the last weights.
+  local flags=(--network "$name" --budget "$budget" --from-scratch --validation-fraction 0 --seed 1)
   local command="xyolo train DATA -o RUN ${flags[*]}"
   if [ ! -f "$dir/done" ]; then  # a stopped run continues
     if [ -f "$dir/run/checkpoint.bin" ]; then
