@@ -24,8 +24,8 @@ struct ExportOptions {
   double test_fraction = 0.1;
   uint64_t seed = 1;
   int threads = 0;
-  double min_side = 2.0;
-  double side_scale = 1.0;
+  double min_side = 16.0;
+  double side_scale = 2.0;
   double max_megapixels = 100;
   bool quiet = false;
 };

@@ -238,8 +238,8 @@ TEST_F(ConvertFixture, MergesExportsEachWithItsOwnImagesAndWritesAbsolutePaths) 
   EXPECT_EQ(train, out() + "/images/a.jpg\n" + out() + "/images/c.jpg\n");
   EXPECT_NE(read_text(fs::path(out()) / "obj.data").find("train = " + out() + "/train.txt"),
             std::string::npos);
-  // Foot (20,30),(18,30): side 2, centre 19, bottom 30 -> x 18..20, y 28..30.
-  EXPECT_EQ(read_text(fs::path(out()) / "labels/c.txt"), "1 0.296875 0.604167 0.031250 0.041667\n");
+  // Foot (20,30),(18,30): side 2 x 2 = 4, at least 16; centre 19, bottom 30 -> x 11..27, y 14..30.
+  EXPECT_EQ(read_text(fs::path(out()) / "labels/c.txt"), "1 0.296875 0.458333 0.250000 0.333333\n");
   const CommandResult mismatch =
       run_xyolo("convert '" + dir.str("one.txt") + "' '" + dir.str("two.yaml") +
                 "' --images a --images b --images c -o '" + out() + "x'");

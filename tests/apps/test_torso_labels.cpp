@@ -27,7 +27,7 @@ TEST(TorsoLabels, ValidateAndLabelOnlyConvert) {
   EXPECT_EQ(train[0].get<int>() + test[0].get<int>(), 326);
   EXPECT_EQ(train[1].get<int>() + test[1].get<int>(), 401);
   EXPECT_EQ(read_text(dir.path() / "ds/labels/1028-img00691.txt"),
-            "1 0.196774 0.522917 0.019355 0.025000\n0 0.445968 0.479167 0.050000 0.062500\n");
+            "1 0.196774 0.510417 0.038710 0.050000\n0 0.445968 0.479167 0.050000 0.062500\n");
   EXPECT_EQ(dataset["split"]["group_by"], "auto");
   for (const auto& group : dataset["split"]["groups"]) {
     const std::string name = group["name"];

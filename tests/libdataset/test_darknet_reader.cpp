@@ -65,11 +65,12 @@ TEST(DarknetReader, BoxesAsTheyAreOrAsFeet) {
       << "as it is";
   EXPECT_EQ(report.counts().dropped_by_type.at("robot"), 1);
 
-  // The whole post x 8..12, y 17.5..42.5 becomes its foot: a 4 px square standing on y = 42.5.
+  // The whole post x 8..12, y 17.5..42.5 becomes its foot: a 16 px square (the minimum side; 4 px
+  // wide foot) standing on y = 42.5, centred on x 10.
   options.labels.goalpost_boxes = GoalpostBoxes::kFoot;
   Report feet;
   data = prepare_dataset({{dir.str(), ""}}, options, feet);
-  EXPECT_EQ(format_label_line(data.images[0].boxes[1]), "1 0.100000 0.810000 0.040000 0.080000");
+  EXPECT_EQ(format_label_line(data.images[0].boxes[1]), "1 0.100000 0.690000 0.160000 0.320000");
 
   // --classes renames ids: robot (1) becomes a ball.
   options.read.darknet_types = {{1, "ball"}};

@@ -37,14 +37,33 @@ std::vector<std::string> lines_of(const ImageEntry& image, Report& report,
   return lines;
 }
 
+// The rule's arithmetic at the foot's own width (at least 2 px), as the conversion issue first
+// stated it; the defaults are twice that, at least 16 px (labels.h).
+const FootRule kFootWidth{1.0, 2.0};
+
 }  // namespace
 
 TEST(GoalpostFoot, WorkedExampleFromTheIssue) {
   Report report;
   const auto lines = lines_of(
       image_with({annotation("goalpost", {{116, 257}, {128, 255}, {97, 0}, {85, 0}})}), report);
-  EXPECT_EQ(lines, std::vector<std::string>{"1 0.196774 0.522917 0.019355 0.025000"});
+  // The defaults: side 2 x |116 - 128| = 24, centred on x 122, standing on y 257.
+  EXPECT_EQ(lines, std::vector<std::string>{"1 0.196774 0.510417 0.038710 0.050000"});
   EXPECT_EQ(report.errors(), 0);
+  LabelOptions foot_width;
+  foot_width.foot = kFootWidth;
+  Report again;
+  EXPECT_EQ(
+      lines_of(image_with({annotation("goalpost", {{116, 257}, {128, 255}, {97, 0}, {85, 0}})}),
+               again, foot_width),
+      std::vector<std::string>{"1 0.196774 0.522917 0.019355 0.025000"});
+  // A narrow foot gets the 16 px minimum, a short post caps the height: foot 4 px, post 10 px high.
+  PixelBox box;
+  ASSERT_TRUE(goalpost_foot_box({{100, 300}, {104, 300}, {104, 290}, {100, 290}}, 480, {}, box));
+  EXPECT_DOUBLE_EQ(box.x1, 94);
+  EXPECT_DOUBLE_EQ(box.x2, 110);
+  EXPECT_DOUBLE_EQ(box.y1, 290);
+  EXPECT_DOUBLE_EQ(box.y2, 300);
 }
 
 TEST(GoalpostFoot, EveryPointOrderGivesTheSameBox) {
@@ -55,7 +74,7 @@ TEST(GoalpostFoot, EveryPointOrderGivesTheSameBox) {
   int orders = 0;
   do {
     PixelBox box;
-    ASSERT_TRUE(goalpost_foot_box(points, 480, {}, box));
+    ASSERT_TRUE(goalpost_foot_box(points, 480, kFootWidth, box));
     EXPECT_DOUBLE_EQ(box.x1, 200);
     EXPECT_DOUBLE_EQ(box.x2, 210);
     EXPECT_DOUBLE_EQ(box.y1, 390);
@@ -69,12 +88,13 @@ TEST(GoalpostFoot, EveryPointOrderGivesTheSameBox) {
 TEST(GoalpostFoot, TorsoPointOrders) {
   // The lowest two points at indices (0,3) and (1,2), as 20% and 11% of TORSO-21's posts have them.
   PixelBox box;
-  ASSERT_TRUE(goalpost_foot_box({{300, 451}, {305, 120}, {318, 122}, {316, 449}}, 480, {}, box));
+  ASSERT_TRUE(
+      goalpost_foot_box({{300, 451}, {305, 120}, {318, 122}, {316, 449}}, 480, kFootWidth, box));
   EXPECT_DOUBLE_EQ(box.x1, 300);  // side 16, centre 308, bottom 451
   EXPECT_DOUBLE_EQ(box.x2, 316);
   EXPECT_DOUBLE_EQ(box.y1, 435);
   EXPECT_DOUBLE_EQ(box.y2, 451);
-  ASSERT_TRUE(goalpost_foot_box({{50, 10}, {40, 300}, {61, 310}, {70, 12}}, 480, {}, box));
+  ASSERT_TRUE(goalpost_foot_box({{50, 10}, {40, 300}, {61, 310}, {70, 12}}, 480, kFootWidth, box));
   EXPECT_DOUBLE_EQ(box.x1, 40);  // foot (61,310),(40,300): side 21, centre 50.5, bottom 310
   EXPECT_DOUBLE_EQ(box.x2, 61);
   EXPECT_DOUBLE_EQ(box.y1, 289);
@@ -84,22 +104,27 @@ TEST(GoalpostFoot, TorsoPointOrders) {
 TEST(GoalpostFoot, BoxShapedPostMinimumSideHeightCapAndHiddenFoot) {
   PixelBox box;
   // 2-point post (a whole-post box) = its 4 corners: foot is its bottom edge, 8 px wide.
-  ASSERT_TRUE(goalpost_foot_box({{357, 388}, {365, 425}}, 600, {}, box));
+  ASSERT_TRUE(goalpost_foot_box({{357, 388}, {365, 425}}, 600, kFootWidth, box));
   EXPECT_DOUBLE_EQ(box.x1, 357);
   EXPECT_DOUBLE_EQ(box.x2, 365);
   EXPECT_DOUBLE_EQ(box.y1, 417);
   EXPECT_DOUBLE_EQ(box.y2, 425);
   // A vertical foot (both lowest points at one x) still gets a 2 px box.
-  ASSERT_TRUE(goalpost_foot_box({{100, 300}, {100, 298}, {90, 10}, {95, 10}}, 480, {}, box));
+  ASSERT_TRUE(
+      goalpost_foot_box({{100, 300}, {100, 298}, {90, 10}, {95, 10}}, 480, kFootWidth, box));
   EXPECT_DOUBLE_EQ(box.x2 - box.x1, 2);
   // Never taller than the post: a wide, 5 px high post.
-  ASSERT_TRUE(goalpost_foot_box({{100, 300}, {140, 300}, {140, 295}, {100, 295}}, 480, {}, box));
+  ASSERT_TRUE(
+      goalpost_foot_box({{100, 300}, {140, 300}, {140, 295}, {100, 295}}, 480, kFootWidth, box));
   EXPECT_DOUBLE_EQ(box.x2 - box.x1, 40);
   EXPECT_DOUBLE_EQ(box.y2 - box.y1, 5);
   // Lowest point on the bottom edge (y >= height - 1): the foot is out of view.
-  EXPECT_FALSE(goalpost_foot_box({{100, 479}, {110, 470}, {100, 0}, {110, 0}}, 480, {}, box));
-  EXPECT_TRUE(goalpost_foot_box({{100, 478.5}, {110, 470}, {100, 0}, {110, 0}}, 480, {}, box));
-  EXPECT_THROW(goalpost_foot_box({{1, 2}, {3, 4}, {5, 6}}, 480, {}, box), std::invalid_argument);
+  EXPECT_FALSE(
+      goalpost_foot_box({{100, 479}, {110, 470}, {100, 0}, {110, 0}}, 480, kFootWidth, box));
+  EXPECT_TRUE(
+      goalpost_foot_box({{100, 478.5}, {110, 470}, {100, 0}, {110, 0}}, 480, kFootWidth, box));
+  EXPECT_THROW(goalpost_foot_box({{1, 2}, {3, 4}, {5, 6}}, 480, kFootWidth, box),
+               std::invalid_argument);
 }
 
 TEST(Labels, BallIsTheEnclosingBox) {
@@ -227,7 +252,7 @@ TEST(Labels, TorsoSampleTotals) {
     if (image.name == "1028-img00691.png")
       for (const auto& b : boxes) worked.push_back(format_label_line(b));
   }
-  EXPECT_EQ(worked, (std::vector<std::string>{"1 0.196774 0.522917 0.019355 0.025000",
+  EXPECT_EQ(worked, (std::vector<std::string>{"1 0.196774 0.510417 0.038710 0.050000",
                                               "0 0.445968 0.479167 0.050000 0.062500"}));
   const Counts& c = report.counts();
   EXPECT_EQ(c.images, 500);

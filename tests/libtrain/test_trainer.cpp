@@ -164,10 +164,11 @@ TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   const int planned = j["planned_iterations"];
   EXPECT_GE(planned, r.iterations);
   EXPECT_NEAR(r.iterations, planned, planned * 0.35 + 2) << "the plan fits the budget";
-  // A sixth of the plan in force when burn-in ended (the rule itself: Schedule tests); on this
-  // shared machine the plan can shrink afterwards, keeping the burn-in that ran.
-  EXPECT_LE(j["burn_in"].get<int>(), planned / 4);
-  EXPECT_LT(j["burn_in"].get<int>(), r.iterations);
+  // A sixth of the plan in force when burn-in ended, but never under 100 iterations (the rule
+  // itself: Schedule tests); on this shared machine the plan can shrink afterwards, keeping the
+  // burn-in that ran.
+  EXPECT_LE(j["burn_in"].get<int>(), std::max(planned / 4, 100));
+  EXPECT_LE(j["burn_in"].get<int>(), std::max(r.iterations, 100));
   // Each step at its share of the final plan, unless taken before the plan last changed (re-plans
   // run until the last step; a step taken stays where it was).
   const auto steps = j["steps"].get<std::vector<int>>();
@@ -215,7 +216,8 @@ TEST_F(TrainerTest, ACheckpointOfAnotherNetworkIsRefused) {
 TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
   TempDir run("xyolo-run");
   train::TrainOptions o = options(run.str("r"));
-  o.iterations = 40;  // burn-in: a sixth of the plan, 6 iterations
+  o.iterations = 40;
+  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");  // burn-in: 6 iterations
   o.early_abort = true;
   o.criteria = {1e-3, 1e-3};  // out of reach: the verdict must be abort
   o.criteria_source = "--criteria";
@@ -238,6 +240,7 @@ TEST_F(TrainerTest, AValidationMapStuckAtZeroAbortsWhereTheLossCannotTell) {
   TempDir run("xyolo-run");
   train::TrainOptions o = options(run.str("r"));
   o.iterations = 40;
+  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
   o.early_abort = true;
   o.criteria = {1e9, 1e9};  // the loss passes: only the mAP can abort
   const train::TrainResult r = train::train(o);

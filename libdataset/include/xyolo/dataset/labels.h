@@ -36,12 +36,15 @@ struct ClassMap {
 // is arbitrary); the box is side = side_scale * |x_a - x_b| (at least min_side_px) wide, centred on
 // their mean x, its bottom edge at the lowest point's y, and its height the side, capped at the
 // post's height (max y - min y). A post whose lowest point lies at y >= height - hidden_foot_px
-// shows no foot and is dropped. Worked example (TORSO-21 1028-img00691.png, 620x480):
-// [[116,257],[128,255],[97,0],[85,0]] -> x 116..128, y 245..257 -> "1 0.196774 0.522917 0.019355
-// 0.025000".
+// shows no foot and is dropped. The bottom edge's centre is the foot either way.
+// Why twice the foot's width, at least 16 px: with the foot's own width, robocup_ml's feet are
+// 3-6 px at 256x256, where a 1 px error in x and y is below IoU 0.5; measured (docs/accuracy.md):
+// the demo's post-foot AP went from 6.7% to 66%, robocup_ml's from 2-4% to 7% (5-minute runs).
+// Worked example (TORSO-21 1028-img00691.png, 620x480): [[116,257],[128,255],[97,0],[85,0]] ->
+// side 2 x 12 = 24, x 110..134, y 233..257 -> "1 0.196774 0.510417 0.038710 0.050000".
 struct FootRule {
-  double side_scale = 1.0;
-  double min_side_px = 2.0;
+  double side_scale = 2.0;
+  double min_side_px = 16.0;
   bool cap_at_post_height = true;
   double hidden_foot_px = 1.0;
 };
