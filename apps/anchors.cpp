@@ -129,10 +129,9 @@ void add_anchors(CLI::App& app, Run& run) {
   s->add_option("--xnor", i->xnor,
                 "XNOR layers: paper (m-p), float-p (m-o), none (default: the network's own)")
       ->check(CLI::IsMember({"paper", "float-p", "none"}));
-  std::string members;
-  for (const auto& m : train::network_family()) members += (members.empty() ? "" : ", ") + m.name;
   s->add_option("--network", i->network,
-                "a member of the family (" + members + "; default " + train::default_member().name +
+                "a member of the family (" + train::family_names() + "; default " +
+                    train::default_member().name +
                     ", with xyolo train's default recipe) or a YOLO v3 cfg to adapt");
   s->add_flag("--default-anchors", i->default_anchors, "keep the network's own anchors");
   s->add_option("--seed", i->seed, "k-means seed")->capture_default_str();

@@ -124,10 +124,9 @@ void add_train(CLI::App& app, Run& run) {
   s->add_option("-o,--out", c->train.out, "the run folder")->required();
   s->add_option("--cfg", c->train.cfg,
                 "Darknet cfg (default: --network's, for the dataset's classes)");
-  std::string members;
-  for (const auto& m : train::network_family()) members += (members.empty() ? "" : ", ") + m.name;
   s->add_option("--network", c->network,
-                "a member of the family (" + members + "; default " + train::default_member().name +
+                "a member of the family (" + train::family_names() + "; default " +
+                    train::default_member().name +
                     "): its cfg for the dataset's classes with the default recipe, from its "
                     "shipped base");
   s->add_flag("--from-scratch", c->from_scratch,

@@ -25,14 +25,17 @@ bool is_family_member(std::string_view name) {
   return false;
 }
 
-const FamilyMember& family_member(std::string_view name) {
+std::string family_names() {
   std::string names;
-  for (const auto& m : network_family()) {
+  for (const auto& m : network_family()) names += (names.empty() ? "" : ", ") + m.name;
+  return names;
+}
+
+const FamilyMember& family_member(std::string_view name) {
+  for (const auto& m : network_family())
     if (m.name == name) return m;
-    names += (names.empty() ? "" : ", ") + m.name;
-  }
-  throw std::invalid_argument("no network " + std::string(name) + " in the family (" + names +
-                              "), and no such cfg file");
+  throw std::invalid_argument("no network " + std::string(name) + " in the family (" +
+                              family_names() + "), and no such cfg file");
 }
 
 const std::vector<std::pair<std::string, std::string>>& default_recipe_keys() {

@@ -25,6 +25,9 @@ struct FamilyMember {
 // The members, smallest first. xyolo-paper is the paper's network, unchanged.
 const std::vector<FamilyMember>& network_family();
 
+// "xyolo-paper, xyolo-float": the members' names, for help texts and errors.
+std::string family_names();
+
 // The member `xyolo train` trains when no --cfg or --network is given.
 const FamilyMember& default_member();
 
