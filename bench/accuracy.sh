@@ -36,7 +36,7 @@ while [ $# -gt 0 ]; do
     *) break ;;
   esac
 done
-[ $# -gt 0 ] || { sed -n 2,16p "$0" >&2; exit 2; }
+[ $# -gt 0 ] || { sed -n '2,/^set /{/^set /!p}' "$0" >&2; exit 2; }  # the header above
 shared=$root/../shared/data
 # The shipped bases saw every session, the test sessions too: a fold's run never starts from them
 # (a recipe's `base:` trains the fold's own base instead).
@@ -93,14 +93,14 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   local t_pattern v_pattern
   t_pattern=$(echo "$test" | sed 's/ /|/g'); v_pattern=$(echo "$venue" | sed 's/ /|/g')
   grep -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/test.txt"
-  if [ "$part" = b ] || [ "$part" = bs ]; then
-    grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
-    [ "$part" = b ] || sed "s|^|$data/synth-ds/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt"
-  elif [ "$part" = v100 ]; then  # the first 100 images of V in a fixed shuffle
-    grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" | shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt"
-  else
-    grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
-  fi
+  case $part in
+    b) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
+    bs) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
+        sed "s|^|$data/synth-ds/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt" ;;
+    v100) grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" |  # 100 of V, in a fixed shuffle
+          shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt" ;;
+    *) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
+  esac
   rm "$dir.tmp/all.txt"
   mv "$dir.tmp" "$dir"
 }

@@ -1,16 +1,13 @@
 #include "xyolo/train/family.h"
 
-#include <sstream>
 #include <stdexcept>
 
 namespace xyolo::train {
 
 const std::vector<FamilyMember>& network_family() {
   static const std::vector<FamilyMember> family = {
-      {"xyolo-paper", "the paper's xYOLO: 256x256, XNOR layers m-p (examples/xyolo.cfg)",
-       XnorLayers::kPaper},
-      {"xyolo-float", "xYOLO with every layer in float: 1.2x xyolo-paper's latency, the default",
-       XnorLayers::kNone},
+      {"xyolo-paper", XnorLayers::kPaper},  // the paper's xYOLO (examples/xyolo.cfg)
+      {"xyolo-float", XnorLayers::kNone},   // the same layers in float: the default
   };
   return family;
 }
@@ -44,21 +41,6 @@ const std::vector<std::pair<std::string, std::string>>& default_recipe_keys() {
   static const std::vector<std::pair<std::string, std::string>> keys = {{"learning_rate", "0.01"},
                                                                         {"burn_in", "200"}};
   return keys;
-}
-
-std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value) {
-  std::istringstream in(cfg);
-  std::string text;
-  for (std::string line; std::getline(in, line);) {
-    const size_t eq = line.find('=');
-    if (eq != std::string::npos && line[0] != '#') {
-      std::string k = line.substr(0, eq);
-      k.erase(k.find_last_not_of(" \t") + 1);
-      if (k == key) line = key + "=" + value;
-    }
-    text += line + "\n";
-  }
-  return text;
 }
 
 std::string member_cfg(const FamilyMember& member, XyoloCfgOptions o) {

@@ -47,6 +47,14 @@ int anchor_count(std::string_view cfg) {
   return 0;
 }
 
+std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value) {
+  std::istringstream in(cfg);
+  std::string text;
+  for (std::string line; std::getline(in, line);)
+    text += (trimmed_key(line) == key ? key + "=" + value : line) + "\n";
+  return text;
+}
+
 std::string xyolo_cfg(const XyoloCfgOptions& o) {
   if (o.classes < 1) throw std::invalid_argument("a cfg needs at least one class");
   const std::string base = o.base.empty() ? std::string(xyolo_example_cfg()) : o.base;

@@ -38,7 +38,6 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
   // With iou_thresh < 1 a cell's deltas add up over the truths it learns and are then averaged,
   // as in AlexeyAB's darknet; without it a later truth overwrites, as in the original.
   const bool accumulate = l.iou_thresh < 1;
-  int class_count = 0;
   // The deltas of truth t at anchor a (mask entry n) of its cell (i, j).
   const auto learn = [&](int b, const TruthBox& t, int a, int n, int i, int j) {
     const int p = j * lw + i;
@@ -66,7 +65,6 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
             (k == t.cls ? 1.f : 0.f) - output[cls0 + size_t(k) * spatial];
     }
     stats.avg_cat += output[cls0 + size_t(t.cls) * spatial];
-    ++class_count;
     ++stats.count;
     stats.avg_iou += iou;
     stats.avg_obj += output[obj];
@@ -135,7 +133,7 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
   if (stats.count > 0) {
     stats.avg_iou /= stats.count, stats.avg_obj /= stats.count;
     stats.recall50 /= stats.count, stats.recall75 /= stats.count;
-    stats.avg_cat /= float(class_count);
+    stats.avg_cat /= float(stats.count);  // one class delta per truth learnt
   }
   return stats;
 }

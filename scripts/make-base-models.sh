@@ -6,21 +6,22 @@
 #   - every image of ../shared/data that has labels and may be shipped: robocup_ml's 573 frames
 #     (Apache-2.0). YOEO's 2 labelled frames are left out: GPL-3.0, and too few to matter.
 # Each member trains for a fixed wall-clock budget (--budget, default 40m) from scratch with the
-# default recipe (lr 0.01, burn-in 200, light augmentation), every image in train. Its model.json records the data, their licences, the command
-# and the commit; its loss.csv ships beside it (`xyolo train --criteria-from`). A stopped run
-# continues where its checkpoint is when the script is run again.
+# default recipe (lr 0.01, burn-in 200, light augmentation), every image in train. Its model.json
+# records the data, their licences, the command and the commit; its loss.csv ships beside it
+# (`xyolo train --criteria-from`). A stopped run continues from its checkpoint when the script is
+# run again.
 #   bash scripts/make-base-models.sh [--budget 40m] [--threads N] [--out DIR] [MEMBER...]
-# MEMBER: a member of `xyolo train --network` (default: xyolo-float and xyolo-paper). Members given together train one after another
-# unless --parallel, which runs them at once with --threads each.
+# MEMBER: a member of `xyolo train --network` (default: xyolo-float and xyolo-paper). Members train
+# one after another unless --parallel, which runs them at once (give --threads for each).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 x=${XYOLO:-$root/build/apps/xyolo}
-budget=40m threads=0 work=$root/out/base-models parallel=false
+budget=40m threads=() work=$root/out/base-models parallel=false
 while [ $# -gt 0 ]; do
   case $1 in
     --budget) budget=$2; shift 2 ;;
-    --threads) threads=$2; shift 2 ;;
+    --threads) threads=(--threads "$2"); shift 2 ;;  # default: xyolo train's
     --out) work=$2; shift 2 ;;
     --parallel) parallel=true; shift ;;
     -*) echo "make-base-models.sh: unknown option $1" >&2; exit 2 ;;
@@ -52,10 +53,10 @@ train_member() {  # train_member NAME: trains it in $work/NAME and ships it in e
   local command="xyolo train DATA -o RUN ${flags[*]}"
   if [ ! -f "$dir/done" ]; then  # a stopped run continues
     if [ -f "$dir/run/checkpoint.bin" ]; then
-      "$x" train --resume -o "$dir/run" --threads "$threads" --quiet
+      "$x" train --resume -o "$dir/run" "${threads[@]}" --quiet
     else
       rm -rf "$dir/run"
-      "$x" train "$work/data" -o "$dir/run" "${flags[@]}" --threads "$threads" --quiet
+      "$x" train "$work/data" -o "$dir/run" "${flags[@]}" "${threads[@]}" --quiet
     fi
     touch "$dir/done"
   fi
@@ -78,8 +79,7 @@ m["provenance"] = {
          "licence": "Apache-2.0"},
     ],
 }
-json.dump(m, open(out + ".tmp", "w"), indent=2)
-import os; os.replace(out + ".tmp", out)
+json.dump(m, open(out, "w"), indent=2)  # inside $ship.tmp, which is renamed whole
 PY
   rm -rf "$ship" && mv "$ship.tmp" "$ship"
   echo "shipped $ship ($(grep -o '"map50": [0-9.]*' "$ship/model.json" | head -1))"

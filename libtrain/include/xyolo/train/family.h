@@ -16,9 +16,9 @@
 
 namespace xyolo::train {
 
+// A member is the paper's layers with some of them XNOR (the README's table says what each costs).
 struct FamilyMember {
   std::string name;
-  std::string summary;  // one line for --help and the README's table
   XnorLayers xnor = XnorLayers::kPaper;
 };
 
@@ -42,9 +42,5 @@ inline constexpr const char* kDefaultAugment = "light";
 
 // The member's cfg for o.classes, o.anchors and the input size, with the recipe's keys.
 std::string member_cfg(const FamilyMember& member, XyoloCfgOptions o);
-
-// Replaces the value of every `key=` line (in any section) by `value`; the text is unchanged where
-// no line has the key.
-std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value);
 
 }  // namespace xyolo::train
