@@ -10,6 +10,7 @@ endif()
 
 option(XYOLO_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(XYOLO_BUILD_BENCH "Build the benchmarks (Google Benchmark)" ON)
+option(XYOLO_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; bench/fuzz.sh sets it)" OFF)
 
 add_subdirectory(libinfer)
 
@@ -31,4 +32,7 @@ if(XYOLO_BUILD_TESTS)
 endif()
 if(XYOLO_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(XYOLO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

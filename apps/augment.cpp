@@ -89,6 +89,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
   const dataset::Export train = read_list(o.dataset, "train"), test = read_list(o.dataset, "valid");
   const fs::path out = fs::absolute(o.out).lexically_normal();
   if (fs::exists(out)) throw std::runtime_error(out.string() + " exists: choose another -o");
+  dataset::remove_leftovers_of_killed_runs(out.string());
   const fs::path scratch =
       out.parent_path() / ("." + out.filename().string() + ".augment-" + std::to_string(getpid()));
   fs::create_directories(scratch);

@@ -39,7 +39,7 @@ ModelFiles from_manifest(const fs::path& manifest) {
   nlohmann::json json;
   try {
     json = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw std::runtime_error(manifest.string() + ": not JSON: " + e.what());
   }
   const auto problems = dataset::validate_against_schema(json, "model.schema.json");
@@ -52,8 +52,14 @@ ModelFiles from_manifest(const fs::path& manifest) {
   ModelFiles files;
   files.manifest = manifest.string();
   const fs::path base = manifest.parent_path();
-  files.cfg = (base / json["cfg"].get<std::string>()).string();
-  files.weights = (base / json["weights"].get<std::string>()).string();
+  // The manifest names files of its own folder: a copied model cannot point us elsewhere.
+  for (const char* key : {"cfg", "weights"})
+    if (!dataset::path_inside(base.string(), (base / json[key].get<std::string>()).string()))
+      throw std::runtime_error(manifest.string() + ": " + key + " '" +
+                               json[key].get<std::string>() + "' lies outside the model's folder " +
+                               base.string() + ": a manifest names only files beside it");
+  files.cfg = (base / json["cfg"].get<std::string>()).lexically_normal().string();
+  files.weights = (base / json["weights"].get<std::string>()).lexically_normal().string();
   files.names = json["classes"].get<std::vector<std::string>>();
   if (json.contains("thresholds")) {
     files.thresholds.confidence =

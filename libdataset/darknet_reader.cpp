@@ -53,6 +53,18 @@ std::string resolve(const fs::path& base, const std::string& path) {
   return fs::exists(beside) || !fs::exists(p) ? beside.lexically_normal().string() : p.string();
 }
 
+// What a dataset names must lie inside its own folder: another team's obj.data or list cannot
+// make us read files elsewhere. Symlinks inside the folder are the user's, and are followed.
+std::string inside_dataset(const fs::path& base, const std::string& path,
+                           const SourceLocation& where, const std::string& what) {
+  if (!path_inside(base.string(), path))
+    throw InputError(where, what + " " + fs::absolute(path).lexically_normal().string() +
+                                " lies outside the dataset's folder " +
+                                fs::absolute(base).lexically_normal().string() +
+                                ": a Darknet dataset may name only files inside its folder");
+  return path;
+}
+
 std::vector<std::string> read_lines(const std::string& path) {
   std::vector<std::string> result;
   std::istringstream lines(read_text_file(path));
@@ -61,10 +73,11 @@ std::vector<std::string> read_lines(const std::string& path) {
   return result;
 }
 
-std::string find_label_file(const std::string& image_path) {
+std::string find_label_file(const fs::path& base, const std::string& image_path) {
   for (const std::string& candidate :
        {alexeyab_label_path(image_path), pjreddie_label_path(image_path)})
-    if (candidate != image_path && fs::exists(candidate)) return candidate;
+    if (candidate != image_path && path_inside(base.string(), candidate) && fs::exists(candidate))
+      return candidate;
   throw InputError({image_path, 0}, "no label file: looked for " + alexeyab_label_path(image_path) +
                                         " and " + pjreddie_label_path(image_path));
 }
@@ -134,17 +147,25 @@ std::vector<std::string> images_in_folder(const fs::path& dir) {
 ImageEntry read_darknet_image(const fs::path& base, const std::string& line,
                               const SourceLocation& where, const std::vector<std::string>& types) {
   ImageEntry image;
-  image.name = line;
-  image.images_dir = fs::path(line).is_absolute() ? "" : base.string();
+  const std::string image_path = inside_dataset(base, resolve(base, line), where, "image");
+  // Named from the dataset's folder, whichever way the list named it (absolute, or from where
+  // Darknet runs).
+  image.name = fs::absolute(image_path)
+                   .lexically_normal()
+                   .lexically_relative(fs::absolute(base).lexically_normal())
+                   .generic_string();
+  image.images_dir = base.string();
   image.where = where;
-  const std::string image_path = resolve(base, line);
+  if (!fs::is_regular_file(image_path))
+    throw InputError(where, "image " + image_path +
+                                (fs::exists(image_path) ? " is not a file" : " does not exist"));
   const ImageHeader header = inspect_image_bytes(read_file_bytes(image_path));
   if (header.width <= 0 || header.height <= 0)
     throw InputError(where, "image " + image_path + " is not a readable JPEG or PNG");
   image.width = header.width;
   image.height = header.height;
   image.annotations =
-      read_label_file(find_label_file(image_path), image.width, image.height, types);
+      read_label_file(find_label_file(base, image_path), image.width, image.height, types);
   return image;
 }
 
@@ -170,9 +191,14 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
   result.boxes_are_labels = true;
   result.sha256 = sha256_file(result.path);
 
-  const std::string names_path = resolve(base, data.values.at("names"));
+  const std::string names_path =
+      inside_dataset(base, resolve(base, data.values.at("names")),
+                     {data_path, data.lines.count("names") ? data.lines.at("names") : 0}, "names");
   std::vector<std::string> types = read_lines(names_path);
-  const int classes = bare_folder ? int(types.size()) : std::stoi(data.values.at("classes"));
+  int classes = int(types.size());
+  if (!bare_folder && !parse_int(data.values.at("classes"), classes))
+    throw InputError({data_path, data.lines.at("classes")},
+                     "classes: not an integer of int's range");
   if (int(types.size()) != classes)
     throw InputError({data_path, data.lines.at("classes")},
                      "classes = " + std::to_string(classes) + " but " + names_path + " has " +
@@ -193,7 +219,9 @@ Export read_darknet(const std::string& path, const ReadOptions& options) {
     if (it == data.values.end() && list_key == "valid")
       it = data.values.find("test");  // the older name
     if (it == data.values.end()) continue;
-    const std::string list_path = resolve(base, it->second);
+    const std::string list_path =
+        inside_dataset(base, resolve(base, it->second), {data_path, data.lines.at(it->first)},
+                       "list " + it->first);
     int number = 0;
     std::istringstream lines(read_text_file(list_path));
     for (std::string line; std::getline(lines, line);) {

@@ -3,6 +3,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -13,6 +16,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "parallel.h"
+#include "text_util.h"
 #include "xyolo/dataset/dataset.h"
 #include "xyolo/dataset/progress.h"
 #include "xyolo/dataset/schema.h"
@@ -28,12 +32,33 @@ void write_file_atomically(const std::string& path, const std::string& text) {
     out << text;
     out.flush();
     if (!out) {
+      const int error = errno;  // ENOSPC on a full disk
       std::error_code ignored;
       fs::remove(temporary, ignored);
-      throw std::runtime_error("cannot write " + path);
+      throw std::runtime_error("cannot write " + path + ": " + std::strerror(error));
     }
   }
   fs::rename(temporary, path);
+}
+
+void remove_leftovers_of_killed_runs(const std::string& out) {
+  const fs::path target = fs::absolute(out).lexically_normal();
+  const fs::path parent = target.parent_path();
+  const std::string prefix = "." + target.filename().string() + ".";
+  std::error_code error;
+  if (target.filename().empty() || !fs::is_directory(parent, error)) return;
+  for (const auto& entry : fs::directory_iterator(parent, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(prefix, 0) != 0) continue;
+    const size_t dash = name.rfind('-');
+    const std::string tag = name.substr(prefix.size(), dash - std::min(dash, prefix.size()));
+    if (dash == std::string::npos || (tag != "partial" && tag != "old" && tag != "augment"))
+      continue;
+    int pid = 0;
+    if (!parse_int(name.substr(dash + 1), pid) || pid <= 0) continue;
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;  // its process is still there
+    fs::remove_all(entry.path(), error);
+  }
 }
 
 namespace {
@@ -230,6 +255,7 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
     summary.split = split_by_groups(groups, options.split);
   }
 
+  remove_leftovers_of_killed_runs(out.string());
   TemporaryFolder temporary{
       out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))};
   fs::remove_all(temporary.path);

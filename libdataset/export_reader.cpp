@@ -78,6 +78,15 @@ Export read_export(const std::string& path, const ReadOptions& options) {
   return result;
 }
 
+bool path_inside(const std::string& folder, const std::string& path) {
+  fs::path root = fs::absolute(folder.empty() ? "." : folder).lexically_normal();
+  if (!root.has_filename() && root.has_parent_path() && root != root.root_path())
+    root = root.parent_path();  // "/a/b/" as "/a/b"
+  const fs::path relative =
+      fs::absolute(path.empty() ? "." : path).lexically_normal().lexically_relative(root);
+  return !relative.empty() && *relative.begin() != "..";
+}
+
 std::string sha256_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError({path, 0}, "cannot open file");

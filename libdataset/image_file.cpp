@@ -1,5 +1,6 @@
 #include "xyolo/dataset/image_file.h"
 
+#include <filesystem>
 #include <fstream>
 
 #include "xyolo/dataset/error.h"
@@ -65,6 +66,11 @@ ImageHeader inspect_image_bytes(const std::vector<unsigned char>& b) {
 }
 
 std::vector<unsigned char> read_file_bytes(const std::string& path) {
+  // A folder opens as a stream too, and tells a size of 2^63 - 1 (found by fuzz_darknet_dataset).
+  std::error_code ignored;
+  if (!std::filesystem::is_regular_file(path, ignored))
+    throw InputError(
+        {path, 0}, std::filesystem::exists(path, ignored) ? "not a regular file" : "no such file");
   std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw InputError({path, 0}, "cannot open file");
   const std::streamsize size = in.tellg();

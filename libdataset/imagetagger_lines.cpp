@@ -30,7 +30,7 @@ std::vector<Point> parse_vector(const std::string& text, const SourceLocation& w
   nlohmann::json object;
   try {
     object = nlohmann::json::parse(normalise_vector_text(text));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(
         where, "vector is not a JSON object like {\"x1\": 1, \"y1\": 2}: " + std::string(e.what()));
   }
@@ -43,7 +43,9 @@ std::vector<Point> parse_vector(const std::string& text, const SourceLocation& w
   std::map<int, Point> points;
   std::map<int, int> seen;  // index -> bit 1 for x, 2 for y
   for (const auto& [key, value] : object.items()) {
-    const int index = std::stoi(key.substr(1));
+    int index = 0;  // the schema's pattern allows digits past int's range ("x99999999999")
+    if (!parse_int(key.substr(1), index) || index < 1)
+      throw InputError(where, "vector key " + key + ": not a point number");
     if (key[0] == 'x')
       points[index].x = value.get<double>();
     else

@@ -32,9 +32,12 @@ Annotation read_annotation(const YamlNode& node, const std::string& path) {
       listed && vector->items.size() == 1 &&
       vector->items[0].kind == YamlNode::Kind::kScalar;  // [notinimage]
   if (listed && !not_in_image_marker)
-    for (const YamlNode& point : vector->items)
-      annotation.vector.push_back(
-          {std::stod(point.items[0].scalar), std::stod(point.items[1].scalar)});
+    for (const YamlNode& point : vector->items) {
+      Point p;  // the schema has checked the shape; a number can still be past double's range
+      if (!parse_double(point.items[0].scalar, p.x) || !parse_double(point.items[1].scalar, p.y))
+        throw InputError({path, point.line}, "a point that is not two numbers");
+      annotation.vector.push_back(p);
+    }
   const bool has_vector = !annotation.vector.empty();
   annotation.in_image = flag(node, "in_image", flag(node, "inimage", has_vector));
   if (!annotation.in_image) annotation.vector.clear();
@@ -88,8 +91,9 @@ Export read_imagetagger_yaml(const std::string& path) {
     ImageEntry image;
     image.name = item.key;
     image.where = {path, item.line};
-    image.width = std::stoi(item.value.find("width")->scalar);
-    image.height = std::stoi(item.value.find("height")->scalar);
+    if (!parse_int(item.value.find("width")->scalar, image.width) ||
+        !parse_int(item.value.find("height")->scalar, image.height))
+      throw InputError(image.where, "width and height must be integers of int's range");
     image.imageset = imageset.empty() ? torso_imageset(image.name) : imageset;
     if (const YamlNode* annotations = item.value.find("annotations"))
       for (const YamlNode& annotation : annotations->items)

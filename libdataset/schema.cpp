@@ -3,6 +3,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -51,6 +52,56 @@ const valijson::Schema& parsed_schema(std::string_view name) {
   return *cache.emplace(std::string(name), std::move(schema)).first->second;
 }
 
+// Whether `text` is well-formed UTF-8 (no overlong forms, surrogates or code points past
+// U+10FFFF).
+bool is_utf8(const std::string& text) {
+  static const uint32_t kSmallest[5] = {0, 0, 0x80, 0x800, 0x10000};
+  const auto* p = reinterpret_cast<const unsigned char*>(text.data());
+  const auto* end = p + text.size();
+  while (p < end) {
+    const unsigned char c = *p;
+    const int length = c < 0x80           ? 1
+                       : (c >> 5) == 0x6  ? 2
+                       : (c >> 4) == 0xE  ? 3
+                       : (c >> 3) == 0x1E ? 4
+                                          : 0;
+    if (length == 0 || end - p < length) return false;
+    uint32_t code = length == 1 ? c : c & (0x7F >> length);
+    for (int k = 1; k < length; ++k) {
+      if ((p[k] & 0xC0) != 0x80) return false;
+      code = (code << 6) | (p[k] & 0x3F);
+    }
+    if (code < kSmallest[length] || code > 0x10FFFF || (code >= 0xD800 && code <= 0xDFFF))
+      return false;
+    p += length;
+  }
+  return true;
+}
+
+// The path to the first string (key or value) that is not UTF-8, or nullopt. valijson (Debian's
+// 1.0) indexes a table with the bytes of a string whose length it measures, and reads past it on
+// bytes that are not UTF-8 (found by fuzz_darknet_dataset): such documents never reach it.
+std::optional<std::vector<std::string>> first_non_utf8(const nlohmann::json& value) {
+  if (value.is_string()) {
+    if (!is_utf8(value.get_ref<const std::string&>())) return std::vector<std::string>{};
+  } else if (value.is_object()) {
+    for (const auto& [key, item] : value.items()) {
+      if (!is_utf8(key)) return std::vector<std::string>{};
+      if (auto path = first_non_utf8(item)) {
+        path->insert(path->begin(), key);
+        return path;
+      }
+    }
+  } else if (value.is_array()) {
+    for (size_t i = 0; i < value.size(); ++i)
+      if (auto path = first_non_utf8(value[i])) {
+        path->insert(path->begin(), std::to_string(i));
+        return path;
+      }
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::string_view schema_text(std::string_view schema_name) {
@@ -61,6 +112,7 @@ std::string_view schema_text(std::string_view schema_name) {
 
 std::vector<SchemaProblem> validate_against_schema(const nlohmann::json& document,
                                                    std::string_view schema_name) {
+  if (auto path = first_non_utf8(document)) return {{*path, "text that is not UTF-8"}};
   const valijson::Schema& schema = parsed_schema(schema_name);
   // One validator per thread: it caches the std::regex of every pattern it has met, and building
   // them dominated reading the line format (480 ms for robocup_ml's 5,106 lines without the cache).

@@ -1,5 +1,7 @@
 #include "xyolo/dataset/synth.h"
 
+#include "xyolo/dataset/dataset.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -194,6 +196,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
   if (options.count < 1) throw std::invalid_argument("synth: -n must be at least 1");
   const fs::path out = fs::absolute(dir).lexically_normal();
   if (fs::exists(out)) throw std::runtime_error(out.string() + " exists: choose another -o");
+  remove_leftovers_of_killed_runs(out.string());
   const fs::path temporary =
       out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()));
   fs::remove_all(temporary);

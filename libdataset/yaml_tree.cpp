@@ -69,6 +69,7 @@ class Parser {
   YamlNode node() {
     YamlNode result;
     result.line = int(event_.start_mark.line) + 1;
+    const size_t first_node = nodes_++;
     std::string anchor;
     switch (event_.type) {
       case YAML_ALIAS_EVENT: {
@@ -76,7 +77,15 @@ class Parser {
         if (found == anchors_.end())
           throw InputError({path_, result.line},
                            "YAML alias *" + text(event_.data.alias.anchor) + " has no anchor");
-        result = found->second;
+        // Aliases copy their anchor's tree: nested ones grow it exponentially (a "billion
+        // laughs" file). Exports alias only small metadata maps, so the copies have a limit.
+        nodes_ += found->second.nodes;
+        aliased_nodes_ += found->second.nodes;
+        if (aliased_nodes_ > kMaxAliasedNodes)
+          throw InputError({path_, result.line}, "YAML aliases expand to more than " +
+                                                     std::to_string(kMaxAliasedNodes) +
+                                                     " nodes: refused");
+        result = found->second.node;
         next();
         return result;
       }
@@ -99,11 +108,18 @@ class Parser {
         anchor = text(event_.data.mapping_start.anchor);
         result.kind = YamlNode::Kind::kMap;
         next();
-        while (event_.type != YAML_MAPPING_END_EVENT) {
+        // A repeated key would be one entry to the schema (the JSON object keeps one) and two
+        // to the reader (found by fuzz_imagetagger_yaml: an annotation without a type).
+        for (std::map<std::string, int> lines; event_.type != YAML_MAPPING_END_EVENT;) {
           const int key_line = int(event_.start_mark.line) + 1;
           YamlNode key = node();
           if (key.kind != YamlNode::Kind::kScalar)
             throw InputError({path_, key_line}, "YAML map keys must be scalars");
+          const auto [first, fresh] = lines.emplace(key.scalar, key_line);
+          if (!fresh)
+            throw InputError({path_, key_line}, "key '" + key.scalar +
+                                                    "' repeated (first on line " +
+                                                    std::to_string(first->second) + ")");
           YamlNode value = node();
           result.entries.push_back({std::move(key.scalar), key_line, std::move(value)});
         }
@@ -112,15 +128,22 @@ class Parser {
       default:
         throw InputError({path_, result.line}, "unexpected YAML event");
     }
-    if (!anchor.empty()) anchors_[anchor] = result;
+    if (!anchor.empty()) anchors_[anchor] = {result, nodes_ - first_node};
     return result;
   }
+
+  struct Anchored {
+    YamlNode node;
+    size_t nodes = 0;  // in its tree, aliases expanded
+  };
+  static constexpr size_t kMaxAliasedNodes = 1'000'000;  // about 100 MB of copies
 
   std::string path_;
   yaml_parser_t parser_;
   yaml_event_t event_;
   bool has_event_ = false;
-  std::map<std::string, YamlNode> anchors_;
+  std::map<std::string, Anchored> anchors_;
+  size_t nodes_ = 0, aliased_nodes_ = 0;
 };
 
 }  // namespace

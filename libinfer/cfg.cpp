@@ -1,6 +1,7 @@
 #include "xyolo/infer/cfg.h"
 
 #include <cerrno>
+#include <climits>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -42,7 +43,8 @@ int CfgSection::get_int(const std::string& key, int fallback) const {
   char* end = nullptr;
   errno = 0;
   const long value = std::strtol(o->value.c_str(), &end, 10);
-  if (o->value.empty() || *end || errno) fail(*o, "expected an integer");
+  if (o->value.empty() || *end || errno || value < INT_MIN || value > INT_MAX)
+    fail(*o, "expected an integer");
   return int(value);
 }
 
@@ -78,7 +80,9 @@ std::vector<float> CfgSection::get_floats(const std::string& key) const {
 std::vector<int> CfgSection::get_ints(const std::string& key) const {
   std::vector<int> values;
   for (float v : get_floats(key)) {
-    if (v != float(int(v))) fail(*find(key), "expected a comma-separated list of integers");
+    // The range check first: converting a float outside int's range is undefined.
+    if (!(v >= -2147483648.f && v < 2147483648.f) || v != float(int(v)))
+      fail(*find(key), "expected a comma-separated list of integers");
     values.push_back(int(v));
   }
   return values;

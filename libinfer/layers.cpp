@@ -44,6 +44,18 @@ std::string shape_text(Shape s) {
   return std::to_string(s.w) + "x" + std::to_string(s.h) + "x" + std::to_string(s.c);
 }
 
+// A layer's output shape from sizes computed in 64 bits, so that no cfg value can overflow them:
+// refused, naming the layer's line, when a side is below 1 or the output past 2^31 values.
+Shape output_shape(const Layer& layer, int64_t c, int64_t h, int64_t w) {
+  constexpr int64_t kMaxValues = int64_t(1) << 31;
+  if (c < 1 || h < 1 || w < 1 || c > kMaxValues / h / w)
+    throw ModelError(layer.cfg_file, layer.cfg_line,
+                     std::string("[") + layer.type() + "] would output " + std::to_string(w) + "x" +
+                         std::to_string(h) + "x" + std::to_string(c) +
+                         ": every side must be at least 1, and the whole at most 2^31 values");
+  return {int(c), int(h), int(w)};
+}
+
 }  // namespace
 
 // ---- convolutional ----
@@ -69,24 +81,34 @@ ConvolutionalLayer::ConvolutionalLayer(const CfgSection& s) {
 void ConvolutionalLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
   const Shape in = inputs[0];
-  out_shape = {filters, (in.h + 2 * padding - size) / stride + 1,
-               (in.w + 2 * padding - size) / stride + 1};
-  if (out_shape.h < 1 || out_shape.w < 1)
+  const int64_t h = (int64_t(in.h) + 2 * int64_t(padding) - size) / stride + 1,
+                w = (int64_t(in.w) + 2 * int64_t(padding) - size) / stride + 1;
+  if (h < 1 || w < 1)
     throw ModelError(cfg_file, cfg_line,
                      "[convolutional] " + std::to_string(size) + "x" + std::to_string(size) +
                          " does not fit its " + shape_text(in) + " input");
+  out_shape = output_shape(*this, filters, h, w);
+  if (double(filters) * in.c * size * size >= double(int64_t(1) << 40))
+    throw ModelError(cfg_file, cfg_line,
+                     "[convolutional] " + std::to_string(filters) + " filters of " +
+                         std::to_string(size) + "x" + std::to_string(size) + "x" +
+                         std::to_string(in.c) + " are too many weights to count");
+  in_channels = in.c;
   words = (in.c + 63) / 64;
+}
+
+void ConvolutionalLayer::allocate() {
   biases.assign(filters, 0.f);
   scales.assign(batch_normalize ? filters : 0, 1.f);
   rolling_mean.assign(batch_normalize ? filters : 0, 0.f);
   rolling_variance.assign(batch_normalize ? filters : 0, 1.f);
-  weights.assign(size_t(filters) * in.c * size * size, 0.f);
+  weights.assign(size_t(filters) * in_channels * size * size, 0.f);
   prepare();
 }
 
 size_t ConvolutionalLayer::parameter_count() const {
-  return biases.size() + scales.size() + rolling_mean.size() + rolling_variance.size() +
-         weights.size();
+  return size_t(filters) * (batch_normalize ? 4 : 1) +
+         size_t(filters) * size_t(in_channels) * size_t(size) * size_t(size);
 }
 
 void ConvolutionalLayer::load(WeightsReader& r) {
@@ -192,7 +214,8 @@ MaxpoolLayer::MaxpoolLayer(const CfgSection& s) {
 void MaxpoolLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
   const Shape in = inputs[0];
-  out_shape = {in.c, (in.h + padding - size) / stride + 1, (in.w + padding - size) / stride + 1};
+  out_shape = output_shape(*this, in.c, (int64_t(in.h) + padding - size) / stride + 1,
+                           (int64_t(in.w) + padding - size) / stride + 1);
 }
 
 void MaxpoolLayer::forward(const std::vector<const float*>& in, float* out) const {
@@ -242,7 +265,8 @@ UpsampleLayer::UpsampleLayer(const CfgSection& s) {
 
 void UpsampleLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
-  out_shape = {inputs[0].c, inputs[0].h * stride, inputs[0].w * stride};
+  out_shape = output_shape(*this, inputs[0].c, int64_t(inputs[0].h) * stride,
+                           int64_t(inputs[0].w) * stride);
 }
 
 void UpsampleLayer::forward(const std::vector<const float*>& in, float* out) const {
@@ -273,14 +297,15 @@ RouteLayer::RouteLayer(const CfgSection& s, int index) {
 }
 
 void RouteLayer::plan(const std::vector<Shape>& inputs) {
-  out_shape = {0, inputs[0].h, inputs[0].w};
+  int64_t channels = 0;
   for (const Shape& s : inputs) {
-    if (s.h != out_shape.h || s.w != out_shape.w)
+    if (s.h != inputs[0].h || s.w != inputs[0].w)
       throw ModelError(cfg_file, cfg_line,
                        "[route] joins " + shape_text(inputs[0]) + " and " + shape_text(s) +
                            ": widths and heights must match");
-    out_shape.c += s.c;
+    channels += s.c;
   }
+  out_shape = output_shape(*this, channels, inputs[0].h, inputs[0].w);
 }
 
 void RouteLayer::forward(const std::vector<const float*>& in, float* out) const {
@@ -317,6 +342,9 @@ YoloLayer::YoloLayer(const CfgSection& s) {
            " is not supported (mse is; giou, diou and ciou are not yet)");
   if (!(scale_x_y >= 1)) s.fail("scale_x_y must be at least 1");
   s.ignore({"max"});
+  // Bounded so that the counts below cannot overflow; far above any detector's.
+  if (total < 1 || total > 4096) s.fail("num must be 1 to 4096");
+  if (classes < 1 || classes > 1 << 20) s.fail("classes must be 1 to 2^20");
   if (mask.empty())
     for (int i = 0; i < total; ++i) mask.push_back(i);
   if (anchors.size() != size_t(2 * total))
@@ -325,12 +353,11 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   for (int m : mask)
     if (m < 0 || m >= total)
       s.fail("mask index " + std::to_string(m) + " outside 0.." + std::to_string(total - 1));
-  if (classes < 1) s.fail("classes must be at least 1");
 }
 
 void YoloLayer::plan(const std::vector<Shape>& inputs) {
   expect_one_input(*this, inputs);
-  const int expected = int(mask.size()) * (classes + 5);
+  const int64_t expected = int64_t(mask.size()) * (classes + 5);
   if (inputs[0].c != expected)
     throw ModelError(cfg_file, cfg_line,
                      "[yolo] with " + std::to_string(mask.size()) + " masks and " +

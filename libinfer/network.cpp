@@ -1,6 +1,11 @@
 #include "xyolo/infer/network.h"
 
 #include <chrono>
+#include <cstdio>
+
+#if __has_include(<unistd.h>)
+#include <unistd.h>
+#endif
 
 #include "xyolo/infer/error.h"
 
@@ -40,26 +45,68 @@ NetOptions parse_net(const CfgSection& s) {
 
 }  // namespace
 
-Network Network::from_cfg(const Cfg& cfg) {
+size_t machine_memory_bytes() {
+#if defined(_SC_PHYS_PAGES) && defined(_SC_PAGESIZE)  // POSIX; elsewhere no limit
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  if (pages > 0 && page > 0) return size_t(pages) * size_t(page);
+#endif
+  return 0;
+}
+
+namespace {
+
+std::string bytes_text(double bytes) {
+  char text[32];
+  if (bytes >= double(1 << 30))
+    std::snprintf(text, sizeof text, "%.1f GiB", bytes / double(1 << 30));
+  else if (bytes >= double(1 << 20))
+    std::snprintf(text, sizeof text, "%.1f MiB", bytes / double(1 << 20));
+  else
+    std::snprintf(text, sizeof text, "%.0f KiB", bytes / 1024);
+  return text;
+}
+
+}  // namespace
+
+Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
+  const bool machines = memory_limit == 0;
+  if (machines) memory_limit = machine_memory_bytes();
   Network net;
   net.cfg_file_ = cfg.file;
+  if (cfg.sections.empty()) throw ModelError(cfg.file, 0, "no [sections]: not a Darknet cfg");
   const CfgSection& first = cfg.sections.front();
   if (first.type != "net" && first.type != "network") first.fail("the first section must be [net]");
   net.options_ = parse_net(first);
+  // Every layer is planned, and the memory counted, before any layer allocates: a cfg too large
+  // for the machine is refused at the layer that crosses the limit, not by the kernel's OOM killer.
+  double bytes = 0;
   for (size_t i = 1; i < cfg.sections.size(); ++i) {
     std::unique_ptr<Layer> layer = make_layer(cfg.sections[i], int(i) - 1);
     for (int source : layer->sources)
       layer->in_shapes.push_back(source < 0 ? net.input_shape() : net.layers_[source]->out_shape);
     layer->plan(layer->in_shapes);
+    bytes += sizeof(float) * (double(layer->out_shape.size()) + double(layer->parameter_count()));
+    if (memory_limit && bytes > double(memory_limit))
+      throw ModelError(
+          cfg.file, layer->cfg_line,
+          "[" + std::string(layer->type()) +
+              "]: the network's outputs and parameters "
+              "up to this layer need " +
+              bytes_text(bytes) + ", more than " +
+              (machines ? "the " + bytes_text(double(memory_limit)) + " this machine has"
+                        : "the limit of " + bytes_text(double(memory_limit))));
     net.layers_.push_back(std::move(layer));
   }
   if (net.layers_.empty()) first.fail("the cfg has no layers");
-  for (const auto& layer : net.layers_) net.outputs_.emplace_back(layer->out_shape.size());
+  for (const auto& layer : net.layers_) {
+    layer->allocate();
+    net.outputs_.emplace_back(layer->out_shape.size());
+  }
   return net;
 }
 
-Network Network::from_cfg_file(const std::string& path) {
-  return from_cfg(read_cfg_file(path));
+Network Network::from_cfg_file(const std::string& path, size_t memory_limit) {
+  return from_cfg(read_cfg_file(path), memory_limit);
 }
 
 namespace {

@@ -1,5 +1,8 @@
 #include "xyolo/infer/weights.h"
 
+#include <cerrno>
+#include <cstring>
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -82,15 +85,16 @@ WeightsWriter::~WeightsWriter() {
 
 void WeightsWriter::write(const std::vector<float>& values) {
   if (std::fwrite(values.data(), sizeof(float), values.size(), file_) != values.size())
-    throw ModelError(path_, 0, "cannot write weights");
+    throw ModelError(path_, 0, std::string("cannot write weights: ") + std::strerror(errno));
 }
 
 void WeightsWriter::commit() {
   const bool ok = std::fflush(file_) == 0 && std::fclose(file_) == 0;
   file_ = nullptr;
   if (!ok || std::rename(temporary_.c_str(), path_.c_str()) != 0) {
+    const int error = errno;  // before remove() can change it
     std::remove(temporary_.c_str());
-    throw ModelError(path_, 0, "cannot write weights");
+    throw ModelError(path_, 0, std::string("cannot write weights: ") + std::strerror(error));
   }
 }
 

@@ -1,9 +1,11 @@
 #include "xyolo/train/loss_curve.h"
 
 #include <algorithm>
+#include <cctype>
+#include <climits>
 #include <cmath>
+#include <cstring>
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -177,17 +179,100 @@ Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& 
 
 }  // namespace
 
-LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
+namespace {
+
+// A hand-written reader of Darknet's iteration lines, in place of the std::regex this file had:
+// on a 1 GB AlexeyAB log (14.6 M lines), the regex took NNN s and this reader NNN s
+// (docs/reliability.md). It accepts what the regex did:
+//   ^\s*(\d+):\s*([-+0-9.eEnaif]+),\s*([-+0-9.eEnaif]+) avg( loss)?,\s*([-+0-9.eE]+) rate
+class LineCursor {
+ public:
+  explicit LineCursor(const std::string& line) : p_(line.data()), end_(p_ + line.size()) {}
+  void skip_spaces() {
+    while (p_ < end_ && std::isspace(static_cast<unsigned char>(*p_))) ++p_;
+  }
+  bool literal(const char* text) {
+    const size_t n = std::strlen(text);
+    if (size_t(end_ - p_) < n || std::memcmp(p_, text, n) != 0) return false;
+    p_ += n;
+    return true;
+  }
+  // Digits as an iteration (clamped at INT_MAX, and `fits` false past it); false when none.
+  bool iteration(int& value, bool& fits) {
+    const char* start = p_;
+    long long v = 0;
+    while (p_ < end_ && std::isdigit(static_cast<unsigned char>(*p_))) {
+      if (v <= INT_MAX) v = v * 10 + (*p_ - '0');
+      ++p_;
+    }
+    fits = v <= INT_MAX;
+    value = int(std::min<long long>(v, INT_MAX));
+    return p_ > start;
+  }
+  // The longest run of the characters in `allowed`, read as a number by strtod (its prefix, as
+  // the regex's match was); false when the run is empty.
+  bool number(const char* allowed, double& value) {
+    const char* start = p_;
+    while (p_ < end_ && *p_ && std::strchr(allowed, *p_)) ++p_;
+    if (p_ == start) return false;
+    value = std::strtod(std::string(start, p_).c_str(), nullptr);
+    return true;
+  }
+
+ private:
+  const char* p_;
+  const char* end_;
+};
+
+enum class DarknetLine { kNone, kIterationLike, kDarknet, kAlexeyAB };
+
+DarknetLine read_darknet_line(const std::string& line, int& iteration, double& loss, double& avg) {
+  static const char* kLossChars = "-+0123456789.eEnaif";
+  LineCursor c(line);
+  c.skip_spaces();
+  bool fits = true;
+  if (!c.iteration(iteration, fits) || !c.literal(":")) return DarknetLine::kNone;
+  c.skip_spaces();
+  if (!c.number(kLossChars, loss) || !c.literal(",")) return DarknetLine::kNone;
+  c.skip_spaces();
+  double rate = 0;
+  if (!c.number(kLossChars, avg) || !c.literal(" avg")) return DarknetLine::kIterationLike;
+  const bool alexeyab = c.literal(" loss");
+  if (!c.literal(",")) return DarknetLine::kIterationLike;
+  c.skip_spaces();
+  if (!c.number("-+0123456789.eE", rate) || !c.literal(" rate") || !fits)
+    return DarknetLine::kIterationLike;
+  return alexeyab ? DarknetLine::kAlexeyAB : DarknetLine::kDarknet;
+}
+
+void read_csv_row(const std::string& line, int number, LossCurve& curve) {
+  std::vector<std::string> fields;
+  std::stringstream row(line);
+  for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
+  try {
+    if (fields.size() < 4) throw std::invalid_argument("short");
+    const int iteration = std::stoi(fields[0]);
+    const double loss = std::stod(fields[2]), avg = std::stod(fields[3]);
+    const bool has_map = fields.size() >= 8 && !fields[7].empty();
+    const double map = has_map ? std::stod(fields[7]) : 0;
+    curve.iteration.push_back(iteration);  // all fields read: a bad row adds nothing
+    curve.loss.push_back(loss);
+    curve.avg_loss.push_back(avg);
+    if (has_map) curve.validation_map.emplace_back(iteration, map);
+  } catch (const std::exception&) {
+    if (!line.empty()) curve.unreadable_lines.push_back(number);
+  }
+}
+
+}  // namespace
+
+LossCurve parse_loss_curve(std::istream& lines, const std::string& name) {
   LossCurve curve;
-  std::istringstream lines(text);
   std::string line;
   int number = 0;
-  static const std::regex darknet(
-      R"(^\s*(\d+):\s*([-+0-9.eEnaif]+),\s*([-+0-9.eEnaif]+) avg( loss)?,\s*([-+0-9.eE]+) rate)");
-  static const std::regex iteration_like(R"(^\s*\d+:\s*[-+0-9.]+,)");
   bool csv = false;
   while (std::getline(lines, line)) {
-    ++number;
+    if (number < INT_MAX) ++number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (number == 1 && line.rfind("iteration,images,loss,avg_loss", 0) == 0) {
       csv = true;
@@ -195,29 +280,25 @@ LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
       continue;
     }
     if (csv) {
-      std::vector<std::string> fields;
-      std::stringstream row(line);
-      for (std::string f; std::getline(row, f, ',');) fields.push_back(f);
-      try {
-        if (fields.size() < 4) throw std::invalid_argument("short");
-        curve.iteration.push_back(std::stoi(fields[0]));
-        curve.loss.push_back(std::stod(fields[2]));
-        curve.avg_loss.push_back(std::stod(fields[3]));
-        if (fields.size() >= 8 && !fields[7].empty())
-          curve.validation_map.emplace_back(curve.iteration.back(), std::stod(fields[7]));
-      } catch (const std::exception&) {
-        if (!line.empty()) curve.unreadable_lines.push_back(number);
-      }
+      read_csv_row(line, number, curve);
       continue;
     }
-    std::smatch m;
-    if (std::regex_search(line, m, darknet)) {
-      curve.iteration.push_back(std::stoi(m[1].str()));
-      curve.loss.push_back(std::strtod(m[2].str().c_str(), nullptr));
-      curve.avg_loss.push_back(std::strtod(m[3].str().c_str(), nullptr));
-      curve.format = m[4].matched ? "alexeyab" : "darknet";
-    } else if (std::regex_search(line, iteration_like)) {
-      curve.unreadable_lines.push_back(number);
+    int iteration = 0;
+    double loss = 0, avg = 0;
+    const DarknetLine kind = read_darknet_line(line, iteration, loss, avg);
+    switch (kind) {
+      case DarknetLine::kDarknet:
+      case DarknetLine::kAlexeyAB:
+        curve.iteration.push_back(iteration);
+        curve.loss.push_back(loss);
+        curve.avg_loss.push_back(avg);
+        curve.format = kind == DarknetLine::kAlexeyAB ? "alexeyab" : "darknet";
+        break;
+      case DarknetLine::kIterationLike:
+        curve.unreadable_lines.push_back(number);
+        break;
+      case DarknetLine::kNone:
+        break;
     }
   }
   if (curve.iteration.empty())
@@ -225,12 +306,16 @@ LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
   return curve;
 }
 
+LossCurve parse_loss_curve(const std::string& text, const std::string& name) {
+  std::istringstream lines(text);
+  return parse_loss_curve(lines, name);
+}
+
+// Streamed: a log of any size is read line by line, never whole.
 LossCurve read_loss_curve(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error(path + ": cannot open");
-  std::stringstream text;
-  text << in.rdbuf();
-  return parse_loss_curve(text.str(), path);
+  return parse_loss_curve(in, path);
 }
 
 Criteria criteria_from_run(const LossCurve& run, int burn_in, double margin) {

@@ -57,6 +57,13 @@ std::string read_text(const fs::path& path) {
   return text.str();
 }
 
+// "run/" as "run": the folder's own name is needed to build it beside itself.
+fs::path folder_path(const std::string& path) {
+  fs::path folder = fs::path(path).lexically_normal();
+  if (!folder.has_filename() && folder.has_relative_path()) folder = folder.parent_path();
+  return folder;
+}
+
 nlohmann::json read_run_json(const fs::path& path) {
   const nlohmann::json run = nlohmann::json::parse(read_text(path), nullptr, false);
   if (run.is_discarded()) throw std::runtime_error(path.string() + ": not JSON");
@@ -96,7 +103,7 @@ double median(std::vector<double> v) {
 // The run: its folder, data, network and loop. One object so each step below stays short.
 class Run {
  public:
-  explicit Run(const TrainOptions& options) : o_(options), dir_(options.out) {}
+  explicit Run(const TrainOptions& options) : o_(options), dir_(folder_path(options.out)) {}
   TrainResult go();
 
  private:
@@ -154,6 +161,9 @@ void Run::open_folder() {
     o_.iterations = run_json_.value("iterations", 0);
     o_.augment_config = run_json_.value("augment", std::string());
     o_.cfg = (dir_ / "train.cfg").string();
+    // Needed only while there is no checkpoint: the run then starts again from iteration 0.
+    o_.init_weights = run_json_.value("init_from", std::string());
+    o_.init_cfg = run_json_.value("init_cfg", std::string());
     return;
   }
   if (fs::exists(dir_) && !fs::is_empty(dir_))
@@ -163,16 +173,22 @@ void Run::open_folder() {
   if (o_.dataset.empty() || (o_.cfg.empty() && o_.cfg_text.empty()))
     throw std::invalid_argument("a run needs a dataset and a cfg");
   const std::string cfg_text = o_.cfg.empty() ? o_.cfg_text : read_text(o_.cfg);
-  fs::create_directories(dir_);
-  lock_ = std::make_unique<RunLock>(dir_);
-  dataset::write_file_atomically((dir_ / "train.cfg").string(), cfg_text);
+  // The folder appears whole, with train.cfg and run.json, or not at all: killed at any moment
+  // after this, it is a run that --resume continues (from iteration 0 until a checkpoint exists).
+  dataset::remove_leftovers_of_killed_runs(dir_.string());
+  const fs::path building = dir_.parent_path() / ("." + dir_.filename().string() + ".partial-" +
+                                                  std::to_string(getpid()));
+  fs::remove_all(building);
+  fs::create_directories(building);
+  dataset::write_file_atomically((building / "train.cfg").string(), cfg_text);
   run_json_ = {{"version", 1},
                {"xyolo_version", "0.1"},
                {"dataset", o_.dataset},
                {"cfg", "train.cfg"},
                {"cfg_source", o_.cfg_source.empty() ? o_.cfg : o_.cfg_source},
-               {"cfg_sha256", dataset::sha256_file((dir_ / "train.cfg").string())},
+               {"cfg_sha256", dataset::sha256_file((building / "train.cfg").string())},
                {"init_from", o_.init_weights},
+               {"init_cfg", o_.init_cfg},
                {"augment", o_.augment_config},
                {"seed", o_.seed},
                {"threads", o_.threads},
@@ -182,6 +198,10 @@ void Run::open_folder() {
                {"planned_iterations", 0},
                {"burn_in", 0},
                {"steps", nlohmann::json::array()}};
+  dataset::write_file_atomically((building / "run.json").string(), run_json_.dump(2) + "\n");
+  if (fs::exists(dir_)) fs::remove(dir_);  // empty, as checked above
+  fs::rename(building, dir_);
+  lock_ = std::make_unique<RunLock>(dir_);
   o_.cfg = (dir_ / "train.cfg").string();
 }
 
@@ -414,7 +434,8 @@ TrainResult Run::go() {
     throw std::invalid_argument(o_.cfg + ": batch must be a multiple of subdivisions");
   const int mini_batch = cfg.batch / cfg.subdivisions;
   initialize_like_darknet(*net_, o_.seed);
-  if (!o_.init_weights.empty() && !o_.resume) {
+  const bool from_checkpoint = o_.resume && fs::exists(dir_ / "checkpoint.bin");
+  if (!o_.init_weights.empty() && !from_checkpoint) {
     infer::Network old = infer::Network::from_cfg_file(o_.init_cfg);
     old.load_weights(o_.init_weights);
     const InitFromReport report = init_from(*net_, old);
@@ -423,7 +444,7 @@ TrainResult Run::go() {
   }
   engine_ = std::make_unique<Engine>(*net_, mini_batch);
   detector_ = std::make_unique<infer::Detector>(infer::Network::from_cfg_file(o_.cfg));
-  if (o_.resume) state_ = load_checkpoint((dir_ / "checkpoint.bin").string(), *engine_);
+  if (from_checkpoint) state_ = load_checkpoint((dir_ / "checkpoint.bin").string(), *engine_);
   fixed_iterations_ = o_.budget_s > 0 ? 0 : o_.iterations > 0 ? o_.iterations : cfg.max_batches;
   if (o_.budget_s <= 0 && fixed_iterations_ <= 0)
     throw std::invalid_argument(o_.cfg + ": no budget, no --iterations and no max_batches");

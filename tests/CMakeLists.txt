@@ -127,3 +127,19 @@ if(TARGET xyolo_onnx AND TARGET OpenCV::dnn)
   add_dependencies(test_onnx_export xyolo_onnx_opencv_example)
   target_compile_definitions(test_onnx_export PRIVATE XYOLO_ONNX_EXAMPLE="$<TARGET_FILE:xyolo_onnx_opencv_example>")
 endif()
+
+# Issue 19's reliability runs, each a script that builds or draws what it needs:
+# every parser fuzzed for 15 s under ASan and UBSan (bench/fuzz.sh runs longer), kill -9 at random
+# moments of convert, augment and train (bench/kill-loop.sh, 50 kills there, 5 here), and a full
+# disk (a tmpfs; skipped where mounting is not allowed).
+add_test(NAME fuzz_parsers
+         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/fuzz.sh --seconds 15 --build ${CMAKE_BINARY_DIR}/fuzz
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME kill_loop
+         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/kill-loop.sh --kills 5 --work ${CMAKE_BINARY_DIR}/kill-loop
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(kill_loop PROPERTIES ENVIRONMENT "XYOLO=$<TARGET_FILE:xyolo>")
+add_test(NAME full_disk
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/full_disk_test.sh $<TARGET_FILE:xyolo>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(fuzz_parsers kill_loop full_disk PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1500)

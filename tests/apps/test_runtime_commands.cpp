@@ -112,6 +112,35 @@ TEST(RuntimeCommands, BadModelsAreOneLineErrors) {
   EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
 }
 
+// Issue 19: a manifest copied from elsewhere cannot point us at files outside its folder.
+TEST(RuntimeCommands, AManifestNamesOnlyFilesBesideIt) {
+  TempDir dir{"xyolo-runtime"};
+  write_model(dir);
+  fs::copy_file(dir.path() / "model/model.cfg", dir.path() / "elsewhere.cfg");
+  nlohmann::json manifest = nlohmann::json::parse(read_text(dir.path() / "model/model.json"));
+  manifest["cfg"] = "../elsewhere.cfg";
+  write_text(dir.path() / "model/model.json", manifest.dump(2));
+  CommandResult r = run_xyolo("info '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("model.json: cfg '../elsewhere.cfg' lies outside the model's folder"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+  manifest["cfg"] = dir.str("elsewhere.cfg");  // absolute
+  write_text(dir.path() / "model/model.json", manifest.dump(2));
+  r = run_xyolo("info '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("lies outside the model's folder"), std::string::npos) << r.output;
+  write_text(dir.path() / "model/model.json", "{\"version\": 1e999}");  // found by the fuzzer
+  r = run_xyolo("info '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("model.json: not JSON: "), std::string::npos) << r.output;
+  manifest["cfg"] = "./sub/../model.cfg";  // inside, by another name
+  write_text(dir.path() / "model/model.json", manifest.dump(2));
+  r = run_xyolo("info '" + dir.str("model") + "'");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST(RuntimeCommands, TheRobotExampleAgreesWithXyoloDetect) {
   TempDir dir{"xyolo-example"};
   write_model(dir);

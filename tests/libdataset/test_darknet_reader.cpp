@@ -108,6 +108,51 @@ TEST(DarknetReader, MalformedDatasetsNameFileAndLine) {
   EXPECT_EQ(error_of(dir.str()), dir.str("obj.data") + ":1: expected KEY = VALUE, got 'classes 3'");
 }
 
+// Issue 19: a list, obj.data or label rule cannot make us read outside the dataset's folder;
+// absolute paths inside it (our --absolute-paths datasets) and symlinks inside it are followed.
+TEST(DarknetReader, NamesOutsideTheDatasetFolderAreRefused) {
+  TempDir outside;
+  make_dataset(outside);  // a dataset's files, but outside the one being read
+  TempDir dir;
+  make_dataset(dir);
+  write_text(dir.path() / "train.txt", "images/one.jpg\n" + outside.str("images/one.jpg") + "\n");
+  EXPECT_EQ(error_of(dir.str()), dir.str("train.txt") + ":2: image " +
+                                     outside.str("images/one.jpg") +
+                                     " lies outside the dataset's folder " + dir.path().string() +
+                                     ": a Darknet dataset may name only files inside its folder");
+  write_text(dir.path() / "train.txt",
+             "images/../../" + outside.path().filename().string() + "/images/one.jpg\n");
+  EXPECT_NE(error_of(dir.str()).find(":1: image "), std::string::npos) << error_of(dir.str());
+  write_text(dir.path() / "obj.data",
+             "classes = 3\ntrain = train.txt\nnames = " + outside.str("obj.names") + "\n");
+  EXPECT_EQ(error_of(dir.str()).rfind(
+                dir.str("obj.data") + ":3: names " + outside.str("obj.names") + " lies outside", 0),
+            0u)
+      << error_of(dir.str());
+  // Found by fuzz_darknet_dataset: a list line naming a folder tried to read 2^63 bytes.
+  make_dataset(dir);
+  write_text(dir.path() / "train.txt", "images\n");
+  EXPECT_EQ(error_of(dir.str()),
+            dir.str("train.txt") + ":1: image " + dir.path().string() + "/images is not a file");
+  // Found by fuzz_darknet_dataset: bytes that are not UTF-8 made the schema validator (valijson)
+  // read past a table. They are refused before it.
+  make_dataset(dir);
+  write_text(dir.path() / "obj.data", "classes = 3\ntrain = train.txt\nnames = obj\xff.names\n");
+  EXPECT_EQ(error_of(dir.str()), dir.str("obj.data") + ":3: names: text that is not UTF-8");
+  // Inside: absolute paths and a symlinked image folder read as before, named from the folder.
+  make_dataset(dir);
+  write_text(dir.path() / "train.txt", dir.str("images/one.jpg") + "\n");
+  fs::create_directory_symlink(outside.path() / "images", dir.path() / "linked");
+  write_text(dir.path() / "test.txt", "linked/two.png\n");
+  write_text(dir.path() / "linked/two.txt", "1 0.5 0.5 0.1 0.1\n");  // beside it, through the link
+  const Export e = read_darknet(dir.str());
+  ASSERT_EQ(e.images.size(), 2u);
+  EXPECT_EQ(e.images[0].name, "images/one.jpg");
+  EXPECT_EQ(e.images[0].images_dir, dir.path().string());
+  EXPECT_EQ(e.images[1].name, "linked/two.png");
+  EXPECT_EQ(e.images[1].annotations.size(), 1u);
+}
+
 // The real robocup_ml Darknet labels (whole-post boxes) as feet agree with the ImageTagger export
 // made from them (4-point posts), within the export's integer rounding.
 TEST(DarknetReader, RobocupMlFeetMatchTheImageTaggerExport) {

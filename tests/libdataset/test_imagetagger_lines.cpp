@@ -73,6 +73,12 @@ TEST(ImageTaggerLines, MalformedLinesNameFileAndLine) {
   EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1, \"y1\": 2}|bz\n"),
             file + ":1: unknown flag 'z' (expected b = blurred, c = concealed)");
   EXPECT_EQ(error_of(dir, "|ball|not in image\n"), file + ":1: empty image name");
+  // Issue 19: a number past double's range (nlohmann's out_of_range, not a parse_error, escaped
+  // as another exception) and a point number past int's.
+  EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x1\": 1e999, \"y1\": 2}|\n").rfind(file + ":1: vector", 0),
+            0u);
+  EXPECT_EQ(error_of(dir, "a.jpg|ball|{\"x99999999999\": 1, \"y99999999999\": 2}|\n"),
+            file + ":1: vector key x99999999999: not a point number");
 }
 
 TEST(ImageTaggerLines, DetectsFormat) {

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "test_support.h"
 #include "xyolo/dataset/readers.h"
 
@@ -130,6 +132,34 @@ TEST(ImageTaggerYaml, SchemaProblemsNameTheYamlLine) {
   message = error_of(dir, "images:\n  a.png: {width: 1\n");
   EXPECT_EQ(message.rfind(file + ":", 0), 0u) << message;
   EXPECT_NE(message.find("YAML syntax"), std::string::npos) << message;
+}
+
+// Found by fuzz_imagetagger_yaml: an image named twice was one entry to the schema and two to
+// the reader, which met an annotation without a type. Repeated keys are errors at their line.
+TEST(ImageTaggerYaml, RepeatedKeysAreErrors) {
+  TempDir dir;
+  EXPECT_EQ(error_of(dir,
+                     "images:\n  a.png:\n    width: 8\n    height: 8\n    annotations:\n"
+                     "    - {foo: 1}\n  a.png:\n    width: 8\n    height: 8\n"),
+            dir.str("export.yaml") + ":7: key 'a.png' repeated (first on line 2)");
+}
+
+// Issue 19: nested aliases (a "billion laughs" file) are refused before they fill the memory.
+TEST(ImageTaggerYaml, ExponentialAliasesAreRefused) {
+  TempDir dir;
+  std::string text = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 9; ++i) {
+    const std::string previous = "*a" + std::to_string(i - 1);
+    text += "a" + std::to_string(i) + ": &a" + std::to_string(i) + " [";
+    for (int k = 0; k < 10; ++k) text += (k ? ", " : "") + previous;
+    text += "]\n";
+  }
+  const auto start = std::chrono::steady_clock::now();
+  const std::string message = error_of(dir, text);
+  EXPECT_NE(message.find("YAML aliases expand to more than 1000000 nodes: refused"),
+            std::string::npos)
+      << message;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30);
 }
 
 TEST(ImageTaggerYaml, ReadsTheRealTorsoSamples) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <csignal>
 #include <thread>
 
@@ -75,6 +76,70 @@ TEST(Cfg, BadCfgsNameTheLine) {
   EXPECT_EQ(error_of("[net]\nwidth=16\n"), "m.cfg:1: [net] needs width, height and channels");
   EXPECT_EQ(error_of("width=16\n"), "m.cfg:1: key=value before the first [section]");
   EXPECT_EQ(error_of("[net\n"), "m.cfg:1: section header without ']': [net");
+}
+
+// Issue 19: a cfg that would need more memory than the machine has is refused at the layer that
+// crosses the limit, before anything is allocated; values that would overflow a shape are refused.
+TEST(Cfg, TooLargeForTheMachineIsRefusedAtItsLayerBeforeAllocating) {
+  // 16384 x 16384 x 7 floats are 7 GiB a layer: 20 of them are more than any machine this runs on.
+  std::string big = "[net]\nwidth=16384\nheight=16384\nchannels=3\n";
+  for (int i = 0; i < 20; ++i) big += "[convolutional]\nfilters=7\nsize=1\n";
+  const std::string message = error_of(big);
+  ASSERT_GT(machine_memory_bytes(), 0u) << "Linux reports its physical memory";
+  EXPECT_EQ(message.rfind("m.cfg:", 0), 0u) << message;
+  EXPECT_NE(message.find(": [convolutional]: the network's outputs and parameters up to this "
+                         "layer need "),
+            std::string::npos)
+      << message;
+  EXPECT_NE(message.find(" GiB this machine has"), std::string::npos) << message;
+  // The same network fits a limit it is under, and is refused under a limit it is over.
+  const std::string small = std::string(kNet) + "[convolutional]\nfilters=16\nsize=3\npad=1\n";
+  EXPECT_NO_THROW(Network::from_cfg(parse_cfg(small, "m.cfg"), 1 << 20));
+  EXPECT_EQ(message_of<ModelError>([&] { Network::from_cfg(parse_cfg(small, "m.cfg"), 1024); }),
+            "m.cfg:5: [convolutional]: the network's outputs and parameters up to this layer "
+            "need 18 KiB, more than the limit of 1 KiB");
+}
+
+TEST(Cfg, ValuesThatWouldOverflowAShapeAreRefused) {
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=99999999999\n"),
+            "m.cfg:6: [convolutional] filters=99999999999: expected an integer");
+  EXPECT_EQ(error_of(std::string(kNet) + "[upsample]\nstride=2147483647\n"),
+            "m.cfg:5: [upsample] would output 34359738352x34359738352x3: every side must be at "
+            "least 1, and the whole at most 2^31 values");
+  EXPECT_EQ(error_of(std::string(kNet) + "[maxpool]\nsize=40\nstride=1\npadding=0\n"),
+            "m.cfg:5: [maxpool] would output -23x-23x3: every side must be at least 1, and the "
+            "whole at most 2^31 values");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\nfilters=18\n[yolo]\nmask=1e10\n"),
+            "m.cfg:8: [yolo] mask=1e10: expected a comma-separated list of integers");
+  EXPECT_EQ(error_of(std::string(kNet) + "[convolutional]\n[yolo]\nnum=2147483647\n"),
+            "m.cfg:6: [yolo] num must be 1 to 4096");
+  EXPECT_EQ(message_of<ModelError>([] {
+              Network::from_cfg(Cfg{"m.cfg", {}});
+            }),
+            "m.cfg: no [sections]: not a Darknet cfg");
+}
+
+// Issue 19: a cfg of 10,000 layers loads, in well under the 60 s the issue allows.
+TEST(Cfg, TenThousandLayersLoad) {
+  std::string cfg = std::string(kNet);
+  for (int i = 0; i < 5000; ++i)
+    cfg += "[convolutional]\nfilters=8\nsize=1\nactivation=leaky\n[route]\nlayers=-1\n";
+  const auto start = std::chrono::steady_clock::now();
+  const Network net = Network::from_cfg(parse_cfg(cfg, "deep.cfg"));
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(net.layers().size(), 10000u);
+  EXPECT_EQ(net.layers().back()->out_shape, (Shape{8, 16, 16}));
+  EXPECT_LT(seconds, 10.0);
+}
+
+// Found by fuzz_weights: a header whose major version is near 2^31 overflowed int in the test
+// of how wide `seen` is. Such a header is the old, narrow layout.
+TEST(Weights, AHostileVersionIsTheNarrowHeader) {
+  EXPECT_FALSE((WeightsHeader{855638016, 0, 0}).wide_seen());
+  EXPECT_FALSE((WeightsHeader{2147483647, 2147483647, 0}).wide_seen());
+  EXPECT_TRUE((WeightsHeader{0, 2, 0}).wide_seen());
+  EXPECT_FALSE((WeightsHeader{0, 1, 0}).wide_seen());
 }
 
 TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {

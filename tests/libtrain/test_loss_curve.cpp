@@ -67,6 +67,27 @@ TEST(LossCurve, ReadsBothDarknetsAndOurCsv) {
   EXPECT_THROW(parse_loss_curve("nothing here\n", "x.log"), std::runtime_error);
 }
 
+// Issue 19: what the fuzzer and hostile logs bring. An iteration past int's range is a line that
+// did not parse (std::stoi threw std::out_of_range through loss-check before), a CSV row with a
+// bad field adds nothing, and a stream is read as its text is.
+TEST(LossCurve, HostileLinesAreUnreadableNotErrors) {
+  const LossCurve pj = parse_loss_curve(
+      "99999999999: 1.0, 2.0 avg, 0.001 rate, 1 seconds, 64 images\n"
+      "3: 1.0, 2.0 avg, 0.001 rate, 1 seconds, 64 images\n",
+      "pj.log");
+  EXPECT_EQ(pj.iteration, std::vector<int>{3});
+  EXPECT_EQ(pj.unreadable_lines, std::vector<int>{1});
+  const LossCurve ours = parse_loss_curve(
+      "iteration,images,loss,avg_loss,lr,images_per_s,elapsed_s,map50\n"
+      "99999999999,64,9.5,9.5,0,800,0.1,\n1,64,9.5,9.5,0,800,0.1,1e999x\n2,64,9,9,0,800,0.1,\n",
+      "loss.csv");
+  EXPECT_EQ(ours.iteration, std::vector<int>{2});
+  EXPECT_EQ(ours.loss.size(), 1u) << "a bad row adds to none of the columns";
+  EXPECT_EQ(ours.unreadable_lines, (std::vector<int>{2, 3}));
+  std::istringstream stream(" 7: 1.5, 1.6 avg loss, 0.001 rate, 1 seconds, 64 images\n");
+  EXPECT_EQ(parse_loss_curve(stream, "stream.log").format, "alexeyab");
+}
+
 TEST(LossCurve, RecoversKnownCurves) {
   // pow3: 1.2 + 30 t^-0.6, observed to 2000, predicted at 6000.
   const auto pow3 = [](double t) { return 1.2 + 30 * std::pow(t, -0.6); };

@@ -57,6 +57,7 @@ TEST(Xnor, ForwardEqualsTheRuntimeKernel) {
   ConvolutionalLayer runtime(cfg.sections[0]);
   runtime.in_shapes = {s.in};
   runtime.plan({s.in});
+  runtime.allocate();
   for (float& w : runtime.weights) w = u(rng);
   runtime.prepare();
   std::vector<float> x(s.in.size());

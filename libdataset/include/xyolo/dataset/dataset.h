@@ -107,4 +107,9 @@ nlohmann::json validation_report_json(const PreparedDataset& data, const Report&
 // Writes `text` to `path` through a temporary file and a rename.
 void write_file_atomically(const std::string& path, const std::string& text);
 
+// Removes what killed processes left beside `out` while building it: ".NAME.TAG-PID" folders and
+// files (TAG: partial, old, augment) whose process is gone. Commands call it before they build
+// `out`, so that kills do not pile up hidden copies of a dataset.
+void remove_leftovers_of_killed_runs(const std::string& out);
+
 }  // namespace xyolo::dataset

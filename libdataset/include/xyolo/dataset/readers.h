@@ -51,6 +51,11 @@ std::string pjreddie_label_path(const std::string& image_path);
 // The label path AlexeyAB's Darknet uses: the image's extension replaced by ".txt".
 std::string alexeyab_label_path(const std::string& image_path);
 
+// Whether `path` lies inside `folder` (or is it), by names alone: both made absolute and lexically
+// normal, symlinks not resolved (those inside a folder are the user's). How names that others
+// wrote, in lists and manifests, are kept inside the folders the user gave.
+bool path_inside(const std::string& folder, const std::string& path);
+
 // Lower-case hex SHA-256 of a file's bytes.
 std::string sha256_file(const std::string& path);
 

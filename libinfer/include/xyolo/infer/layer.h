@@ -26,8 +26,11 @@ class Layer {
  public:
   virtual ~Layer() = default;
   virtual const char* type() const = 0;
-  // Sets out_shape from the shapes of the sources; throws ModelError naming the cfg line.
+  // Sets out_shape from the shapes of the sources, and what parameter_count() will be; allocates
+  // nothing (the network checks the memory first). Throws ModelError naming the cfg line.
   virtual void plan(const std::vector<Shape>& inputs) = 0;
+  // Allocates the parameters that plan() counted.
+  virtual void allocate() {}
   virtual void load(WeightsReader&) {}
   virtual void save(WeightsWriter&) const {}
   // in[k] is the output of sources[k]; out holds out_shape.size() floats.
@@ -55,6 +58,7 @@ class ConvolutionalLayer : public Layer {
   explicit ConvolutionalLayer(const CfgSection& section);
   const char* type() const override { return "convolutional"; }
   void plan(const std::vector<Shape>& inputs) override;
+  void allocate() override;
   void load(WeightsReader& reader) override;
   void save(WeightsWriter& writer) const override;
   void forward(const std::vector<const float*>& in, float* out) const override;
@@ -76,6 +80,7 @@ class ConvolutionalLayer : public Layer {
   std::vector<float> fused_scale, fused_shift;
   std::vector<uint64_t> sign_bits;  // XNOR: [n][k][k][words], bit set where w > 0
   int words = 0;                    // 64-bit words per channel vector
+  int in_channels = 0;              // of the input, set by plan()
 
  private:
   mutable std::vector<float> scratch_;    // im2col columns or the padded input, reused across calls

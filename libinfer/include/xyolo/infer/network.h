@@ -31,10 +31,15 @@ struct NetOptions {
   int flip = 1;
 };
 
+// The memory a network may plan for: the machine's physical memory (0 where it cannot be read).
+size_t machine_memory_bytes();
+
 class Network {
  public:
-  static Network from_cfg(const Cfg& cfg);
-  static Network from_cfg_file(const std::string& path);
+  // Refuses, naming the layer's line, a cfg whose outputs and parameters would need more than
+  // memory_limit bytes (0: machine_memory_bytes()), before allocating them.
+  static Network from_cfg(const Cfg& cfg, size_t memory_limit = 0);
+  static Network from_cfg_file(const std::string& path, size_t memory_limit = 0);
 
   // Reads a .weights file; throws ModelError naming the cfg line where it runs short, or the cfg
   // when bytes are left over.

@@ -14,7 +14,10 @@ namespace xyolo::infer {
 struct WeightsHeader {
   int32_t major = 0, minor = 2, revision = 0;
   uint64_t seen = 0;  // images trained on
-  bool wide_seen() const { return major * 10 + minor >= 2 && major < 1000 && minor < 1000; }
+  // In 64 bits: a hostile header's major * 10 overflowed int (found by fuzz_weights).
+  bool wide_seen() const {
+    return int64_t(major) * 10 + minor >= 2 && major < 1000 && minor < 1000;
+  }
 };
 
 class WeightsReader {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <iosfwd>
 #include <nlohmann/json_fwd.hpp>
 #include <string>
 #include <utility>
@@ -25,8 +26,10 @@ struct LossCurve {
 // loss.csv (header iteration,images,loss,avg_loss,...), the original Darknet's output
 // ("12: 6.92, 69.68 avg, 0.001000 rate, 1.84 seconds, 768 images") or AlexeyAB's
 // ("1000: 5.23, 5.40 avg loss, 0.001 rate, 2.3 seconds, 64000 images, 1.2 hours left"); other
-// lines are skipped. Throws std::runtime_error naming the file when nothing is read.
+// lines are skipped. Throws std::runtime_error naming the file when nothing is read. The file is
+// streamed: a log of any size is read line by line.
 LossCurve read_loss_curve(const std::string& path);
+LossCurve parse_loss_curve(std::istream& lines, const std::string& name);
 LossCurve parse_loss_curve(const std::string& text, const std::string& name);
 
 struct Criteria {
