@@ -1,6 +1,8 @@
 // xyolo augment DATASET -o OUT --copies K: K augmented copies of every train image (test images
 // untouched) as a new Darknet dataset; --preview: a PNG grid of originals and augmented versions.
 #include <unistd.h>
+#include <cerrno>
+#include <cstring>
 
 #include <atomic>
 #include <filesystem>
@@ -123,7 +125,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
               fs::path(entry.name).stem().string() + "_aug" + std::to_string(k) + ".jpg";
           const fs::path path = scratch / name;
           if (!cv::imwrite(path.string(), copy.image, {cv::IMWRITE_JPEG_QUALITY, 95}))
-            throw std::runtime_error("cannot write " + path.string());
+            throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
           dataset::PreparedImage& p = data.images[i * size_t(o.copies) + size_t(k)];
           p.name = name, p.source = path.string(), p.kind = dataset::ImageKind::kJpeg;
           p.width = copy.image.cols, p.height = copy.image.rows, p.boxes = copy.boxes,

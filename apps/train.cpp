@@ -41,6 +41,7 @@ struct TrainCommand {
   std::vector<std::string> init_from;
   double margin = 1.1;
   bool quiet = false, from_scratch = false;
+  bool threads_given = false;  // --threads on the command line (--resume keeps the run's otherwise)
 };
 
 // A family member's cfg for the dataset's classes, the default recipe's augmentation, and its
@@ -96,6 +97,7 @@ int run_train(TrainCommand c) {
     o.init_cfg = files.cfg, o.init_weights = files.weights;
   }
   if (!o.resume && o.dataset.empty()) throw std::invalid_argument("give DATASET (or --resume)");
+  if (o.resume && !c.threads_given) o.threads = 0;  // the run's own
   if (!c.network.empty() && !o.cfg.empty())
     throw std::invalid_argument("give --cfg or --network, not both");
   if (c.from_scratch && !c.init_from.empty())
@@ -159,7 +161,10 @@ void add_train(CLI::App& app, Run& run) {
   s->add_option("--criteria-from", c->criteria_from, "early-abort criteria from a known-good run");
   s->add_option("--margin", c->margin, "margin for --criteria-from")->capture_default_str();
   s->add_flag("--quiet", c->quiet, "no progress line");
-  s->callback([c, &run] { run = [c] { return run_train(*c); }; });
+  s->callback([c, s, &run] {
+    c->threads_given = s->count("--threads") > 0;
+    run = [c] { return run_train(*c); };
+  });
 }
 
 }  // namespace xyolo::apps

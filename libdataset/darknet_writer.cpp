@@ -96,7 +96,7 @@ void place_image(const PreparedImage& image, const fs::path& target, const Write
     const std::vector<int> params = {cv::IMWRITE_JPEG_QUALITY, write.jpeg_quality};
     if (!cv::imwrite(target.string(), resized,
                      image.kind == ImageKind::kJpeg ? params : std::vector<int>{}))
-      throw std::runtime_error("cannot write " + target.string());
+      throw std::runtime_error("cannot write " + target.string() + ": " + std::strerror(errno));
     return;
   }
   std::error_code failed;
@@ -116,7 +116,8 @@ void write_text(const fs::path& path, const std::string& text) {
   fs::create_directories(path.parent_path());
   std::ofstream out(path, std::ios::binary);
   out << text;
-  if (!out.flush()) throw std::runtime_error("cannot write " + path.string());
+  if (!out.flush())
+    throw std::runtime_error("cannot write " + path.string() + ": " + std::strerror(errno));
 }
 
 nlohmann::json side_json(const PreparedDataset& data, const std::vector<int>& indices) {

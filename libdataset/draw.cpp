@@ -1,6 +1,8 @@
 #include "xyolo/dataset/draw.h"
 
 #include <unistd.h>
+#include <cerrno>
+#include <cstring>
 
 #include <filesystem>
 
@@ -56,7 +58,8 @@ void write_image_atomically(const std::string& path, const cv::Mat& image) {
                                std::to_string(getpid()) + target.extension().string()))
           .string();
   const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 9};  // ignored for other formats
-  if (!cv::imwrite(temporary, image, params)) throw std::runtime_error("cannot write " + path);
+  if (!cv::imwrite(temporary, image, params))
+    throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   std::filesystem::rename(temporary, target);
 }
 

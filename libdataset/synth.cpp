@@ -3,6 +3,8 @@
 #include "xyolo/dataset/dataset.h"
 
 #include <unistd.h>
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <cmath>
@@ -213,7 +215,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
                     9000 + int(i % size_t(std::max(1, options.imagesets))), i);
       if (!cv::imwrite((temporary / "images" / name).string(), scene.image,
                        {cv::IMWRITE_JPEG_QUALITY, 92}))
-        throw std::runtime_error(std::string("cannot write ") + name);
+        throw std::runtime_error(std::string("cannot write ") + name + ": " + std::strerror(errno));
       std::ostringstream y;
       y << "  " << name << ":\n    width: " << scene.image.cols
         << "\n    height: " << scene.image.rows << "\n    id: " << i << "\n    annotations:\n";
@@ -242,7 +244,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
   yaml.close();
   if (!yaml) {
     fs::remove_all(temporary);
-    throw std::runtime_error("cannot write annotations.yaml");
+    throw std::runtime_error(std::string("cannot write annotations.yaml: ") + std::strerror(errno));
   }
   fs::create_directories(out.parent_path());
   fs::rename(temporary, out);

@@ -65,7 +65,8 @@ void WeightsReader::finish(const std::string& cfg_file) {
 WeightsWriter::WeightsWriter(const std::string& path, const WeightsHeader& header)
     : path_(path), temporary_(path + ".tmp-" + std::to_string(getpid())) {
   file_ = std::fopen(temporary_.c_str(), "wb");
-  if (!file_) throw ModelError(path, 0, "cannot write weights");
+  if (!file_)
+    throw ModelError(path, 0, std::string("cannot write weights: ") + std::strerror(errno));
   const int32_t version[3] = {header.major, header.minor, header.revision};
   std::fwrite(version, sizeof(int32_t), 3, file_);
   if (header.wide_seen()) {

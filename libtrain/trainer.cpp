@@ -164,6 +164,10 @@ void Run::open_folder() {
     // Needed only while there is no checkpoint: the run then starts again from iteration 0.
     o_.init_weights = run_json_.value("init_from", std::string());
     o_.init_cfg = run_json_.value("init_cfg", std::string());
+    // What decides the numbers stays the run's: the split and, unless given, the threads (their
+    // count changes how sums are ordered).
+    o_.validation_fraction = run_json_.value("validation_fraction", o_.validation_fraction);
+    if (o_.threads <= 0) o_.threads = run_json_.value("threads", 2);
     return;
   }
   if (fs::exists(dir_) && !fs::is_empty(dir_))
@@ -173,6 +177,8 @@ void Run::open_folder() {
   if (o_.dataset.empty() || (o_.cfg.empty() && o_.cfg_text.empty()))
     throw std::invalid_argument("a run needs a dataset and a cfg");
   const std::string cfg_text = o_.cfg.empty() ? o_.cfg_text : read_text(o_.cfg);
+  const infer::Cfg cfg = infer::parse_cfg(cfg_text, o_.cfg.empty() ? "train.cfg" : o_.cfg);
+  const infer::CfgSection& net_section = cfg.sections.front();
   // The folder appears whole, with train.cfg and run.json, or not at all: killed at any moment
   // after this, it is a run that --resume continues (from iteration 0 until a checkpoint exists).
   dataset::remove_leftovers_of_killed_runs(dir_.string());
@@ -192,6 +198,10 @@ void Run::open_folder() {
                {"augment", o_.augment_config},
                {"seed", o_.seed},
                {"threads", o_.threads},
+               {"validation_fraction", o_.validation_fraction},
+               // As the cfg says them, so that this first run.json is whole (go() checks them).
+               {"batch", net_section.get_int("batch", 1)},
+               {"subdivisions", net_section.get_int("subdivisions", 1)},
                {"openmp_wait", openmp_wait_setting()},
                {"budget_s", o_.budget_s},
                {"iterations", o_.iterations},
@@ -426,8 +436,8 @@ void Run::finish(TrainResult& result) {
 
 TrainResult Run::go() {
   terminal_ = o_.progress == &std::cerr && isatty(STDERR_FILENO);
-  set_training_threads(o_.threads);
   open_folder();
+  set_training_threads(o_.threads);
   net_ = std::make_unique<infer::Network>(infer::Network::from_cfg_file(o_.cfg));
   const infer::NetOptions& cfg = net_->options();
   if (cfg.batch % cfg.subdivisions)
