@@ -82,7 +82,9 @@ folder_loop() {
   for i in $(seq "$kills"); do
     rm -rf out
     local outcome
-    outcome=$(run_and_kill "$(random_delay "$duration")" "${command[@]}" -o out)
+    # Up to 1.3 x the run's time: some runs finish, so that whole folders are compared too.
+    outcome=$(run_and_kill "$(random_delay "$(awk -v d="$duration" 'BEGIN { print 1.3 * d }')")" \
+      "${command[@]}" -o out)
     if [ -e out ]; then
       diff -r -q "$reference" out > /dev/null ||
         fail "$name kill $i: out exists but differs from an uninterrupted run: $(diff -r -q "$reference" out | head -3)"
@@ -99,7 +101,7 @@ folder_loop() {
   left=$(ls -A | grep '^\.out\.' || true)
   [ -z "$left" ] || fail "$name: the killed runs' leftovers stay beside out after a finished run: $left"
   rm -rf out
-  echo "$name: $kills runs ($killed killed, the rest finished first) in an uninterrupted ${duration} s each: $absent left no folder, $complete a complete one equal to the reference; none partial"
+  echo "$name: $kills runs, $killed of them killed (the others finished first; an uninterrupted run takes ${duration} s): $absent left no folder, $complete a complete one equal to the reference; none partial"
 }
 
 train_loop() {

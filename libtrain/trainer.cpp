@@ -257,7 +257,11 @@ void Run::log_row(float loss, float rate, double images_per_s, double map) {
 }
 
 bool Run::due(const Every& every, double last_s, int last_iteration) const {
-  if (every.iterations > 0) return state_.iteration - last_iteration >= every.iterations;
+  // At multiples of the interval, not counted from the last time: a resumed run evaluates at the
+  // same iterations as an uninterrupted one, and so keeps the same best weights (the kill loop
+  // found a resume from iteration 14 evaluating at 22 instead of 16).
+  if (every.iterations > 0)
+    return state_.iteration % every.iterations == 0 && state_.iteration != last_iteration;
   return elapsed() - last_s >= every.seconds;
 }
 

@@ -143,6 +143,9 @@ TEST_F(TrainerTest, ResumeContinuesExactlyWhereTheRunStopped) {
   EXPECT_EQ(read_text(fs::path(run.str("pieces")) / "last.weights"),
             read_text(fs::path(run.str("straight")) / "last.weights"))
       << "same weights, byte for byte, as without the stop";
+  EXPECT_EQ(read_text(fs::path(run.str("pieces")) / "model/model.weights"),
+            read_text(fs::path(run.str("straight")) / "model/model.weights"))
+      << "evaluated at the same iterations, so the same best weights";
   EXPECT_EQ(deterministic_columns(fs::path(run.str("pieces")) / "loss.csv"),
             deterministic_columns(fs::path(run.str("straight")) / "loss.csv"));
 }
