@@ -109,6 +109,7 @@ class Run {
  private:
   void open_folder();
   void write_run_json();
+  void default_evaluation_interval();
   void prepare_loss_log();
   void log_row(float loss, float rate, double images_per_s, double map);
   bool due(const Every& every, double last_s, int last_iteration) const;
@@ -168,6 +169,12 @@ void Run::open_folder() {
     // count changes how sums are ordered).
     o_.validation_fraction = run_json_.value("validation_fraction", o_.validation_fraction);
     if (o_.threads <= 0) o_.threads = run_json_.value("threads", 2);
+    if (o_.evaluate_every.seconds <= 0 && o_.evaluate_every.iterations <= 0 &&
+        run_json_.contains("evaluate_every")) {  // which iterations are evaluated picks the best
+      o_.evaluate_every.seconds = run_json_["evaluate_every"].value("seconds", 0.0);
+      o_.evaluate_every.iterations = run_json_["evaluate_every"].value("iterations", 0);
+    }
+    default_evaluation_interval();
     return;
   }
   if (fs::exists(dir_) && !fs::is_empty(dir_))
@@ -177,6 +184,7 @@ void Run::open_folder() {
   if (o_.dataset.empty() || (o_.cfg.empty() && o_.cfg_text.empty()))
     throw std::invalid_argument("a run needs a dataset and a cfg");
   const std::string cfg_text = o_.cfg.empty() ? o_.cfg_text : read_text(o_.cfg);
+  default_evaluation_interval();
   const infer::Cfg cfg = infer::parse_cfg(cfg_text, o_.cfg.empty() ? "train.cfg" : o_.cfg);
   const infer::CfgSection& net_section = cfg.sections.front();
   // The folder appears whole, with train.cfg and run.json, or not at all: killed at any moment
@@ -187,32 +195,41 @@ void Run::open_folder() {
   fs::remove_all(building);
   fs::create_directories(building);
   dataset::write_file_atomically((building / "train.cfg").string(), cfg_text);
-  run_json_ = {{"version", 1},
-               {"xyolo_version", "0.1"},
-               {"dataset", o_.dataset},
-               {"cfg", "train.cfg"},
-               {"cfg_source", o_.cfg_source.empty() ? o_.cfg : o_.cfg_source},
-               {"cfg_sha256", dataset::sha256_file((building / "train.cfg").string())},
-               {"init_from", o_.init_weights},
-               {"init_cfg", o_.init_cfg},
-               {"augment", o_.augment_config},
-               {"seed", o_.seed},
-               {"threads", o_.threads},
-               {"validation_fraction", o_.validation_fraction},
-               // As the cfg says them, so that this first run.json is whole (go() checks them).
-               {"batch", net_section.get_int("batch", 1)},
-               {"subdivisions", net_section.get_int("subdivisions", 1)},
-               {"openmp_wait", openmp_wait_setting()},
-               {"budget_s", o_.budget_s},
-               {"iterations", o_.iterations},
-               {"planned_iterations", 0},
-               {"burn_in", 0},
-               {"steps", nlohmann::json::array()}};
+  run_json_ = {
+      {"version", 1},
+      {"xyolo_version", "0.1"},
+      {"dataset", o_.dataset},
+      {"cfg", "train.cfg"},
+      {"cfg_source", o_.cfg_source.empty() ? o_.cfg : o_.cfg_source},
+      {"cfg_sha256", dataset::sha256_file((building / "train.cfg").string())},
+      {"init_from", o_.init_weights},
+      {"init_cfg", o_.init_cfg},
+      {"augment", o_.augment_config},
+      {"seed", o_.seed},
+      {"threads", o_.threads},
+      {"validation_fraction", o_.validation_fraction},
+      {"evaluate_every",
+       {{"seconds", o_.evaluate_every.seconds}, {"iterations", o_.evaluate_every.iterations}}},
+      // As the cfg says them, so that this first run.json is whole (go() checks them).
+      {"batch", net_section.get_int("batch", 1)},
+      {"subdivisions", net_section.get_int("subdivisions", 1)},
+      {"openmp_wait", openmp_wait_setting()},
+      {"budget_s", o_.budget_s},
+      {"iterations", o_.iterations},
+      {"planned_iterations", 0},
+      {"burn_in", 0},
+      {"steps", nlohmann::json::array()}};
   dataset::write_file_atomically((building / "run.json").string(), run_json_.dump(2) + "\n");
   if (fs::exists(dir_)) fs::remove(dir_);  // empty, as checked above
   fs::rename(building, dir_);
   lock_ = std::make_unique<RunLock>(dir_);
   o_.cfg = (dir_ / "train.cfg").string();
+}
+
+// Without --eval-every: a twelfth of the budget, within 30 s .. 5 min, else every 3 minutes.
+void Run::default_evaluation_interval() {
+  if (o_.evaluate_every.seconds <= 0 && o_.evaluate_every.iterations <= 0)
+    o_.evaluate_every.seconds = o_.budget_s > 0 ? std::clamp(o_.budget_s / 12, 30.0, 300.0) : 180;
 }
 
 void Run::write_run_json() {
@@ -309,6 +326,7 @@ double Run::evaluate_validation() {
   state_.validation_maps.emplace_back(state_.iteration, map);
   if (map > state_.best_map) {
     state_.best_map = map, state_.best_iteration = state_.iteration;
+    net_->header().seen = state_.images;  // this iteration's (it held the last checkpoint's)
     net_->save_weights((dir_ / "best.weights").string());
   }
   last_eval_s_ = elapsed(), last_eval_iteration_ = state_.iteration;
@@ -462,8 +480,6 @@ TrainResult Run::go() {
   fixed_iterations_ = o_.budget_s > 0 ? 0 : o_.iterations > 0 ? o_.iterations : cfg.max_batches;
   if (o_.budget_s <= 0 && fixed_iterations_ <= 0)
     throw std::invalid_argument(o_.cfg + ": no budget, no --iterations and no max_batches");
-  if (o_.evaluate_every.seconds <= 0 && o_.evaluate_every.iterations <= 0)
-    o_.evaluate_every.seconds = o_.budget_s > 0 ? std::clamp(o_.budget_s / 12, 30.0, 300.0) : 180;
 
   TrainingDataOptions data_options;
   data_options.validation_fraction = o_.validation_fraction;
