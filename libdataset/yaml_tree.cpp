@@ -70,6 +70,16 @@ class Parser {
     YamlNode result;
     result.line = int(event_.start_mark.line) + 1;
     const size_t first_node = nodes_++;
+    // Each level is a call: a file of 100,000 '[' overflowed the stack (found by
+    // fuzz_augment_config). Exports nest 6 levels deep.
+    if (depth_ >= kMaxDepth)
+      throw InputError({path_, result.line},
+                       "YAML nested deeper than " + std::to_string(kMaxDepth) + " levels: refused");
+    struct Level {
+      int& depth;
+      explicit Level(int& d) : depth(++d) {}
+      ~Level() { --depth; }
+    } level(depth_);
     std::string anchor;
     switch (event_.type) {
       case YAML_ALIAS_EVENT: {
@@ -137,6 +147,7 @@ class Parser {
     size_t nodes = 0;  // in its tree, aliases expanded
   };
   static constexpr size_t kMaxAliasedNodes = 1'000'000;  // about 100 MB of copies
+  static constexpr int kMaxDepth = 200;
 
   std::string path_;
   yaml_parser_t parser_;
@@ -144,6 +155,7 @@ class Parser {
   bool has_event_ = false;
   std::map<std::string, Anchored> anchors_;
   size_t nodes_ = 0, aliased_nodes_ = 0;
+  int depth_ = 0;
 };
 
 }  // namespace

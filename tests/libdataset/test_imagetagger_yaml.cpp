@@ -162,6 +162,13 @@ TEST(ImageTaggerYaml, ExponentialAliasesAreRefused) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30);
 }
 
+// Found by fuzz_augment_config: 100,000 nested sequences overflowed the stack.
+TEST(ImageTaggerYaml, DeepNestingIsRefused) {
+  TempDir dir;
+  EXPECT_EQ(error_of(dir, "images: " + std::string(100000, '[')),
+            dir.str("export.yaml") + ":1: YAML nested deeper than 200 levels: refused");
+}
+
 TEST(ImageTaggerYaml, ReadsTheRealTorsoSamples) {
   XYOLO_REQUIRE_SHARED_DATA(merged, "torso21/annotations-500.yaml");
   XYOLO_REQUIRE_SHARED_DATA(imageset, "torso21/imageset-1067.export.yaml");
