@@ -181,9 +181,10 @@ Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& 
 
 namespace {
 
-// A hand-written reader of Darknet's iteration lines, in place of the std::regex this file had:
-// on a 1 GB AlexeyAB log (14.6 M lines), the regex took NNN s and this reader NNN s
-// (docs/reliability.md). It accepts what the regex did:
+// A hand-written reader of Darknet's iteration lines, in place of the std::regex this file had
+// (which ran on the whole file read into memory): on a 1 GB AlexeyAB log (1.5 M iterations, 9 M
+// lines), `xyolo loss-check` took 58.8 s and 3.26 GB before, 3.1 s and 87 MB with this reader
+// and the stream (docs/reliability.md). It accepts what the regex did:
 //   ^\s*(\d+):\s*([-+0-9.eEnaif]+),\s*([-+0-9.eEnaif]+) avg( loss)?,\s*([-+0-9.eE]+) rate
 class LineCursor {
  public:
