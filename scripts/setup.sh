@@ -16,6 +16,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # golden peers, used only by tests and benchmarks
   darknet libopencv-dnn-dev python3-onnx
+  # fuzzing every parser (bench/fuzz.sh, a test): clang's libFuzzer and sanitizers, its OpenMP
+  clang-14 libclang-rt-14-dev libomp-14-dev
   # cross-compilation of libinfer for the Raspberry Pi, run under emulation
   g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user
 )
