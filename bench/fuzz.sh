@@ -5,16 +5,18 @@
 # Seeds: tests/fuzz/corpus/TARGET, plus the exports of ../shared/data where present (copied into
 # BUILD, never into the repository). Prints, per target, the executions, the coverage (edges) and
 # what was found; a finding's input is kept in BUILD/findings/. Exit status 1 on a finding.
-#   bash bench/fuzz.sh [--seconds S] [--build DIR] [TARGET...]
-# S: seconds per target (default 300; the test suite runs 15 per target). TARGET: a name of
+#   bash bench/fuzz.sh [--seconds S] [--seed N] [--build DIR] [TARGET...]
+# S: seconds per target (default 300; the test suite runs 15 per target). N: libFuzzer's seed
+# (default 0: a random one; the test suite gives 1, so that its runs repeat). TARGET: a name of
 # tests/fuzz/CMakeLists.txt without fuzz_ (default: all).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
-seconds=300 build=$root/build-fuzz
+seconds=300 seed=0 build=$root/build-fuzz
 while [ $# -gt 0 ]; do
   case $1 in
     --seconds) seconds=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
     --build) build=$2; shift 2 ;;
     -*) echo "fuzz.sh: unknown option $1" >&2; exit 2 ;;
     *) break ;;
@@ -59,7 +61,7 @@ for t in "${targets[@]}"; do
   log=$build/fuzz_$t.log
   set +e
   ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1 UBSAN_OPTIONS=print_stacktrace=1 \
-    "$build/tests/fuzz/fuzz_$t" "$corpus" -max_total_time="$seconds" -timeout=10 \
+    "$build/tests/fuzz/fuzz_$t" "$corpus" -max_total_time="$seconds" -seed="$seed" -timeout=10 \
     -rss_limit_mb=3072 -max_len=65536 -print_final_stats=1 \
     -artifact_prefix="$build/findings/$t-" > "$log" 2>&1
   rc=$?

@@ -133,7 +133,7 @@ endif()
 # moments of convert, augment and train (bench/kill-loop.sh, 50 kills there, 5 here), and a full
 # disk (a tmpfs; skipped where mounting is not allowed).
 add_test(NAME fuzz_parsers
-         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/fuzz.sh --seconds 15 --build ${CMAKE_BINARY_DIR}/fuzz
+         COMMAND bash ${PROJECT_SOURCE_DIR}/bench/fuzz.sh --seconds 15 --seed 1 --build ${CMAKE_BINARY_DIR}/fuzz
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME kill_loop
          COMMAND bash ${PROJECT_SOURCE_DIR}/bench/kill-loop.sh --kills 5 --work ${CMAKE_BINARY_DIR}/kill-loop
