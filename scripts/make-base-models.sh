@@ -86,8 +86,11 @@ PY
 }
 
 if $parallel; then
-  for m in "${members[@]}"; do train_member "$m" & done
-  wait
+  pids=()
+  for m in "${members[@]}"; do train_member "$m" & pids+=($!); done
+  status=0
+  for p in "${pids[@]}"; do wait "$p" || status=1; done  # each member's failure counts
+  exit $status
 else
   for m in "${members[@]}"; do train_member "$m"; done
 fi
