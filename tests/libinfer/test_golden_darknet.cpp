@@ -104,18 +104,16 @@ void expect_same_as_darknet(bool float_variant) {
   dn->free_network(theirs);
 }
 
-}  // namespace
-
-// Weights `xyolo train` wrote (the paper's network, 30 iterations on synthetic scenes) load in
-// Debian's darknet and give the same detections as our runtime on network-sized images (stretch and
-// Darknet's letterbox coincide there): classes, probabilities and boxes after NMS.
-TEST(GoldenDarknet, WeightsXyoloTrainsGiveDarknetsDetections) {
-  const Darknet* dn = Darknet::get();
-  if (!dn) GTEST_SKIP() << "Debian's libdarknet.so is absent: golden test skipped";
+// Weights `xyolo train --network MEMBER` wrote (30 iterations on synthetic scenes, from the
+// member's shipped base) load in Debian's darknet and give the same detections as our runtime on
+// network-sized images (stretch and Darknet's letterbox coincide there): classes, probabilities
+// and boxes after NMS. Each member of the family, its XNOR layers included, trains and exports.
+void expect_trained_member_matches_darknet(const Darknet* dn, const std::string& member) {
   TempDir dir{"xyolo-golden-trained"};
   ASSERT_FALSE(synthetic_dataset(dir, 24, 6).empty());
-  const CommandResult trained = run_xyolo("train " + dir.str("data") + " -o " + dir.str("run") +
-                                          " --iterations 30 --eval-every 1000it --quiet");
+  const CommandResult trained =
+      run_xyolo("train " + dir.str("data") + " -o " + dir.str("run") + " --network " + member +
+                " --iterations 30 --eval-every 1000it --quiet");
   ASSERT_EQ(trained.exit_code, 0) << trained.output;
   std::string cfg = dir.str("run/model/model.cfg"), weights = dir.str("run/model/model.weights");
   network* theirs = dn->parse_network_cfg(cfg.data());
@@ -157,6 +155,20 @@ TEST(GoldenDarknet, WeightsXyoloTrainsGiveDarknetsDetections) {
   }
   EXPECT_EQ(compared, 4);
   dn->free_network(theirs);
+}
+
+}  // namespace
+
+TEST(GoldenDarknet, TheXnorMemberTrainsAndGivesDarknetsDetections) {
+  const Darknet* dn = Darknet::get();
+  if (!dn) GTEST_SKIP() << "Debian's libdarknet.so is absent: golden test skipped";
+  expect_trained_member_matches_darknet(dn, "xyolo-paper");
+}
+
+TEST(GoldenDarknet, TheFloatMemberTrainsAndGivesDarknetsDetections) {
+  const Darknet* dn = Darknet::get();
+  if (!dn) GTEST_SKIP() << "Debian's libdarknet.so is absent: golden test skipped";
+  expect_trained_member_matches_darknet(dn, "xyolo-float");
 }
 
 TEST(GoldenDarknet, XyoloFloatEveryLayer) {
