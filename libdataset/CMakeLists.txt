@@ -28,11 +28,14 @@ add_library(xyolo_dataset STATIC
   loader.cpp
   darknet_dataset.cpp
   anchors.cpp
+  mesh.cpp
+  raster.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
+find_package(assimp REQUIRED)  # 3-D meshes for synthetic scenes (mesh.cpp)
 target_link_libraries(xyolo_dataset
   PUBLIC nlohmann_json::nlohmann_json OpenCV::core_imgproc_imgcodecs Threads::Threads
-  PRIVATE xyolo_schemas valijson ${LIBYAML_LIBRARY} OpenSSL::Crypto)
+  PRIVATE xyolo_schemas valijson ${LIBYAML_LIBRARY} OpenSSL::Crypto assimp::assimp)
 target_include_directories(xyolo_dataset PRIVATE ${LIBYAML_INCLUDE_DIR})
 target_compile_options(xyolo_dataset PRIVATE -Wall -Wextra)
 # The colour pass's loops select between computed values; GCC if-converts them (and so vectorises

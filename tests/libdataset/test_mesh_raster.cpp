@@ -1,0 +1,150 @@
+// Meshes (assimp) and the rasteriser, against analytic projections (issue 16).
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "test_support.h"
+#include "xyolo/dataset/error.h"
+#include "xyolo/dataset/mesh.h"
+#include "xyolo/dataset/raster.h"
+
+using namespace xyolo::dataset;
+using namespace xyolo::testing;
+
+namespace {
+
+// A unit cube, [-1, 1]^3, red, as an OBJ with its MTL.
+void write_cube(const TempDir& dir) {
+  write_text(dir.path() / "cube.mtl", "newmtl red\nKd 1 0 0\n");
+  write_text(dir.path() / "cube.obj",
+             "mtllib cube.mtl\nusemtl red\n"
+             "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n"
+             "f 1 2 3 4\nf 5 8 7 6\nf 1 5 6 2\nf 2 6 7 3\nf 3 7 8 4\nf 4 8 5 1\n");
+}
+
+// A square of side 2 in the z = 0 plane, facing -z, of one colour.
+Mesh square(cv::Vec3f rgb) {
+  Mesh m;
+  m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  m.normals.assign(4, {0, 0, -1});
+  m.triangles = {{0, 1, 2}, {0, 2, 3}};
+  m.triangle_material = {0, 0};
+  m.materials = {{"flat", rgb, {}}};
+  return m;
+}
+
+cv::Matx44d translation(double x, double y, double z) {
+  return cv::Matx44d(1, 0, 0, x, 0, 1, 0, y, 0, 0, 1, z, 0, 0, 0, 1);
+}
+
+}  // namespace
+
+TEST(Mesh, LoadsAnObjWithItsMaterial) {
+  TempDir dir;
+  write_cube(dir);
+  const Mesh cube = load_mesh(dir.str("cube.obj"));
+  EXPECT_EQ(cube.triangles.size(), 12u) << "6 quads, triangulated";
+  EXPECT_EQ(cube.positions.size(), cube.normals.size());
+  EXPECT_EQ(cube.lowest(), cv::Vec3f(-1, -1, -1));
+  EXPECT_EQ(cube.highest(), cv::Vec3f(1, 1, 1));
+  bool red = false;
+  for (const MeshMaterial& m : cube.materials)
+    red |= m.name == "red" && m.diffuse == cv::Vec3f(1, 0, 0);
+  EXPECT_TRUE(red);
+  for (int m : cube.triangle_material) EXPECT_EQ(cube.materials[size_t(m)].name, "red");
+}
+
+TEST(Mesh, BadFilesAreOneErrorNamingTheFile) {
+  TempDir dir;
+  write_text(dir.path() / "junk.obj", "this is not\x01\x02 a mesh at all }{\n");
+  const std::string junk = message_of<InputError>([&] { load_mesh(dir.str("junk.obj")); });
+  EXPECT_EQ(junk.rfind(dir.str("junk.obj") + ": ", 0), 0u) << junk;
+  EXPECT_EQ(message_of<InputError>([&] { load_mesh(dir.str("absent.glb")); }),
+            dir.str("absent.glb") + ": no such mesh file");
+  write_text(dir.path() / "textured.mtl", "newmtl t\nKd 1 1 1\nmap_Kd missing.png\n");
+  write_text(dir.path() / "textured.obj",
+             "mtllib textured.mtl\nusemtl t\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n"
+             "f 1/1 2/2 3/3\n");
+  EXPECT_EQ(message_of<InputError>([&] { load_mesh(dir.str("textured.obj")); }),
+            dir.str("textured.obj") + ": texture " + dir.str("missing.png") +
+                " is missing or not an image");
+}
+
+TEST(Raster, ProjectionIsThePinholeWithOpenCvsRadialModel) {
+  CameraProfile camera;  // 640x480, 60 degrees
+  EXPECT_NEAR(camera.focal_px(), 320 / std::tan(CV_PI / 6), 1e-9);
+  const CameraPose identity;
+  cv::Point2d pixel;
+  double depth = 0;
+  ASSERT_TRUE(project(camera, identity, {0, 0, 5}, pixel, &depth));
+  EXPECT_NEAR(pixel.x, 320, 1e-9);
+  EXPECT_NEAR(pixel.y, 240, 1e-9);
+  EXPECT_NEAR(depth, 5, 1e-12);
+  ASSERT_TRUE(project(camera, identity, {1, -0.5, 5}, pixel));
+  EXPECT_NEAR(pixel.x, 320 + camera.focal_px() * 0.2, 1e-9);
+  EXPECT_NEAR(pixel.y, 240 - camera.focal_px() * 0.1, 1e-9);
+  camera.k1 = -0.3, camera.k2 = 0.05;  // barrel, as a wide lens
+  ASSERT_TRUE(project(camera, identity, {1, -0.5, 5}, pixel));
+  const double r2 = 0.2 * 0.2 + 0.1 * 0.1, radial = 1 - 0.3 * r2 + 0.05 * r2 * r2;
+  EXPECT_NEAR(pixel.x, 320 + camera.focal_px() * 0.2 * radial, 1e-9);
+  EXPECT_FALSE(project(camera, identity, {0, 0, -1}, pixel)) << "behind the camera";
+  // look_at: the camera 1 m up (y down is the world's down), looking at a point on the ground
+  // ahead; that point lands in the image centre.
+  const CameraPose pose = CameraPose::look_at({0, -1, 0}, {0, 0, 4}, {0, 1, 0});
+  ASSERT_TRUE(project(CameraProfile{}, pose, {0, 0, 4}, pixel, &depth));
+  EXPECT_NEAR(pixel.x, 320, 1e-9);
+  EXPECT_NEAR(pixel.y, 240, 1e-9);
+  EXPECT_NEAR(depth, std::sqrt(17.0), 1e-9);
+}
+
+TEST(Raster, ASquareCoversItsProjectedCornersAndIsShaded) {
+  const CameraProfile camera;
+  const CameraPose pose;
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  Light light;
+  light.towards_sun = {0, 0, -1};  // straight at the square's face
+  draw_mesh(square({1, 0, 0}), translation(0, 0, 5), 7, camera, pose, light, target);
+  // Corners at (+-1, +-1, 5): x = 320 +- f/5, y = 240 +- f/5.
+  const double half = camera.focal_px() / 5;
+  const cv::Rect covered = cv::boundingRect(target.ids == 7);
+  EXPECT_NEAR(covered.x, 320 - half, 1.0);
+  EXPECT_NEAR(covered.x + covered.width, 320 + half, 1.0);
+  EXPECT_NEAR(covered.y, 240 - half, 1.0);
+  EXPECT_NEAR(covered.y + covered.height, 240 + half, 1.0);
+  EXPECT_NEAR(double(cv::countNonZero(target.ids == 7)), 4 * half * half, 4 * 2 * half)
+      << "the whole square, no holes along its diagonal";
+  EXPECT_EQ(target.colour.at<cv::Vec3b>(240, 320), cv::Vec3b(0, 0, 255)) << "red, fully lit";
+  EXPECT_NEAR(target.depth.at<float>(240, 320), 5, 1e-5);
+  light.towards_sun = {0, 0, 1};  // from behind: ambient only
+  RenderTarget dark = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(square({1, 0, 0}), translation(0, 0, 5), 7, camera, pose, light, dark);
+  EXPECT_EQ(dark.colour.at<cv::Vec3b>(240, 320), cv::Vec3b(0, 0, 89)) << "255 x 0.35";
+}
+
+TEST(Raster, TheNearerSurfaceWinsWhateverTheOrder) {
+  const CameraProfile camera;
+  const CameraPose pose;
+  for (bool near_first : {true, false}) {
+    RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+    const auto draw_near = [&] {
+      draw_mesh(square({0, 1, 0}), translation(0, 0, 3), 1, camera, pose, Light{}, target);
+    };
+    const auto draw_far = [&] {
+      draw_mesh(square({0, 0, 1}), translation(0, 0, 6), 2, camera, pose, Light{}, target);
+    };
+    if (near_first)
+      draw_near(), draw_far();
+    else
+      draw_far(), draw_near();
+    EXPECT_EQ(target.ids.at<int>(240, 320), 1) << near_first;
+    EXPECT_NEAR(target.depth.at<float>(240, 320), 3, 1e-5);
+    EXPECT_EQ(target.ids.at<int>(0, 0), -1) << "nothing drawn in the corner";
+  }
+  // A cube seen from the front shows its front face (depth 4 for the cube at 5).
+  TempDir dir;
+  write_cube(dir);
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(load_mesh(dir.str("cube.obj")), translation(0, 0, 5), 3, camera, pose, Light{}, target);
+  EXPECT_NEAR(target.depth.at<float>(240, 320), 4, 1e-5);
+}
