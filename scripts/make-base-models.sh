@@ -31,6 +31,9 @@ done
 members=("$@")
 [ ${#members[@]} -gt 0 ] || members=(xyolo-float xyolo-paper)
 [ -x "$x" ] || bash scripts/build.sh
+# The commit the weights come from: this checkout's, when its own build trains them; a binary from
+# elsewhere (XYOLO=...) is named as such.
+if [ "$x" = "$root/build/apps/xyolo" ]; then commit=$(git rev-parse --short HEAD); else commit="unknown ($x)"; fi
 shared=$root/../shared/data
 [ -f "$shared/robocup_ml.imagetagger.txt" ] || { echo "make-base-models.sh: ../shared/data/robocup_ml is absent: the bases need it" >&2; exit 77; }
 grep -m1 'model name' /proc/cpuinfo
@@ -66,7 +69,7 @@ train_member() {  # train_member NAME: trains it in $work/NAME and ships it in e
   cp "$dir/run/loss.csv" "$ship.tmp/loss.csv"
   # The run's manifest, with where the weights came from.
   /usr/bin/env python3 - "$dir/run/model/model.json" "$ship.tmp/model.json" "$command" \
-    "$(git rev-parse --short HEAD)" "$budget" <<'PY'
+    "$commit" "$budget" <<'PY'
 import json, sys
 manifest, out, command, commit, budget = sys.argv[1:]
 m = json.load(open(manifest))
