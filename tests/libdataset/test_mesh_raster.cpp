@@ -148,3 +148,28 @@ TEST(Raster, TheNearerSurfaceWinsWhateverTheOrder) {
   draw_mesh(load_mesh(dir.str("cube.obj")), translation(0, 0, 5), 3, camera, pose, Light{}, target);
   EXPECT_NEAR(target.depth.at<float>(240, 320), 4, 1e-5);
 }
+
+// The field runs from under the camera to the horizon: its quad crosses the near plane, and the
+// part in front of the camera is drawn (clipped), up to where the ground meets the horizon.
+TEST(Raster, AGroundPlaneBehindAndInFrontOfTheCameraIsClipped) {
+  const CameraProfile camera;
+  const CameraPose pose = CameraPose::look_at({0, -0.6, 0}, {0, -0.6, 10}, {0, 1, 0});  // level
+  Mesh ground;
+  ground.positions = {{-50, 0, -50}, {50, 0, -50}, {50, 0, 50}, {-50, 0, 50}};  // y = 0, 0.6 below
+  ground.normals.assign(4, {0, -1, 0});
+  ground.triangles = {{0, 1, 2}, {0, 2, 3}};
+  ground.triangle_material = {0, 0};
+  ground.materials = {{"grass", {0, 0.6f, 0}, {}}};
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(ground, cv::Matx44d::eye(), 5, camera, pose, Light{}, target);
+  EXPECT_EQ(target.ids.at<int>(camera.height - 1, 0), 5) << "the ground under the camera";
+  EXPECT_EQ(target.ids.at<int>(camera.height - 1, camera.width - 1), 5);
+  EXPECT_EQ(target.ids.at<int>(camera.height / 2 - 2, camera.width / 2), -1) << "the sky";
+  // The row where the far edge (z = 50, 0.6 below the eye) appears: 240 + f * 0.6 / 50.
+  const int horizon = int(std::ceil(240 + camera.focal_px() * 0.6 / 50 - 0.5));
+  EXPECT_EQ(target.ids.at<int>(horizon + 1, camera.width / 2), 5);
+  EXPECT_EQ(target.ids.at<int>(horizon - 2, camera.width / 2), -1);
+  // Depth along the image's centre column: the ground at row y is 0.6 f / (y + 0.5 - 240) away.
+  const int row = 400;
+  EXPECT_NEAR(target.depth.at<float>(row, 320), 0.6 * camera.focal_px() / (row + 0.5 - 240), 1e-3);
+}

@@ -51,10 +51,11 @@ struct RenderTarget {
 
 RenderTarget make_target(const CameraProfile& camera, const cv::Scalar& background_bgr);
 
-// Draws the mesh, placed in the world by `model_to_world`, as object `id`: each triangle whose
-// corners are all in front of the camera, depth-tested per pixel (perspective-correct), shaded by
-// the light with its material's colour or texture (nearest texel). A pixel is covered when its
-// centre is inside the triangle. Distortion moves the corners; edges stay straight between them.
+// Draws the mesh, placed in the world by `model_to_world`, as object `id`: the part of each
+// triangle in front of the camera's near plane, depth-tested per pixel (perspective-correct),
+// shaded by the light with its material's colour or texture (nearest texel). A pixel is covered
+// when its centre is inside the triangle. Distortion moves the corners; edges stay straight
+// between them.
 void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
                const CameraProfile& camera, const CameraPose& pose, const Light& light,
                RenderTarget& target);
