@@ -1,6 +1,5 @@
 // xyolo augment DATASET -o OUT --copies K: K augmented copies of every train image (test images
 // untouched) as a new Darknet dataset; --preview: a PNG grid of originals and augmented versions.
-#include <unistd.h>
 #include <cerrno>
 #include <cstring>
 
@@ -92,8 +91,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
   const fs::path out = fs::absolute(o.out).lexically_normal();
   if (fs::exists(out)) throw std::runtime_error(out.string() + " exists: choose another -o");
   dataset::remove_leftovers_of_killed_runs(out.string());
-  const fs::path scratch =
-      out.parent_path() / ("." + out.filename().string() + ".augment-" + std::to_string(getpid()));
+  const fs::path scratch = dataset::temporary_sibling(out.string(), "augment");
   fs::create_directories(scratch);
   struct Cleanup {
     fs::path dir;

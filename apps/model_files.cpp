@@ -53,13 +53,14 @@ ModelFiles from_manifest(const fs::path& manifest) {
   files.manifest = manifest.string();
   const fs::path base = manifest.parent_path();
   // The manifest names files of its own folder: a copied model cannot point us elsewhere.
-  for (const char* key : {"cfg", "weights"})
-    if (!dataset::path_inside(base.string(), (base / json[key].get<std::string>()).string()))
-      throw std::runtime_error(manifest.string() + ": " + key + " '" +
-                               json[key].get<std::string>() + "' lies outside the model's folder " +
-                               base.string() + ": a manifest names only files beside it");
-  files.cfg = (base / json["cfg"].get<std::string>()).lexically_normal().string();
-  files.weights = (base / json["weights"].get<std::string>()).lexically_normal().string();
+  for (auto [key, path] : {std::pair{"cfg", &files.cfg}, std::pair{"weights", &files.weights}}) {
+    const std::string name = json[key].get<std::string>();
+    *path = (base / name).lexically_normal().string();
+    if (!dataset::path_inside(base.string(), *path))
+      throw std::runtime_error(manifest.string() + ": " + key + " '" + name +
+                               "' lies outside the model's folder " + base.string() +
+                               ": a manifest names only files beside it");
+  }
   files.names = json["classes"].get<std::vector<std::string>>();
   if (json.contains("thresholds")) {
     files.thresholds.confidence =

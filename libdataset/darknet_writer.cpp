@@ -41,6 +41,17 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   fs::rename(temporary, path);
 }
 
+namespace {
+const char* const kTemporaryTags[] = {"partial", "old", "augment"};
+}  // namespace
+
+std::string temporary_sibling(const std::string& out, const std::string& tag) {
+  const fs::path target(out);
+  return (target.parent_path() /
+          ("." + target.filename().string() + "." + tag + "-" + std::to_string(getpid())))
+      .string();
+}
+
 void remove_leftovers_of_killed_runs(const std::string& out) {
   const fs::path target = fs::absolute(out).lexically_normal();
   const fs::path parent = target.parent_path();
@@ -49,10 +60,11 @@ void remove_leftovers_of_killed_runs(const std::string& out) {
   if (target.filename().empty() || !fs::is_directory(parent, error)) return;
   for (const auto& entry : fs::directory_iterator(parent, error)) {
     const std::string name = entry.path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
     const size_t dash = name.rfind('-');
-    const std::string tag = name.substr(prefix.size(), dash - std::min(dash, prefix.size()));
-    if (dash == std::string::npos || (tag != "partial" && tag != "old" && tag != "augment"))
+    if (name.rfind(prefix, 0) != 0 || dash == std::string::npos || dash < prefix.size()) continue;
+    const std::string tag = name.substr(prefix.size(), dash - prefix.size());
+    if (std::find(std::begin(kTemporaryTags), std::end(kTemporaryTags), tag) ==
+        std::end(kTemporaryTags))
       continue;
     int pid = 0;
     if (!parse_int(name.substr(dash + 1), pid) || pid <= 0) continue;
@@ -257,8 +269,7 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
   }
 
   remove_leftovers_of_killed_runs(out.string());
-  TemporaryFolder temporary{
-      out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))};
+  TemporaryFolder temporary{temporary_sibling(out.string(), "partial")};
   fs::remove_all(temporary.path);
   fs::create_directories(temporary.path / "images");
   fs::create_directories(temporary.path / "labels");
@@ -308,8 +319,7 @@ WriteSummary write_darknet_dataset(const PreparedDataset& data, const std::strin
              validation_report_json(data, report, options.strict).dump(2) + "\n");
 
   if (fs::exists(out)) {
-    const fs::path old =
-        out.parent_path() / ("." + out.filename().string() + ".old-" + std::to_string(getpid()));
+    const fs::path old = temporary_sibling(out.string(), "old");
     fs::rename(out, old);
     fs::rename(temporary.path, out);
     fs::remove_all(old);

@@ -90,20 +90,27 @@ void bake(const aiScene& scene, const aiNode& node, const aiMatrix4x4& parent, M
 
 }  // namespace
 
+namespace {
+
+// The corner of the box around `points` that `pick` chooses axis by axis, from `start`.
+template <typename Pick>
+cv::Vec3f box_corner(const std::vector<cv::Vec3f>& points, float start, Pick pick) {
+  cv::Vec3f corner(start, start, start);
+  for (const cv::Vec3f& p : points)
+    for (int i = 0; i < 3; ++i) corner[i] = pick(corner[i], p[i]);
+  return corner;
+}
+
+}  // namespace
+
 cv::Vec3f Mesh::lowest() const {
-  cv::Vec3f low(std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-                std::numeric_limits<float>::max());
-  for (const cv::Vec3f& p : positions)
-    for (int i = 0; i < 3; ++i) low[i] = std::min(low[i], p[i]);
-  return low;
+  return box_corner(positions, std::numeric_limits<float>::max(),
+                    [](float a, float b) { return std::min(a, b); });
 }
 
 cv::Vec3f Mesh::highest() const {
-  cv::Vec3f high(std::numeric_limits<float>::lowest(), std::numeric_limits<float>::lowest(),
-                 std::numeric_limits<float>::lowest());
-  for (const cv::Vec3f& p : positions)
-    for (int i = 0; i < 3; ++i) high[i] = std::max(high[i], p[i]);
-  return high;
+  return box_corner(positions, std::numeric_limits<float>::lowest(),
+                    [](float a, float b) { return std::max(a, b); });
 }
 
 Mesh load_mesh(const std::string& path) {

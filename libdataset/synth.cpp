@@ -2,7 +2,6 @@
 
 #include "xyolo/dataset/dataset.h"
 
-#include <unistd.h>
 #include <cerrno>
 #include <cstring>
 
@@ -199,8 +198,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
   const fs::path out = fs::absolute(dir).lexically_normal();
   if (fs::exists(out)) throw std::runtime_error(out.string() + " exists: choose another -o");
   remove_leftovers_of_killed_runs(out.string());
-  const fs::path temporary =
-      out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()));
+  const fs::path temporary = temporary_sibling(out.string(), "partial");
   fs::remove_all(temporary);
   fs::create_directories(temporary / "images");
   std::vector<std::string> entries(size_t(options.count));

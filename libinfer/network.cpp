@@ -69,8 +69,8 @@ std::string bytes_text(double bytes) {
 }  // namespace
 
 Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
-  const bool machines = memory_limit == 0;
-  if (machines) memory_limit = machine_memory_bytes();
+  const bool the_machines = memory_limit == 0;
+  if (the_machines) memory_limit = machine_memory_bytes();
   Network net;
   net.cfg_file_ = cfg.file;
   if (cfg.sections.empty()) throw ModelError(cfg.file, 0, "no [sections]: not a Darknet cfg");
@@ -90,11 +90,10 @@ Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
       throw ModelError(
           cfg.file, layer->cfg_line,
           "[" + std::string(layer->type()) +
-              "]: the network's outputs and parameters "
-              "up to this layer need " +
-              bytes_text(bytes) + ", more than " +
-              (machines ? "the " + bytes_text(double(memory_limit)) + " this machine has"
-                        : "the limit of " + bytes_text(double(memory_limit))));
+              "]: the network's outputs and parameters up to this layer need " + bytes_text(bytes) +
+              ", more than " +
+              (the_machines ? "the " + bytes_text(double(memory_limit)) + " this machine has"
+                            : "the limit of " + bytes_text(double(memory_limit))));
     net.layers_.push_back(std::move(layer));
   }
   if (net.layers_.empty()) first.fail("the cfg has no layers");

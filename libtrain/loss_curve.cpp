@@ -177,10 +177,6 @@ Fit fit(Family family, const std::vector<double>& t, const std::vector<double>& 
   return result;
 }
 
-}  // namespace
-
-namespace {
-
 // A hand-written reader of Darknet's iteration lines, in place of the std::regex this file had
 // (which ran on the whole file read into memory): on a 1 GB AlexeyAB log (1.5 M iterations, 9 M
 // lines), `xyolo loss-check` took 58.8 s and 3.26 GB before, 3.1 s and 87 MB with this reader

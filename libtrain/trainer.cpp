@@ -190,8 +190,7 @@ void Run::open_folder() {
   // The folder appears whole, with train.cfg and run.json, or not at all: killed at any moment
   // after this, it is a run that --resume continues (from iteration 0 until a checkpoint exists).
   dataset::remove_leftovers_of_killed_runs(dir_.string());
-  const fs::path building = dir_.parent_path() / ("." + dir_.filename().string() + ".partial-" +
-                                                  std::to_string(getpid()));
+  const fs::path building = dataset::temporary_sibling(dir_.string(), "partial");
   fs::remove_all(building);
   fs::create_directories(building);
   dataset::write_file_atomically((building / "train.cfg").string(), cfg_text);

@@ -14,7 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     double ops = 0;
     for (const auto& layer : net.layers())
       ops += layer->float_ops() + layer->binary_ops() + double(layer->summary().size());
-    if (ops < 0) return 1;  // keeps the loop; never true
+    volatile double sink = ops;  // so that the loop is not optimised away
+    (void)sink;
   } catch (const infer::ModelError&) {
   }
   return 0;

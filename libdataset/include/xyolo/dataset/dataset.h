@@ -107,9 +107,13 @@ nlohmann::json validation_report_json(const PreparedDataset& data, const Report&
 // Writes `text` to `path` through a temporary file and a rename.
 void write_file_atomically(const std::string& path, const std::string& text);
 
-// Removes what killed processes left beside `out` while building it: ".NAME.TAG-PID" folders and
-// files (TAG: partial, old, augment) whose process is gone. Commands call it before they build
-// `out`, so that kills do not pile up hidden copies of a dataset.
+// Where this process builds `out` before renaming it into place: ".NAME.TAG-PID" beside it. TAG
+// is "partial" (a folder being built), "old" (the folder it replaces) or "augment" (scratch).
+std::string temporary_sibling(const std::string& out, const std::string& tag);
+
+// Removes what killed processes left beside `out`: temporary_sibling() folders and files whose
+// process is gone. Commands call it before they build `out`, so that kills do not pile up hidden
+// copies of a dataset.
 void remove_leftovers_of_killed_runs(const std::string& out);
 
 }  // namespace xyolo::dataset

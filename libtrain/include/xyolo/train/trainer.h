@@ -41,8 +41,8 @@ struct TrainOptions {
   uint64_t seed = 1;
   int threads = 2;  // with resume, 0: the run's own (a different count changes the numbers)
   Every checkpoint_every{120, 0};
-  Every evaluate_every{0,
-                       0};  // 0: a resumed run's own, else a twelfth of the budget (30 s .. 5 min)
+  // {0, 0}: a resumed run's own, else a twelfth of the budget (30 s .. 5 min).
+  Every evaluate_every{0, 0};
   double validation_fraction = 0.1;  // with resume: the run's own
   size_t cache_bytes = size_t(1) << 30;
   bool early_abort = false;
