@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   app.footer("Run 'xyolo COMMAND --help' for a command's options.");
   xyolo::apps::Run run;
-  for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_validate, xyolo::apps::add_convert,
+  for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_meshes, xyolo::apps::add_validate, xyolo::apps::add_convert,
                    xyolo::apps::add_show, xyolo::apps::add_stats, xyolo::apps::add_info,
                    xyolo::apps::add_detect, xyolo::apps::add_eval, xyolo::apps::add_bench,
                    xyolo::apps::add_augment, xyolo::apps::add_anchors, xyolo::apps::add_train,

@@ -1,16 +1,22 @@
-// xyolo synth -n N -o DIR: synthetic field scenes with an ImageTagger YAML export.
+// xyolo synth -n N -o DIR: synthetic field scenes with an ImageTagger YAML export: flat 2-D
+// scenes, or 3-D mesh scenes (--scene SCENE.yaml, --ball MESH).
+// xyolo meshes -o DIR: the project's own meshes as glTF (ball, goal post, robot).
+#include <filesystem>
 #include <iostream>
 
 #include "command.h"
+#include "xyolo/dataset/scene.h"
+#include "xyolo/dataset/shapes.h"
 #include "xyolo/dataset/synth.h"
 
 namespace xyolo::apps {
 
 struct SynthOptions {
   dataset::SynthOptions synth;
-  std::string out;
+  std::string out, scene, ball;
+  double ball_diameter = 0;
   std::string size = "416x320";
-  bool quiet = false;
+  bool size_given = false, quiet = false;
 };
 
 static int run_synth(SynthOptions o) {
@@ -18,8 +24,19 @@ static int run_synth(SynthOptions o) {
       o.synth.width < 32 || o.synth.height < 32)
     throw std::invalid_argument("--size " + o.size + ": expected WxH of at least 32x32");
   o.synth.progress = o.quiet ? nullptr : &std::cerr;
-  dataset::write_synthetic_export(o.out, o.synth,
-                                  dataset::FlatSceneRenderer(o.synth.width, o.synth.height));
+  const bool mesh = !o.scene.empty() || !o.ball.empty() || o.ball_diameter > 0;
+  dataset::SceneConfig scene;
+  if (!o.scene.empty()) scene = dataset::read_scene_config(o.scene);
+  if (!o.ball.empty()) scene.ball_mesh = o.ball;
+  if (o.ball_diameter > 0) scene.ball_diameter = o.ball_diameter;
+  if (o.size_given) scene.camera.width = o.synth.width, scene.camera.height = o.synth.height;
+  if (mesh && scene.type == "mesh") {
+    dataset::write_synthetic_export(o.out, o.synth, dataset::MeshSceneRenderer(scene));
+  } else {
+    const int width = mesh ? scene.camera.width : o.synth.width;
+    const int height = mesh ? scene.camera.height : o.synth.height;
+    dataset::write_synthetic_export(o.out, o.synth, dataset::FlatSceneRenderer(width, height));
+  }
   std::cout << "wrote " << o.synth.count << " scenes: " << o.out
             << "/annotations.yaml with images in " << o.out << "/images\n";
   return 0;
@@ -31,7 +48,16 @@ void add_synth(CLI::App& app, Run& run) {
       app.add_subcommand("synth", "draw synthetic field scenes with an ImageTagger YAML export");
   c->add_option("-n,--count", o->synth.count, "number of scenes")->capture_default_str();
   c->add_option("-o,--out", o->out, "output folder (must not exist)")->required();
-  c->add_option("--size", o->size, "image size WxH")->capture_default_str();
+  c->add_option("--scene", o->scene,
+                "SCENE.yaml: 3-D mesh scenes (schemas/scene.schema.json; "
+                "examples/scenes/humanoid.yaml)");
+  c->add_option("--ball", o->ball,
+                "a ball mesh (OBJ, glTF, STL, PLY, FBX) in 3-D scenes, scaled to --ball-diameter");
+  c->add_option("--ball-diameter", o->ball_diameter,
+                "the ball's diameter in metres (default: the scene's, 0.15)");
+  c->add_option("--size", o->size, "image size WxH (3-D scenes: the camera's, default 640x480)")
+      ->capture_default_str()
+      ->each([o](const std::string&) { o->size_given = true; });
   c->add_option("--seed", o->synth.seed, "random seed: the same seed gives the same scenes")
       ->capture_default_str();
   c->add_option("--imagesets", o->synth.imagesets, "imagesets the scenes are spread over")
@@ -40,6 +66,31 @@ void add_synth(CLI::App& app, Run& run) {
       ->capture_default_str();
   c->add_flag("--quiet", o->quiet, "no progress lines");
   c->callback([o, &run] { run = [o] { return run_synth(*o); }; });
+}
+
+static int run_meshes(const std::string& out, double ball_diameter) {
+  std::filesystem::create_directories(out);
+  const auto write = [&](const dataset::Mesh& mesh, const std::string& name) {
+    const std::string path = (std::filesystem::path(out) / name).string();
+    dataset::write_gltf(mesh, path);
+    std::cout << "wrote " << path << "\n";
+  };
+  write(dataset::make_football(ball_diameter), "ball.gltf");
+  const dataset::MeshMaterial paint{"goal", {0.95f, 0.95f, 0.95f}, {}, {}};
+  write(dataset::make_cylinder(0.05, 1.2, 16, paint), "goal-post.gltf");
+  write(dataset::make_robot(0.65), "robot.gltf");
+  return 0;
+}
+
+void add_meshes(CLI::App& app, Run& run) {
+  auto out = std::make_shared<std::string>();
+  auto diameter = std::make_shared<double>(0.15);
+  CLI::App* c = app.add_subcommand(
+      "meshes", "write the project's own meshes as glTF: a football, a goal post and a robot");
+  c->add_option("-o,--out", *out, "output folder")->required();
+  c->add_option("--ball-diameter", *diameter, "the football's diameter, metres")
+      ->capture_default_str();
+  c->callback([out, diameter, &run] { run = [out, diameter] { return run_meshes(*out, *diameter); }; });
 }
 
 }  // namespace xyolo::apps

@@ -1,6 +1,7 @@
 // Conversion speed on the real samples of ../shared/data (skipped with a message when absent):
 //   TORSO-21 500 images, labels only: parse + schema-validate + convert (target < 0.2 s);
-//   robocup_ml 573 images: check + decode + resize to 256x256 + write (target >= 300 images/s).
+//   robocup_ml 573 images: check + decode + resize to 256x256 + write (target >= 300 images/s);
+//   mesh scenes at 640x480, drawn without writing (bench/synth.sh times the whole command).
 // Run: build/bench/bench_dataset --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <benchmark/benchmark.h>
 
 #include "xyolo/dataset/dataset.h"
+#include "xyolo/dataset/scene.h"
 
 namespace fs = std::filesystem;
 using namespace xyolo::dataset;
@@ -67,5 +69,20 @@ void BM_RobocupConvertResize256(benchmark::State& state) {
 BENCHMARK(BM_RobocupConvertResize256)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
+
+// Mesh scenes (issue 16), drawn only (no JPEG): the same 64 scenes in turn, at the default
+// supersampling (Arg 1) and at 2x.
+void BM_MeshScene640x480(benchmark::State& state) {
+  SceneConfig config;
+  config.supersampling = int(state.range(0));
+  const MeshSceneRenderer renderer(config);
+  uint64_t i = 0;
+  for (auto _ : state) {
+    std::mt19937_64 rng(1000003u + i++ % 64);
+    benchmark::DoNotOptimize(renderer.render(rng));
+  }
+  state.SetItemsProcessed(int64_t(state.iterations()));
+}
+BENCHMARK(BM_MeshScene640x480)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK_MAIN();

@@ -30,6 +30,8 @@ add_library(xyolo_dataset STATIC
   anchors.cpp
   mesh.cpp
   raster.cpp
+  shapes.cpp
+  scene.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
 find_package(assimp REQUIRED)  # 3-D meshes for synthetic scenes (mesh.cpp)

@@ -257,30 +257,9 @@ void AugmentConfig::validate() const {
 }
 
 AugmentConfig parse_augment_config(const std::string& text, const std::string& file) {
-  const YamlNode root = parse_yaml(text, file);
   const nlohmann::json json =
-      root.kind == YamlNode::Kind::kMap ? yaml_to_json(root) : nlohmann::json::object();
-  if (root.kind != YamlNode::Kind::kMap && !root.is_null())
-    throw InputError({file, root.line},
-                     "an augmentation config is a map of sections (output, geometric, ...)");
-  const auto problems = validate_against_schema(json, "augment-config.schema.json");
-  if (!problems.empty()) {
-    const auto deepest = std::max_element(problems.begin(), problems.end(), [](auto& a, auto& b) {
-      return a.path.size() < b.path.size();
-    });
-    std::vector<std::string> path = deepest->path;
-    std::string message = deepest->message;
-    const std::string marker = "additionalProperties' constraints: '";
-    const size_t at = message.find(marker);
-    if (at != std::string::npos) {  // an unknown key: point at the key itself
-      const std::string key =
-          message.substr(at + marker.size(), message.size() - at - marker.size() - 2);
-      path.push_back(key);
-      message = "unknown key '" + key + "' (known keys: schemas/augment-config.schema.json)";
-    }
-    const int line = yaml_line_of_path(&root, path);
-    throw InputError({file, line}, "at " + yaml_path_text(path) + ": " + message);
-  }
+      parse_yaml_config(text, file, "augment-config.schema.json",
+                        "an augmentation config is a map of sections (output, geometric, ...)");
   AugmentConfig c;
   const auto get = [&](const char* section, const char* key, auto& value) {
     if (json.contains(section) && json[section].contains(key))
@@ -325,7 +304,7 @@ AugmentConfig parse_augment_config(const std::string& text, const std::string& f
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
-    throw InputError({file, root.line}, e.what());
+    throw InputError({file, 1}, e.what());
   }
   return c;
 }

@@ -17,6 +17,27 @@ cv::Scalar class_colour(int cls) {
   return kColours[size_t(cls) % 5];
 }
 
+void draw_annotations(cv::Mat& image, const std::vector<Annotation>& annotations) {
+  const int thickness = std::max(1, int(std::round(std::min(image.cols, image.rows) / 300.0)));
+  for (const Annotation& a : annotations) {
+    if (!a.in_image || a.vector.empty()) continue;
+    const int cls = a.type == "ball" ? 0 : a.type == "goalpost" ? 1 : a.type == "robot" ? 2 : 3;
+    std::vector<cv::Point> points;
+    for (const Point& p : a.vector) points.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
+    if (a.vector.size() == 2) {
+      cv::rectangle(image, points[0], points[1], class_colour(cls), thickness);
+    } else {
+      std::vector<cv::Point> hull;
+      cv::convexHull(points, hull);  // ImageTagger stores the corners in any order
+      cv::polylines(image, hull, true, class_colour(cls), thickness, cv::LINE_AA);
+    }
+    const std::string flags = std::string(a.concealed ? "C" : "") + (a.blurred ? "B" : "");
+    if (!flags.empty())
+      cv::putText(image, flags, points[0] + cv::Point(2, -3), cv::FONT_HERSHEY_SIMPLEX, 0.4,
+                  class_colour(cls), 1, cv::LINE_AA);
+  }
+}
+
 void draw_boxes(cv::Mat& image, const std::vector<LabelBox>& boxes,
                 const std::vector<std::string>& names) {
   const double W = image.cols, H = image.rows;

@@ -52,6 +52,7 @@ MeshMaterial read_material(const aiScene& scene, const aiMaterial& material,
   if (material.Get(AI_MATKEY_COLOR_DIFFUSE, colour) == AI_SUCCESS)
     m.diffuse = {colour.r, colour.g, colour.b};
   m.texture = read_texture(scene, material, mesh_file);
+  build_mipmaps(m);
   return m;
 }
 
@@ -111,6 +112,23 @@ cv::Vec3f Mesh::lowest() const {
 cv::Vec3f Mesh::highest() const {
   return box_corner(positions, std::numeric_limits<float>::lowest(),
                     [](float a, float b) { return std::max(a, b); });
+}
+
+void build_mipmaps(MeshMaterial& material) {
+  material.mipmaps.clear();
+  if (material.texture.empty()) return;
+  // Float RGB texels: the sampler reads them without converting (1.6x faster than 8-bit BGR).
+  cv::Mat rgb;
+  cv::cvtColor(material.texture, rgb, cv::COLOR_BGR2RGB);
+  rgb.convertTo(rgb, CV_32FC3, 1 / 255.0);
+  material.mipmaps.push_back(rgb);
+  while (material.mipmaps.back().cols > 1 || material.mipmaps.back().rows > 1) {
+    const cv::Mat& above = material.mipmaps.back();
+    cv::Mat half;
+    cv::resize(above, half, {std::max(1, above.cols / 2), std::max(1, above.rows / 2)}, 0, 0,
+               cv::INTER_AREA);
+    material.mipmaps.push_back(half);
+  }
 }
 
 Mesh load_mesh(const std::string& path) {

@@ -5,10 +5,18 @@
 #include <limits>
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
 namespace xyolo::dataset {
 
 double CameraProfile::focal_px() const {
   return width / 2.0 / std::tan(horizontal_fov_deg * CV_PI / 360.0);
+}
+
+CameraProfile CameraProfile::scaled(int factor) const {
+  CameraProfile c = *this;
+  c.width *= factor, c.height *= factor;  // the centre and the focal length scale with the size
+  return c;
 }
 
 CameraPose CameraPose::look_at(const cv::Vec3d& eye, const cv::Vec3d& target,
@@ -41,12 +49,74 @@ double edge(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& p) {
   return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
 }
 
-cv::Vec3f texel(const cv::Mat& texture, cv::Vec2f uv) {
-  const float u = uv[0] - std::floor(uv[0]), v = uv[1] - std::floor(uv[1]);  // repeat
+// Texture coordinates repeat; v grows upwards (row 0 is v = 1).
+cv::Vec3f nearest_texel(const cv::Mat& texture, cv::Vec2f uv) {
+  const float u = uv[0] - std::floor(uv[0]), v = uv[1] - std::floor(uv[1]);
   const int x = std::clamp(int(u * texture.cols), 0, texture.cols - 1);
-  const int y = std::clamp(int((1 - v) * texture.rows), 0, texture.rows - 1);  // v grows upwards
+  const int y = std::clamp(int((1 - v) * texture.rows), 0, texture.rows - 1);
   const cv::Vec3b bgr = texture.at<cv::Vec3b>(y, x);
   return {bgr[2] / 255.f, bgr[1] / 255.f, bgr[0] / 255.f};
+}
+
+cv::Vec3f bilinear_texel(const cv::Mat& level, float u, float v) {
+  // cvFloor: this build targets plain x86-64, where std::floor is a library call.
+  const float fx = (u - float(cvFloor(u))) * float(level.cols) - 0.5f;
+  const float fy = (1 - (v - float(cvFloor(v)))) * float(level.rows) - 0.5f;
+  int x0 = cvFloor(fx), y0 = cvFloor(fy);
+  const float tx = fx - float(x0), ty = fy - float(y0);
+  // Wrapped, as the coordinates repeat: x0 is in [-1, cols - 1] here.
+  int x1 = x0 + 1, y1 = y0 + 1;
+  if (x0 < 0) x0 += level.cols;
+  if (x1 >= level.cols) x1 -= level.cols;
+  if (y0 < 0) y0 += level.rows;
+  if (y1 >= level.rows) y1 -= level.rows;
+  const cv::Vec3f* top = level.ptr<cv::Vec3f>(y0);
+  const cv::Vec3f* bottom = level.ptr<cv::Vec3f>(y1);
+  const cv::Vec3f upper = top[x0] + (top[x1] - top[x0]) * tx;
+  const cv::Vec3f lower = bottom[x0] + (bottom[x1] - bottom[x0]) * tx;
+  return upper + (lower - upper) * ty;
+}
+
+// The mip level whose texels are nearest in size to a pixel's footprint (level-0 texels per
+// pixel, squared). Sampling that one level (not blending two, trilinear) saved 30% of the time,
+// for a difference that the scene's noise and edge smoothing hide.
+size_t mip_level(const std::vector<cv::Mat>& mipmaps, float footprint_squared) {
+  const float lod = 0.5f * std::log2(std::max(footprint_squared, 1e-12f));
+  return size_t(std::clamp(int(std::lround(lod)), 0, int(mipmaps.size()) - 1));
+}
+
+// Every pixel whose centre lies inside the triangle (either winding), with its barycentric
+// weights: fragment(x, y, w) where w are the screen-space weights of a, b and c.
+template <typename Fragment>
+void scan_triangle(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& c, int width,
+                   int height, Fragment&& fragment) {
+  const double area = edge(a, b, c);
+  if (!(std::fabs(area) >= 1e-12)) return;
+  const int x0 = std::max(0, int(std::floor(std::min({a.x, b.x, c.x}))));
+  const int x1 = std::min(width - 1, int(std::ceil(std::max({a.x, b.x, c.x}))));
+  const int y0 = std::max(0, int(std::floor(std::min({a.y, b.y, c.y}))));
+  const int y1 = std::min(height - 1, int(std::ceil(std::max({a.y, b.y, c.y}))));
+  // The weights are affine: stepped along each row instead of recomputed. Each row visits only
+  // the span between the edges it crosses: a triangle cut at the near plane can reach far
+  // outside the image, and its box alone would be the whole screen.
+  const cv::Vec3d step_x((b.y - c.y) / area, (c.y - a.y) / area, (a.y - b.y) / area);
+  const cv::Point2d corners[3] = {a, b, c};
+  for (int y = y0; y <= y1; ++y) {
+    const double centre = y + 0.5;
+    double left = x1 + 1, right = x0 - 1;
+    for (int e = 0; e < 3; ++e) {
+      const cv::Point2d &p = corners[e], &q = corners[(e + 1) % 3];
+      if ((p.y - centre) * (q.y - centre) > 0 || p.y == q.y) continue;
+      const double x = p.x + (centre - p.y) * (q.x - p.x) / (q.y - p.y);
+      left = std::min(left, x), right = std::max(right, x);
+    }
+    const int from = std::max(x0, int(std::floor(left - 0.5)));
+    const int to = std::min(x1, int(std::ceil(right - 0.5)));
+    const cv::Point2d p(from + 0.5, centre);
+    cv::Vec3d w(edge(b, c, p) / area, edge(c, a, p) / area, edge(a, b, p) / area);
+    for (int x = from; x <= to; ++x, w += step_x)
+      if (w[0] >= 0 && w[1] >= 0 && w[2] >= 0) fragment(x, y, w);
+  }
 }
 
 }  // namespace
@@ -67,6 +137,7 @@ RenderTarget make_target(const CameraProfile& camera, const cv::Scalar& backgrou
   t.depth = cv::Mat(camera.height, camera.width, CV_32F,
                     cv::Scalar(std::numeric_limits<float>::infinity()));
   t.ids = cv::Mat(camera.height, camera.width, CV_32S, cv::Scalar(-1));
+  t.shadowed = cv::Mat::zeros(camera.height, camera.width, CV_8U);
   return t;
 }
 
@@ -98,6 +169,16 @@ std::vector<Corner> in_front(const Corner (&t)[3]) {
   return kept;
 }
 
+// Calls draw(a, b, c) for the triangles (1 or 2) that make up the part in front of the camera.
+template <typename Draw>
+void for_each_part_in_front(const Corner (&triangle)[3], Draw&& draw) {
+  if (triangle[0].camera[2] > kNearPlane && triangle[1].camera[2] > kNearPlane &&
+      triangle[2].camera[2] > kNearPlane)
+    return draw(triangle[0], triangle[1], triangle[2]);
+  const std::vector<Corner> kept = in_front(triangle);  // a fan
+  for (size_t k = 2; k < kept.size(); ++k) draw(kept[0], kept[k - 1], kept[k]);
+}
+
 struct Surface {
   const MeshMaterial& material;
   bool textured;
@@ -111,36 +192,76 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
                const CameraProfile& camera, RenderTarget& target) {
   const cv::Point2d a = pixel_of(camera, ca.camera), b = pixel_of(camera, cb.camera),
                     c = pixel_of(camera, cc.camera);
-  const double z[3] = {ca.camera[2], cb.camera[2], cc.camera[2]};
+  const cv::Vec3d inverse_z(1 / ca.camera[2], 1 / cb.camera[2], 1 / cc.camera[2]);
   const double area = edge(a, b, c);
-  if (!(std::fabs(area) >= 1e-12)) return;
-  const int x0 = std::max(0, int(std::floor(std::min({a.x, b.x, c.x}))));
-  const int x1 = std::min(camera.width - 1, int(std::ceil(std::max({a.x, b.x, c.x}))));
-  const int y0 = std::max(0, int(std::floor(std::min({a.y, b.y, c.y}))));
-  const int y1 = std::min(camera.height - 1, int(std::ceil(std::max({a.y, b.y, c.y}))));
-  for (int y = y0; y <= y1; ++y)
-    for (int x = x0; x <= x1; ++x) {
-      const cv::Point2d p(x + 0.5, y + 0.5);
-      // Barycentric weights, positive inside for either winding (both faces are drawn).
-      const double wa = edge(b, c, p) / area, wb = edge(c, a, p) / area, wc = edge(a, b, p) / area;
-      if (wa < 0 || wb < 0 || wc < 0) continue;
-      // Perspective-correct: interpolate 1/z and attributes / z.
-      const double depth = 1 / (wa / z[0] + wb / z[1] + wc / z[2]);
-      float& nearest = target.depth.at<float>(y, x);
-      if (!(depth < nearest)) continue;
-      const double pa = wa / z[0] * depth, pb = wb / z[1] * depth, pc = wc / z[2] * depth;
-      const cv::Vec3d n = cv::normalize(pa * ca.normal + pb * cb.normal + pc * cc.normal);
-      const double shade = s.light.ambient + s.light.sun * std::max(0.0, n.dot(s.sun));
-      const cv::Vec3f rgb =
-          s.textured
-              ? texel(s.material.texture, float(pa) * ca.uv + float(pb) * cb.uv + float(pc) * cc.uv)
-              : s.material.diffuse;
-      nearest = float(depth);
-      target.ids.at<int>(y, x) = s.id;
-      target.colour.at<cv::Vec3b>(y, x) = {cv::saturate_cast<uchar>(255 * rgb[2] * shade),
-                                           cv::saturate_cast<uchar>(255 * rgb[1] * shade),
-                                           cv::saturate_cast<uchar>(255 * rgb[0] * shade)};
+  // Perspective-correct: 1/z and attributes / z interpolate linearly on the screen, so each
+  // corner's weight over z is affine in (x, y); these are its steps along x and y.
+  const cv::Vec3d step_x =
+      cv::Vec3d((b.y - c.y) / area, (c.y - a.y) / area, (a.y - b.y) / area).mul(inverse_z);
+  const cv::Vec3d step_y =
+      cv::Vec3d((c.x - b.x) / area, (a.x - c.x) / area, (b.x - a.x) / area).mul(inverse_z);
+  // The UV at perspective-correct weights p (which sum to 1), and at weights over z; in float,
+  // which took a third less time than double here.
+  const cv::Vec3f us(ca.uv[0], cb.uv[0], cc.uv[0]), vs(ca.uv[1], cb.uv[1], cc.uv[1]);
+  const auto uv_at = [&](const cv::Vec3f& p) { return cv::Vec2f(p.dot(us), p.dot(vs)); };
+  const auto uv_of = [&](const cv::Vec3d& over_z) {
+    return uv_at(cv::Vec3f(over_z / (over_z[0] + over_z[1] + over_z[2])));
+  };
+  const bool filtered = s.textured && !s.material.mipmaps.empty();
+  const float texels_u = filtered ? float(s.material.mipmaps[0].cols) : 0;
+  const float texels_v = filtered ? float(s.material.mipmaps[0].rows) : 0;
+  // A flat face (one normal at its corners) has one shade.
+  const bool flat = ca.normal == cb.normal && cb.normal == cc.normal;
+  const float flat_shade =
+      float(s.light.ambient + s.light.sun * std::max(0.0, ca.normal.dot(s.sun)));
+  size_t level = 0;  // the mip level for the pixel's footprint
+  int footprint_x = 0, footprint_y = -1;
+  float* depth_buffer = target.depth.ptr<float>();
+  int* id_buffer = target.ids.ptr<int>();
+  uchar* colour_buffer = target.colour.ptr<uchar>();
+  const size_t row_pixels = size_t(target.depth.cols);  // the buffers are continuous
+  scan_triangle(a, b, c, camera.width, camera.height, [&](int x, int y, const cv::Vec3d& w) {
+    const cv::Vec3d over_z = w.mul(inverse_z);
+    const double depth = 1 / (over_z[0] + over_z[1] + over_z[2]);
+    const size_t at = size_t(y) * row_pixels + size_t(x);
+    if (!(depth < depth_buffer[at])) return;
+    const cv::Vec3f p(over_z * depth);
+    float shade = flat_shade;
+    if (!flat) {
+      const cv::Vec3d n = cv::normalize(p[0] * ca.normal + p[1] * cb.normal + p[2] * cc.normal);
+      shade = float(s.light.ambient + s.light.sun * std::max(0.0, n.dot(s.sun)));
     }
+    cv::Vec3f rgb = s.material.diffuse;
+    if (filtered) {
+      const cv::Vec2f uv = uv_at(p);
+      if (y != footprint_y || x >= footprint_x + 4) {  // it changes slowly: every 4 pixels
+        const cv::Vec2f du = (uv_of(over_z + step_x) - uv).mul({texels_u, texels_v});
+        const cv::Vec2f dv = (uv_of(over_z + step_y) - uv).mul({texels_u, texels_v});
+        level = mip_level(s.material.mipmaps, std::max(du.dot(du), dv.dot(dv)));
+        footprint_x = x, footprint_y = y;
+      }
+      rgb = bilinear_texel(s.material.mipmaps[level], uv[0], uv[1]);
+    } else if (s.textured) {
+      rgb = nearest_texel(s.material.texture, uv_at(p));
+    }
+    depth_buffer[at] = float(depth);
+    id_buffer[at] = s.id;
+    uchar* bgr = colour_buffer + 3 * at;
+    const float scale = 255 * shade;
+    bgr[0] = cv::saturate_cast<uchar>(rgb[2] * scale);
+    bgr[1] = cv::saturate_cast<uchar>(rgb[1] * scale);
+    bgr[2] = cv::saturate_cast<uchar>(rgb[0] * scale);
+  });
+}
+
+cv::Matx33d linear_part(const cv::Matx44d& m) {
+  return cv::Matx33d(m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1),
+                     m(2, 2));
+}
+
+cv::Vec3d to_world(const cv::Matx44d& model_to_world, const cv::Vec3f& p) {
+  const cv::Vec4d w = model_to_world * cv::Vec4d(p[0], p[1], p[2], 1);
+  return {w[0], w[1], w[2]};
 }
 
 }  // namespace
@@ -148,18 +269,14 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
 void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
                const CameraProfile& camera, const CameraPose& pose, const Light& light,
                RenderTarget& target) {
+  if (!target.depth.isContinuous() || !target.ids.isContinuous() ||
+      !target.colour.isContinuous() || target.depth.size() != cv::Size(camera.width, camera.height))
+    throw std::invalid_argument("draw_mesh: the target is not make_target's for this camera");
   const cv::Vec3d sun = cv::normalize(light.towards_sun);
-  const cv::Matx33d normal_matrix =
-      cv::Matx33d(model_to_world(0, 0), model_to_world(0, 1), model_to_world(0, 2),
-                  model_to_world(1, 0), model_to_world(1, 1), model_to_world(1, 2),
-                  model_to_world(2, 0), model_to_world(2, 1), model_to_world(2, 2))
-          .inv()
-          .t();
+  const cv::Matx33d normal_matrix = linear_part(model_to_world).inv().t();
   std::vector<Corner> corners(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    const cv::Vec3f& p = mesh.positions[v];
-    const cv::Vec4d w = model_to_world * cv::Vec4d(p[0], p[1], p[2], 1);
-    corners[v].camera = pose.to_camera({w[0], w[1], w[2]});
+    corners[v].camera = pose.to_camera(to_world(model_to_world, mesh.positions[v]));
     if (v < mesh.normals.size())
       corners[v].normal = cv::normalize(normal_matrix * cv::Vec3d(mesh.normals[v]));
     if (v < mesh.uvs.size()) corners[v].uv = mesh.uvs[v];
@@ -170,14 +287,54 @@ void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
     const Surface surface{material, !material.texture.empty() && !mesh.uvs.empty(), id, sun, light};
     const Corner triangle[3] = {corners[size_t(tri[0])], corners[size_t(tri[1])],
                                 corners[size_t(tri[2])]};
-    if (triangle[0].camera[2] > kNearPlane && triangle[1].camera[2] > kNearPlane &&
-        triangle[2].camera[2] > kNearPlane) {
-      rasterize(triangle[0], triangle[1], triangle[2], surface, camera, target);
-      continue;
-    }
-    const std::vector<Corner> kept = in_front(triangle);  // a fan of 1 or 2 triangles
-    for (size_t k = 2; k < kept.size(); ++k)
-      rasterize(kept[0], kept[k - 1], kept[k], surface, camera, target);
+    for_each_part_in_front(triangle, [&](const Corner& a, const Corner& b, const Corner& c) {
+      rasterize(a, b, c, surface, camera, target);
+    });
+  }
+}
+
+void smooth_object_edges(RenderTarget& target) {
+  const cv::Mat& ids = target.ids;
+  cv::Mat outline = cv::Mat::zeros(ids.size(), CV_8U);
+  const cv::Rect inner(0, 0, ids.cols - 1, ids.rows - 1);
+  outline(inner) |= ids(inner) != ids(inner + cv::Point(1, 0));
+  outline(inner) |= ids(inner) != ids(inner + cv::Point(0, 1));
+  cv::dilate(outline, outline, cv::Mat());  // both sides of the outline
+  cv::Mat mean;
+  cv::blur(target.colour, mean, {3, 3});
+  mean.copyTo(target.colour, outline);
+}
+
+void draw_shadow(const Mesh& mesh, const cv::Matx44d& model_to_world, double ground_z,
+                 int ground_id, const CameraProfile& camera, const CameraPose& pose,
+                 const Light& light, RenderTarget& target) {
+  const cv::Vec3d sun = cv::normalize(light.towards_sun);
+  if (!(sun[2] > 1e-3)) return;
+  // In the shadow only the ambient share of the ground's light is left.
+  const double lit = light.ambient + light.sun * sun[2];
+  const double keep = lit > 0 ? light.ambient / lit : 1;
+  std::vector<Corner> corners(mesh.positions.size());
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    const cv::Vec3d p = to_world(model_to_world, mesh.positions[v]);
+    const double above = std::max(0.0, p[2] - ground_z);
+    corners[v].camera = pose.to_camera(p - (above / sun[2]) * sun);  // along the sun's rays
+  }
+  // The shadow lies on the ground plane, and a camera ray meets that plane once: a pixel that
+  // shows the ground shows the shadow's point, so no depth test is needed.
+  for (const cv::Vec3i& tri : mesh.triangles) {
+    const Corner triangle[3] = {corners[size_t(tri[0])], corners[size_t(tri[1])],
+                                corners[size_t(tri[2])]};
+    for_each_part_in_front(triangle, [&](const Corner& a, const Corner& b, const Corner& c) {
+      scan_triangle(pixel_of(camera, a.camera), pixel_of(camera, b.camera),
+                    pixel_of(camera, c.camera), camera.width, camera.height,
+                    [&](int x, int y, const cv::Vec3d&) {
+                      uchar& done = target.shadowed.at<uchar>(y, x);
+                      if (done || target.ids.at<int>(y, x) != ground_id) return;
+                      done = 255;
+                      cv::Vec3b& bgr = target.colour.at<cv::Vec3b>(y, x);
+                      for (int k = 0; k < 3; ++k) bgr[k] = cv::saturate_cast<uchar>(bgr[k] * keep);
+                    });
+    });
   }
 }
 

@@ -1,6 +1,7 @@
 #include "xyolo/dataset/synth.h"
 
 #include "xyolo/dataset/dataset.h"
+#include "xyolo/dataset/draw.h"
 
 #include <cerrno>
 #include <cstring>
@@ -202,6 +203,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
   fs::remove_all(temporary);
   fs::create_directories(temporary / "images");
   std::vector<std::string> entries(size_t(options.count));
+  std::vector<cv::Mat> previews(std::min<size_t>(entries.size(), 12));
   Progress progress("synth", entries.size(), options.progress);
   try {
     parallel_for(entries.size(), options.threads, [&](size_t i) {
@@ -220,7 +222,8 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
       for (const Annotation& a : scene.annotations) {
         y << "    - {type: " << a.type << ", in_image: " << (a.in_image ? "true" : "false");
         if (a.in_image) {
-          y << ", blurred: " << (a.blurred ? "true" : "false") << ", concealed: false, vector: [";
+          y << ", blurred: " << (a.blurred ? "true" : "false")
+          << ", concealed: " << (a.concealed ? "true" : "false") << ", vector: [";
           for (size_t k = 0; k < a.vector.size(); ++k)
             y << (k ? "," : "") << "[" << a.vector[k].x << "," << a.vector[k].y << "]";
           y << "]";
@@ -228,6 +231,10 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
         y << "}\n";
       }
       entries[i] = y.str();
+      if (i < previews.size()) {
+        previews[i] = scene.image.clone();
+        draw_annotations(previews[i], scene.annotations);
+      }
       progress.advance();
     });
   } catch (...) {
@@ -243,6 +250,13 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
   if (!yaml) {
     fs::remove_all(temporary);
     throw std::runtime_error(std::string("cannot write annotations.yaml: ") + std::strerror(errno));
+  }
+  try {
+    write_image_atomically((temporary / "preview.png").string(),
+                           tile_images(previews, 4, {320, 320 * previews[0].rows / previews[0].cols}));
+  } catch (...) {
+    fs::remove_all(temporary);
+    throw;
   }
   fs::create_directories(out.parent_path());
   fs::rename(temporary, out);

@@ -2,6 +2,7 @@
 
 #include <yaml.h>
 
+#include <algorithm>
 #include <cctype>
 
 #include <nlohmann/json.hpp>
@@ -12,6 +13,7 @@
 #include <memory>
 
 #include "xyolo/dataset/error.h"
+#include "xyolo/dataset/schema.h"
 
 namespace xyolo::dataset {
 
@@ -221,6 +223,35 @@ std::string yaml_path_text(const std::vector<std::string>& path) {
   std::string text;
   for (const std::string& part : path) text += (text.empty() ? "" : ".") + part;
   return text.empty() ? "the document" : text;
+}
+
+}  // namespace xyolo::dataset
+
+namespace xyolo::dataset {
+
+nlohmann::json parse_yaml_config(const std::string& text, const std::string& file,
+                                 const std::string& schema_name, const std::string& what) {
+  const YamlNode root = parse_yaml(text, file);
+  if (root.kind != YamlNode::Kind::kMap && !root.is_null()) throw InputError({file, root.line}, what);
+  const nlohmann::json json =
+      root.kind == YamlNode::Kind::kMap ? yaml_to_json(root) : nlohmann::json::object();
+  const auto problems = validate_against_schema(json, schema_name);
+  if (problems.empty()) return json;
+  const auto deepest = std::max_element(problems.begin(), problems.end(), [](auto& a, auto& b) {
+    return a.path.size() < b.path.size();
+  });
+  std::vector<std::string> path = deepest->path;
+  std::string message = deepest->message;
+  const std::string marker = "additionalProperties' constraints: '";
+  const size_t at = message.find(marker);
+  if (at != std::string::npos) {  // an unknown key: point at the key itself
+    const std::string key =
+        message.substr(at + marker.size(), message.size() - at - marker.size() - 2);
+    path.push_back(key);
+    message = "unknown key '" + key + "' (known keys: schemas/" + schema_name + ")";
+  }
+  throw InputError({file, yaml_line_of_path(&root, path)},
+                   "at " + yaml_path_text(path) + ": " + message);
 }
 
 }  // namespace xyolo::dataset

@@ -44,4 +44,10 @@ int yaml_line_of_path(const YamlNode* root, const std::vector<std::string>& path
 // "images.a.png.width", or "the document" for the root.
 std::string yaml_path_text(const std::vector<std::string>& path);
 
+// A YAML config file (a map of sections) as JSON, validated against `schema_name`. The first
+// problem throws InputError at its line; an unknown key is named, with the schema to read.
+// `what` names the file's kind for the error when the document is not a map.
+nlohmann::json parse_yaml_config(const std::string& text, const std::string& file,
+                                 const std::string& schema_name, const std::string& what);
+
 }  // namespace xyolo::dataset

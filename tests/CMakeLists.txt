@@ -39,6 +39,7 @@ xyolo_test(test_dataset
   libdataset/test_augment.cpp
   libdataset/test_loader.cpp
   libdataset/test_mesh_raster.cpp
+  libdataset/test_scene.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 

@@ -173,3 +173,79 @@ TEST(Raster, AGroundPlaneBehindAndInFrontOfTheCameraIsClipped) {
   const int row = 400;
   EXPECT_NEAR(target.depth.at<float>(row, 320), 0.6 * camera.focal_px() / (row + 0.5 - 240), 1e-3);
 }
+
+// A box over the ground, the sun straight above: its shadow is its footprint, darkened to the
+// ambient share of the light; the ground beside it keeps the sun.
+TEST(Raster, AShadowFallsOnTheGroundUnderTheSun) {
+  const CameraProfile camera;
+  const CameraPose pose = CameraPose::look_at({0, -2, 2}, {0, 0, 0}, {0, 0, -1});
+  Mesh ground = square({0.2f, 0.6f, 0.2f});  // z = 0, 2 x 2, scaled up below
+  ground.normals.assign(4, {0, 0, 1});
+  const cv::Matx44d big(5, 0, 0, 0, 0, 5, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1);
+  Mesh box = square({1, 1, 1});  // a 0.4 m square lid 0.5 m up: its shadow is below it
+  const cv::Matx44d lid(0.2, 0, 0, 1, 0, 0.2, 0, 0, 0, 0, 1, 0.5, 0, 0, 0, 1);
+  Light light;
+  light.towards_sun = {0, 0, 1};
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(ground, big, 0, camera, pose, light, target);
+  const cv::Mat lit = target.colour.clone();
+  draw_shadow(box, lid, 0, 0, camera, pose, light, target);
+  cv::Point2d under, beside;
+  ASSERT_TRUE(project(camera, pose, {1, 0, 0}, under));
+  ASSERT_TRUE(project(camera, pose, {-1, 0, 0}, beside));
+  const cv::Point u(int(under.x), int(under.y)), b(int(beside.x), int(beside.y));
+  EXPECT_EQ(target.shadowed.at<uchar>(u), 255);
+  EXPECT_EQ(target.shadowed.at<uchar>(b), 0);
+  EXPECT_EQ(target.colour.at<cv::Vec3b>(b), lit.at<cv::Vec3b>(b));
+  const double keep = light.ambient / (light.ambient + light.sun);
+  EXPECT_NEAR(target.colour.at<cv::Vec3b>(u)[1], lit.at<cv::Vec3b>(u)[1] * keep, 1.0);
+  // Drawn twice, the shadow does not darken twice.
+  draw_shadow(box, lid, 0, 0, camera, pose, light, target);
+  EXPECT_NEAR(target.colour.at<cv::Vec3b>(u)[1], lit.at<cv::Vec3b>(u)[1] * keep, 1.0);
+  light.towards_sun = {1, 0, 0};  // on the horizon: no shadow
+  RenderTarget dusk = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(ground, big, 0, camera, pose, light, dusk);
+  draw_shadow(box, lid, 0, 0, camera, pose, light, dusk);
+  EXPECT_EQ(cv::countNonZero(dusk.shadowed), 0);
+}
+
+// A 1-texel checkerboard seen from afar: mipmaps give its mean grey; nearest texels alias to
+// black and white.
+TEST(Raster, MipmapsFilterADistantTexture) {
+  cv::Mat checker(256, 256, CV_8UC3);
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x) checker.at<cv::Vec3b>(y, x) = cv::Vec3b::all((x + y) % 2 ? 255 : 0);
+  Mesh far_square = square({1, 1, 1});
+  far_square.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+  far_square.materials[0].texture = checker;
+  Light light;
+  light.towards_sun = {0, 0, -1}, light.ambient = 0, light.sun = 1;
+  const CameraProfile camera;
+  const auto spread = [&](bool mipmapped) {
+    far_square.materials[0].mipmaps.clear();
+    if (mipmapped) build_mipmaps(far_square.materials[0]);
+    RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+    draw_mesh(far_square, translation(0, 0, 20), 1, camera, CameraPose{}, light, target);
+    cv::Mat grey;
+    cv::cvtColor(target.colour, grey, cv::COLOR_BGR2GRAY);
+    cv::Scalar mean, deviation;
+    cv::meanStdDev(grey, mean, deviation, target.ids == 1);
+    EXPECT_NEAR(mean[0], 127.5, 40) << mipmapped;
+    return deviation[0];
+  };
+  EXPECT_GT(spread(false), 80) << "aliased";
+  EXPECT_LT(spread(true), 10) << "filtered";
+}
+
+TEST(Raster, ObjectOutlinesAreSmoothed) {
+  const CameraProfile camera;
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  draw_mesh(square({1, 1, 1}), translation(0, 0, 5), 1, camera, CameraPose{}, Light{}, target);
+  const cv::Rect inside = cv::boundingRect(target.ids == 1);
+  const cv::Vec3b centre = target.colour.at<cv::Vec3b>(240, 320);
+  smooth_object_edges(target);
+  const cv::Vec3b edge = target.colour.at<cv::Vec3b>(240, inside.x);
+  EXPECT_GT(edge[0], 0);
+  EXPECT_LT(edge[0], centre[0]) << "the outline blends with the background";
+  EXPECT_EQ(target.colour.at<cv::Vec3b>(240, 320), centre) << "the inside stays";
+}

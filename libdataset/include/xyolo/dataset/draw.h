@@ -6,6 +6,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "xyolo/dataset/annotation.h"
 #include "xyolo/dataset/labels.h"
 
 namespace xyolo::dataset {
@@ -16,6 +17,10 @@ cv::Scalar class_colour(int cls);
 // Draws normalised boxes onto a BGR image with their class names (`names` may be empty).
 void draw_boxes(cv::Mat& image, const std::vector<LabelBox>& boxes,
                 const std::vector<std::string>& names);
+
+// Draws an export's annotations as they were labelled: boxes, and goal posts as their polygons,
+// in class colours (ball, goalpost, robot, others), with "C" for concealed and "B" for blurred.
+void draw_annotations(cv::Mat& image, const std::vector<Annotation>& annotations);
 
 // Tiles images (each scaled to cell size) into rows of `columns`, with an optional caption under
 // each; grey where a row is short.

@@ -14,7 +14,13 @@ struct MeshMaterial {
   std::string name;
   cv::Vec3f diffuse{0.8f, 0.8f, 0.8f};  // RGB in [0, 1]
   cv::Mat texture;                      // CV_8UC3, BGR; empty when the material has none
+  // The texture as RGB floats in [0, 1], then each level halved (area-averaged) down to 1x1, for
+  // filtered sampling at any distance. load_mesh builds them; a material made in code calls
+  // build_mipmaps().
+  std::vector<cv::Mat> mipmaps;
 };
+
+void build_mipmaps(MeshMaterial& material);
 
 struct Mesh {
   std::vector<cv::Vec3f> positions, normals;  // per vertex

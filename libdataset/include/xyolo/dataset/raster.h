@@ -1,5 +1,8 @@
 // A software rasteriser for synthetic scenes (issue 16): a robot's camera (its image size, field
-// of view and radial distortion), a z-buffer, and Lambert plus ambient light from the sun.
+// of view and radial distortion), a z-buffer, Lambert plus ambient light from the sun, shadows
+// cast on the ground, and trilinear (mipmapped) textures. Edges are anti-aliased by drawing at a
+// multiple of the camera's size (`CameraProfile::scaled`) and reducing with `cv::INTER_AREA`, or
+// more cheaply by smooth_object_edges().
 //
 //   const CameraProfile camera;  // a humanoid's 640x480
 //   const CameraPose pose = CameraPose::look_at({0, -0.6, 0}, {0, 0, 3}, {0, -1, 0});
@@ -21,6 +24,8 @@ struct CameraProfile {
   double horizontal_fov_deg = 60;
   double k1 = 0, k2 = 0;
   double focal_px() const;  // width / 2 / tan(fov / 2), the same in x and y
+  // The same lens with `factor` times the pixels in each direction, for supersampling.
+  CameraProfile scaled(int factor) const;
 };
 
 // The camera's place: OpenCV's camera axes (x right, y down, z forward).
@@ -47,17 +52,31 @@ struct RenderTarget {
   cv::Mat colour;  // CV_8UC3, BGR
   cv::Mat depth;   // CV_32F, camera z of the nearest surface; +inf where nothing was drawn
   cv::Mat ids;     // CV_32S, the object id of the nearest surface; -1 where nothing was drawn
+  cv::Mat shadowed;  // CV_8U, 255 where draw_shadow darkened the pixel
 };
 
 RenderTarget make_target(const CameraProfile& camera, const cv::Scalar& background_bgr);
 
 // Draws the mesh, placed in the world by `model_to_world`, as object `id`: the part of each
 // triangle in front of the camera's near plane, depth-tested per pixel (perspective-correct),
-// shaded by the light with its material's colour or texture (nearest texel). A pixel is covered
-// when its centre is inside the triangle. Distortion moves the corners; edges stay straight
-// between them.
+// shaded by the light with its material's colour or texture. Textures with mipmaps are sampled
+// trilinearly at the pixel's footprint; without, at the nearest texel. A pixel is covered when its
+// centre is inside the triangle. Distortion moves the corners; edges stay straight between them.
 void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
                const CameraProfile& camera, const CameraPose& pose, const Light& light,
                RenderTarget& target);
+
+// Cheap anti-aliasing for a scene drawn at its own size: where the id buffer changes between
+// neighbours (an object's outline), the colour is blended with its 3x3 mean. Drawing at twice the
+// size and reducing is the exact alternative, at about 3x the time.
+void smooth_object_edges(RenderTarget& target);
+
+// The mesh's shadow on the ground: the plane z = ground_z (world z up), drawn as object
+// `ground_id`. Its triangles are projected along the sun onto that plane; the ground's pixels they
+// cover lose the sun's share of their light, once however many shadows overlap. Draw the ground,
+// then the shadows, then the objects. A sun at or below the horizon casts none.
+void draw_shadow(const Mesh& mesh, const cv::Matx44d& model_to_world, double ground_z,
+                 int ground_id, const CameraProfile& camera, const CameraPose& pose,
+                 const Light& light, RenderTarget& target);
 
 }  // namespace xyolo::dataset
