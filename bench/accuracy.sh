@@ -13,7 +13,11 @@
 #                      cfg, and BASE in `train:` its model folder (e.g. `--init-from BASE`)
 #   budget: 5m         this recipe's budget (default: --budget)
 #   convert: --foot-side-scale 2   `xyolo convert` flags of the recipe's data (and test labels)
-#   train-on: v100     what the run trains on: bv (B + V, default), or v100 (100 images of V)
+#   train-on: v100     what the run trains on: bv (B + V, default), v100 (100 images of V), r10
+#                      (10% of B + V), or none (the base itself is scored: no fine-tuning)
+#   base-on: m         what the base trains on: bs (B + synthetic, default), s (2,000 flat synthetic
+#                      scenes only) or m (2,000 mesh scenes of examples/scenes/robocup-ml.yaml only);
+#                      s and m bases hold no real image, so one base serves every fold
 # Each fold puts whole sessions in three parts: test T, venue V (>= 100 images) and base B. Screening
 # runs train on B + V and are scored on T with `xyolo eval` (mAP@0.5, per-class AP, F1 at the
 # model's threshold). Every run is rerun by the command its folder's command.txt holds. Finished
@@ -69,6 +73,14 @@ ensure_data() {
       -o "$dir/all.tmp" --quiet $flags > /dev/null
     mv "$dir/all.tmp" "$dir/all"
   fi
+  if [ ! -f "$dir/synth-mesh-ds/obj.data" ]; then
+    [ -f "$out/synth-mesh/annotations.yaml" ] ||
+      "$x" synth --scene "$root/examples/scenes/robocup-ml.yaml" -n 2000 --seed 1001 -o "$out/synth-mesh" --quiet
+    rm -rf "$dir/synth-mesh-ds.tmp"
+    "$x" convert "$out/synth-mesh/annotations.yaml" --images "$out/synth-mesh/images" --test-fraction 0 \
+      -o "$dir/synth-mesh-ds.tmp" --quiet $flags > /dev/null
+    mv "$dir/synth-mesh-ds.tmp" "$dir/synth-mesh-ds"
+  fi
   if [ ! -f "$dir/synth-ds/obj.data" ]; then
     [ -f "$out/synth/annotations.yaml" ] || "$x" synth -n 2000 --seed 1001 -o "$out/synth" --quiet
     rm -rf "$dir/synth-ds.tmp"
@@ -80,13 +92,16 @@ ensure_data() {
 data_folder() {  # data_folder FLAGS: where a conversion with FLAGS lives
   if [ -z "$1" ]; then echo "$out/data"; else echo "$out/data-$(echo "$1" | md5sum | cut -c1-8)"; fi
 }
-make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V) or bs (B + synthetic); test T
+make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V), r10 (10% of B + V), bs (B + synthetic), s / m (flat / mesh synthetic only); test T
   local k=$1 part=$2 dir=$3 parts test venue
   parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
   [ -f "$dir/obj.data" ] && return
   mkdir -p "$dir.tmp"
   ln -sfn "$data/all/images" "$dir.tmp/images"
   ln -sfn "$data/all/labels" "$dir.tmp/labels"
+  # A dataset names only files inside its folder: the synthetic sets are linked in.
+  ln -sfn "$data/synth-ds" "$dir.tmp/synth"
+  ln -sfn "$data/synth-mesh-ds" "$dir.tmp/synth-mesh"
   cp "$data/all/obj.names" "$dir.tmp/"
   printf 'classes = 2\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\nbackup = backup/\n' > "$dir.tmp/obj.data"
   cat "$data/all/train.txt" "$data/all/test.txt" | sort > "$dir.tmp/all.txt"
@@ -96,9 +111,14 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   case $part in
     b) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
     bs) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
-        sed "s|^|$data/synth-ds/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt" ;;
+        sed "s|^|synth/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt" ;;
     v100) grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" |  # 100 of V, in a fixed shuffle
           shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt" ;;
+    r10) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/bv.txt"  # 10% of B + V, fixed shuffle
+         shuf -n $(( ($(wc -l < "$dir.tmp/bv.txt") + 9) / 10 )) --random-source=<(yes) "$dir.tmp/bv.txt" > "$dir.tmp/train.txt"
+         rm "$dir.tmp/bv.txt" ;;
+    s) sed "s|^|synth/|" "$data/synth-ds/train.txt" > "$dir.tmp/train.txt" ;;
+    m) sed "s|^|synth-mesh/|" "$data/synth-mesh-ds/train.txt" > "$dir.tmp/train.txt" ;;
     *) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
   esac
   rm "$dir.tmp/all.txt"
@@ -152,33 +172,50 @@ run_one() {  # run_one RECIPE_FILE FOLD
   ensure_data "$data" "$conversion"
   base=$(recipe_value "$recipe" base)
   if [ -n "$base" ]; then  # the fold's base, trained once per base recipe and budget
-    local base_recipe base_dir
+    local base_recipe base_dir base_on
     base_recipe=$(recipe_file "${base% *}")
-    base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }$(basename "$data" | sed 's/^data//')/fold$k
+    base_on=$(recipe_value "$recipe" base-on); base_on=${base_on:-bs}
+    base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }$(basename "$data" | sed 's/^data//')
+    if [ "$base_on" = bs ]; then base_dir=$base_dir/fold$k; else base_dir=$base_dir-$base_on/all-folds; fi
     base_model=$base_dir/run/model
+    # Bases that serve every fold are trained by one job: the others wait for its `done`.
+    if [ "$base_on" != bs ] && ! mkdir "$base_dir.lock" 2> /dev/null; then
+      while [ ! -f "$base_dir/done" ] && [ -d "$base_dir.lock" ]; do sleep 10; done
+    fi
     if [ ! -f "$base_dir/done" ]; then
-      make_fold "$k" bs "$data/fold$k-bs"
-      train_run "$base_recipe" "$k" "$base_dir" "$data/fold$k-bs" "${base#* }" ||
-        { echo "$name fold $k: the base failed (see $base_dir/train.log)" >&2; return; }
+      make_fold "$k" "$base_on" "$data/fold$k-$base_on"
+      train_run "$base_recipe" "$k" "$base_dir" "$data/fold$k-$base_on" "${base#* }" ||
+        { rmdir "$base_dir.lock" 2> /dev/null; echo "$name fold $k: the base failed (see $base_dir/train.log)" >&2; return; }
       touch "$base_dir/done"
     fi
+    rmdir "$base_dir.lock" 2> /dev/null || true
   fi
   part=$(recipe_value "$recipe" train-on); part=${part:-bv}
-  ds=$data/fold$k-$part
-  make_fold "$k" "$part" "$ds"
-  local run_budget
-  run_budget=$(recipe_value "$recipe" budget)
-  train_run "$recipe" "$k" "$dir" "$ds" "${run_budget:-$budget}" "$base_model" ||
-    { echo "$name fold $k: train failed (see $dir/train.log)" >&2; return; }
+  if [ "$part" = none ]; then  # the base scored as it is, on the fold's test sessions
+    ds=$data/fold$k-bv
+    make_fold "$k" bv "$ds"
+    mkdir -p "$dir/run" && ln -sfn "$base_model" "$dir/run/model"
+    echo "(the base, not fine-tuned) $base_model" > "$dir/command.txt"
+  else
+    ds=$data/fold$k-$part
+    make_fold "$k" "$part" "$ds"
+    local run_budget
+    run_budget=$(recipe_value "$recipe" budget)
+    train_run "$recipe" "$k" "$dir" "$ds" "${run_budget:-$budget}" "$base_model" ||
+      { echo "$name fold $k: train failed (see $dir/train.log)" >&2; return; }
+  fi
   "$x" eval "$dir/run/model" "$ds" --json --threads "$threads" --quiet > "$dir/eval.json.tmp" 2> "$dir/eval.log" &&
     mv "$dir/eval.json.tmp" "$dir/eval.json"
   echo "$name fold $k: $(python3 -c 'import json,sys; print("test mAP@0.5 %.1f%%" % (100 * json.load(open(sys.argv[1]))["map50"]))' "$dir/eval.json")"
 }
 
-# The queue: every recipe on every fold, `jobs` at a time.
+# The queue: every recipe on every fold, `jobs` at a time. The data is made first, once per
+# conversion, so that parallel jobs do not make it twice.
 queue=()
 for recipe in "$@"; do
   recipe=$(recipe_file "$recipe")
+  conversion=$(recipe_value "$recipe" convert)
+  ensure_data "$(data_folder "$conversion")" "$conversion"
   for k in ${folds//,/ }; do queue+=("$recipe $k"); done
 done
 for item in "${queue[@]}"; do

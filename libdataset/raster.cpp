@@ -77,12 +77,12 @@ cv::Vec3f bilinear_texel(const cv::Mat& level, float u, float v) {
   return upper + (lower - upper) * ty;
 }
 
-// The mip level whose texels are nearest in size to a pixel's footprint (level-0 texels per
-// pixel, squared). Sampling that one level (not blending two, trilinear) saved 30% of the time,
-// for a difference that the scene's noise and edge smoothing hide.
-size_t mip_level(const std::vector<cv::Mat>& mipmaps, float footprint_squared) {
+// The mip level for a pixel's footprint (level-0 texels per pixel, squared), fractional: the
+// sample blends the two levels around it (trilinear). Sampling one level only was no faster
+// (14.8 against 14.7 ms per scene, bench_dataset's BM_MeshScene640x480/1).
+float mip_lod(const std::vector<cv::Mat>& mipmaps, float footprint_squared) {
   const float lod = 0.5f * std::log2(std::max(footprint_squared, 1e-12f));
-  return size_t(std::clamp(int(std::lround(lod)), 0, int(mipmaps.size()) - 1));
+  return std::clamp(lod, 0.f, float(mipmaps.size() - 1));
 }
 
 // Every pixel whose centre lies inside the triangle (either winding), with its barycentric
@@ -155,27 +155,69 @@ Corner between(const Corner& a, const Corner& b, double t) {
           a.uv + float(t) * (b.uv - a.uv)};
 }
 
-// The part of a triangle in front of the near plane (Sutherland-Hodgman against z = near): 0, 3
-// or 4 corners. Cut in camera space, before projection, so the attributes interpolate linearly.
-std::vector<Corner> in_front(const Corner (&t)[3]) {
-  std::vector<Corner> kept;
-  for (int i = 0; i < 3; ++i) {
-    const Corner &a = t[i], &b = t[(i + 1) % 3];
-    const bool a_in = a.camera[2] > kNearPlane, b_in = b.camera[2] > kNearPlane;
-    if (a_in) kept.push_back(a);
-    if (a_in != b_in)
-      kept.push_back(between(a, b, (kNearPlane - a.camera[2]) / (b.camera[2] - a.camera[2])));
+// The camera's view as planes in camera space (inside: n . (x, y, z) + d >= 0): the near plane,
+// and four sides a little wider than the image's corners. Clipping to the sides keeps every
+// corner the lens projects near the image: a corner far outside maps (through the distortion
+// polynomial) to where straight edges no longer follow the lens, and the ground under a fisheye
+// camera opened gaps at the image's bottom.
+struct ViewVolume {
+  cv::Vec4d planes[5];
+  explicit ViewVolume(const CameraProfile& camera);
+  bool contains(const cv::Vec3d& p) const {
+    for (const cv::Vec4d& q : planes)
+      if (q[0] * p[0] + q[1] * p[1] + q[2] * p[2] + q[3] < 0) return false;
+    return true;
   }
-  return kept;
+};
+
+ViewVolume::ViewVolume(const CameraProfile& camera) {
+  // The undistorted radius of the image's corner: r (1 + k1 r^2 + k2 r^4) = corner, by bisection
+  // up to where the lens polynomial stops growing.
+  const double corner = std::hypot(camera.width / 2.0, camera.height / 2.0) / camera.focal_px();
+  const auto lens = [&](double r) { return r * (1 + camera.k1 * r * r + camera.k2 * r * r * r * r); };
+  double low = 0, high = corner;
+  for (int k = 0; k < 60 && lens(high) < corner && lens(high * 1.5) > lens(high); ++k) high *= 1.5;
+  for (int k = 0; k < 60; ++k) {
+    const double mid = (low + high) / 2;
+    (lens(mid) < corner ? low : high) = mid;
+  }
+  const double t = 1.25 * high;  // |x / z| and |y / z| within t
+  planes[0] = {0, 0, 1, -kNearPlane};
+  planes[1] = {-1, 0, t, 0};
+  planes[2] = {1, 0, t, 0};
+  planes[3] = {0, -1, t, 0};
+  planes[4] = {0, 1, t, 0};
 }
 
-// Calls draw(a, b, c) for the triangles (1 or 2) that make up the part in front of the camera.
+// The part of a triangle inside the view volume (Sutherland-Hodgman, plane by plane): a convex
+// polygon of 0 or 3 to 8 corners. Cut in camera space, before projection, so the attributes
+// interpolate linearly.
+std::vector<Corner> inside(const Corner (&t)[3], const ViewVolume& view) {
+  std::vector<Corner> polygon(t, t + 3), kept;
+  for (const cv::Vec4d& q : view.planes) {
+    kept.clear();
+    const auto side = [&](const Corner& c) {
+      return q[0] * c.camera[0] + q[1] * c.camera[1] + q[2] * c.camera[2] + q[3];
+    };
+    for (size_t i = 0; i < polygon.size(); ++i) {
+      const Corner &a = polygon[i], &b = polygon[(i + 1) % polygon.size()];
+      const double sa = side(a), sb = side(b);
+      if (sa >= 0) kept.push_back(a);
+      if ((sa >= 0) != (sb >= 0)) kept.push_back(between(a, b, sa / (sa - sb)));
+    }
+    polygon.swap(kept);
+    if (polygon.empty()) break;
+  }
+  return polygon;
+}
+
+// Calls draw(a, b, c) for the triangles that make up the part inside the view.
 template <typename Draw>
-void for_each_part_in_front(const Corner (&triangle)[3], Draw&& draw) {
-  if (triangle[0].camera[2] > kNearPlane && triangle[1].camera[2] > kNearPlane &&
-      triangle[2].camera[2] > kNearPlane)
+void for_each_part_in_view(const Corner (&triangle)[3], const ViewVolume& view, Draw&& draw) {
+  if (view.contains(triangle[0].camera) && view.contains(triangle[1].camera) &&
+      view.contains(triangle[2].camera))
     return draw(triangle[0], triangle[1], triangle[2]);
-  const std::vector<Corner> kept = in_front(triangle);  // a fan
+  const std::vector<Corner> kept = inside(triangle, view);  // a fan
   for (size_t k = 2; k < kept.size(); ++k) draw(kept[0], kept[k - 1], kept[k]);
 }
 
@@ -214,7 +256,7 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
   const bool flat = ca.normal == cb.normal && cb.normal == cc.normal;
   const float flat_shade =
       float(s.light.ambient + s.light.sun * std::max(0.0, ca.normal.dot(s.sun)));
-  size_t level = 0;  // the mip level for the pixel's footprint
+  float lod = 0;  // the mip level for the pixel's footprint, fractional
   int footprint_x = 0, footprint_y = -1;
   float* depth_buffer = target.depth.ptr<float>();
   int* id_buffer = target.ids.ptr<int>();
@@ -237,10 +279,14 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
       if (y != footprint_y || x >= footprint_x + 4) {  // it changes slowly: every 4 pixels
         const cv::Vec2f du = (uv_of(over_z + step_x) - uv).mul({texels_u, texels_v});
         const cv::Vec2f dv = (uv_of(over_z + step_y) - uv).mul({texels_u, texels_v});
-        level = mip_level(s.material.mipmaps, std::max(du.dot(du), dv.dot(dv)));
+        lod = mip_lod(s.material.mipmaps, std::max(du.dot(du), dv.dot(dv)));
         footprint_x = x, footprint_y = y;
       }
-      rgb = bilinear_texel(s.material.mipmaps[level], uv[0], uv[1]);
+      const size_t fine = size_t(lod);
+      const float t = lod - float(fine);
+      rgb = bilinear_texel(s.material.mipmaps[fine], uv[0], uv[1]);
+      if (t > 0 && fine + 1 < s.material.mipmaps.size())
+        rgb += (bilinear_texel(s.material.mipmaps[fine + 1], uv[0], uv[1]) - rgb) * t;
     } else if (s.textured) {
       rgb = nearest_texel(s.material.texture, uv_at(p));
     }
@@ -274,6 +320,7 @@ void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
     throw std::invalid_argument("draw_mesh: the target is not make_target's for this camera");
   const cv::Vec3d sun = cv::normalize(light.towards_sun);
   const cv::Matx33d normal_matrix = linear_part(model_to_world).inv().t();
+  const ViewVolume view(camera);
   std::vector<Corner> corners(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
     corners[v].camera = pose.to_camera(to_world(model_to_world, mesh.positions[v]));
@@ -287,7 +334,7 @@ void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
     const Surface surface{material, !material.texture.empty() && !mesh.uvs.empty(), id, sun, light};
     const Corner triangle[3] = {corners[size_t(tri[0])], corners[size_t(tri[1])],
                                 corners[size_t(tri[2])]};
-    for_each_part_in_front(triangle, [&](const Corner& a, const Corner& b, const Corner& c) {
+    for_each_part_in_view(triangle, view, [&](const Corner& a, const Corner& b, const Corner& c) {
       rasterize(a, b, c, surface, camera, target);
     });
   }
@@ -310,6 +357,7 @@ void draw_shadow(const Mesh& mesh, const cv::Matx44d& model_to_world, double gro
                  const Light& light, RenderTarget& target) {
   const cv::Vec3d sun = cv::normalize(light.towards_sun);
   if (!(sun[2] > 1e-3)) return;
+  const ViewVolume view(camera);
   // In the shadow only the ambient share of the ground's light is left.
   const double lit = light.ambient + light.sun * sun[2];
   const double keep = lit > 0 ? light.ambient / lit : 1;
@@ -324,7 +372,7 @@ void draw_shadow(const Mesh& mesh, const cv::Matx44d& model_to_world, double gro
   for (const cv::Vec3i& tri : mesh.triangles) {
     const Corner triangle[3] = {corners[size_t(tri[0])], corners[size_t(tri[1])],
                                 corners[size_t(tri[2])]};
-    for_each_part_in_front(triangle, [&](const Corner& a, const Corner& b, const Corner& c) {
+    for_each_part_in_view(triangle, view, [&](const Corner& a, const Corner& b, const Corner& c) {
       scan_triangle(pixel_of(camera, a.camera), pixel_of(camera, b.camera),
                     pixel_of(camera, c.camera), camera.width, camera.height,
                     [&](int x, int y, const cv::Vec3d&) {
