@@ -3,6 +3,7 @@ add_executable(xyolo
   main.cpp
   dataset_options.cpp
   synth.cpp
+  retrain.cpp
   validate.cpp
   convert.cpp
   show.cpp

@@ -16,6 +16,8 @@ void add_show(CLI::App& app, Run& run);
 void add_stats(CLI::App& app, Run& run);
 void add_synth(CLI::App& app, Run& run);
 void add_meshes(CLI::App& app, Run& run);
+void add_retrain(CLI::App& app, Run& run);
+void add_report(CLI::App& app, Run& run);
 void add_info(CLI::App& app, Run& run);
 void add_detect(CLI::App& app, Run& run);
 void add_eval(CLI::App& app, Run& run);

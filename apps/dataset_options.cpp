@@ -5,10 +5,10 @@
 
 namespace xyolo::apps {
 
-void add_export_options(CLI::App& c, ExportOptions& o) {
-  c.add_option("exports", o.exports,
-               "ImageTagger exports (line format or YAML) or Darknet datasets")
-      ->required();
+void add_export_options(CLI::App& c, ExportOptions& o, bool exports_required) {
+  CLI::Option* exports = c.add_option(
+      "exports", o.exports, "ImageTagger exports (line format or YAML) or Darknet datasets");
+  if (exports_required) exports->required();
   c.add_option("--images", o.images,
                "folder of the images: one for all exports, or one per export");
   c.add_option("--format", o.format, "auto, lines, yaml or darknet")->capture_default_str();

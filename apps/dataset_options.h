@@ -30,7 +30,8 @@ struct ExportOptions {
   bool quiet = false;
 };
 
-void add_export_options(CLI::App& command, ExportOptions& options);
+// `exports_required` false: a command that can run without them (retrain --resume).
+void add_export_options(CLI::App& command, ExportOptions& options, bool exports_required = true);
 
 // The library's options and inputs from the command line; throws std::invalid_argument.
 dataset::DatasetOptions dataset_options(const ExportOptions& options);

@@ -14,6 +14,7 @@
 #include "xyolo/dataset/progress.h"
 #include "xyolo/dataset/readers.h"
 #include "xyolo/infer/evaluate.h"
+#include "xyolo/train/scoring.h"
 
 namespace xyolo::apps {
 
@@ -29,51 +30,19 @@ struct EvalOptions {
 
 static int run_eval(EvalOptions o) {
   const ModelFiles files = resolve_model(o.model);
-  dataset::ReadOptions read;
-  read.darknet_lists = {"valid"};
-  const dataset::Export data = dataset::read_darknet(o.dataset, read);
-  if (data.images.empty())
-    throw std::runtime_error(o.dataset + ": the test list (valid= in obj.data) is empty");
-  infer::Detector first(files.cfg, files.weights);
-  const std::vector<std::string> names = class_names(files, first.classes());
-  infer::Thresholds scoring{.005f, o.runtime.nms >= 0 ? o.runtime.nms : files.thresholds.nms};
-
-  std::vector<infer::ImageEvaluation> images(data.images.size());
-  dataset::Progress progress("eval", images.size(), o.quiet ? nullptr : &std::cerr);
-  std::atomic<size_t> next{0};
-  auto work = [&](infer::Detector& detector) {
-    for (size_t i; (i = next++) < images.size();) {
-      const auto& entry = data.images[i];
-      const std::string path =
-          entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
-      cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
-      if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
-      cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-      images[i].detections = detector.detect(rgb.data, rgb.cols, rgb.rows, scoring);
-      for (const auto& a : entry.annotations) {
-        const auto found = std::find(names.begin(), names.end(), a.type);
-        const int cls = found == names.end() ? -1 : int(found - names.begin());
-        images[i].truths.push_back({cls,
-                                    {float(a.vector[0].x), float(a.vector[0].y),
-                                     float(a.vector[1].x), float(a.vector[1].y)}});
-      }
-      progress.advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  std::vector<std::unique_ptr<infer::Detector>> detectors;
-  for (int t = 1; t < o.runtime.threads; ++t)
-    detectors.push_back(std::make_unique<infer::Detector>(files.cfg, files.weights));
-  for (auto& d : detectors) pool.emplace_back(work, std::ref(*d));
-  work(first);
-  for (auto& t : pool) t.join();
-  progress.finish();
-
-  infer::EvaluationOptions options;
+  const std::vector<std::string> names =
+      class_names(files, infer::Detector(files.cfg, files.weights).classes());
+  train::ScoreOptions score;
+  score.threads = o.runtime.threads;
+  score.nms = o.runtime.nms >= 0 ? o.runtime.nms : files.thresholds.nms;
+  score.progress = o.quiet ? nullptr : &std::cerr;
+  infer::EvaluationOptions& options = score.evaluation;
   options.points = o.points;
   options.iou_threshold = o.iou;
   options.thresh = o.runtime.thresh >= 0 ? o.runtime.thresh : files.thresholds.confidence;
-  const infer::Evaluation e = infer::evaluate(images, names, options);
+  const train::TestScore scored = train::score_test_list(files.cfg, files.weights, names, o.dataset, score);
+  const infer::Evaluation& e = scored.evaluation;
+  const auto& images = scored.images;
   if (o.runtime.json) {
     nlohmann::json json = {{"map50", e.map},
                            {"per_class", nlohmann::json::array()},

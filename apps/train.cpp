@@ -18,23 +18,6 @@ namespace xyolo::apps {
 
 namespace {
 
-std::atomic<bool> interrupted{false};
-std::atomic<long> first_interrupt_s{0};
-
-// The first Ctrl-C asks the run to checkpoint and stop; another one 2 s or more later kills as
-// usual. (One keypress can arrive twice: `timeout` signals the process and then its group.)
-void on_interrupt(int) {
-  timespec now;
-  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
-  if (!interrupted) {
-    first_interrupt_s = long(now.tv_sec);
-    interrupted = true;
-  } else if (long(now.tv_sec) - first_interrupt_s >= 2) {
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
-  }
-}
-
 struct TrainCommand {
   train::TrainOptions train;
   std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from, network;
@@ -43,36 +26,6 @@ struct TrainCommand {
   bool quiet = false, from_scratch = false;
   bool threads_given = false;  // --threads on the command line (--resume keeps the run's otherwise)
 };
-
-// A family member's cfg for the dataset's classes, the default recipe's augmentation, and its
-// shipped base to start from (unless --from-scratch or --init-from).
-void use_family_member(TrainCommand& c) {
-  train::TrainOptions& o = c.train;
-  const train::FamilyMember& member =
-      c.network.empty() ? train::default_member() : train::family_member(c.network);
-  dataset::ReadOptions read;
-  read.darknet_lists = {"train"};
-  train::XyoloCfgOptions cfg;
-  cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
-  o.cfg_text = train::member_cfg(member, cfg);
-  o.cfg_source = "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes";
-  if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
-  if (c.from_scratch || !o.init_weights.empty()) return;
-  const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;
-  if (!std::filesystem::exists(base / "model.json")) {
-    if (!c.quiet)
-      std::cerr << "train: no shipped base " << base.string()
-                << " (scripts/make-base-models.sh makes it): training from scratch\n";
-    return;
-  }
-  ModelOptions model;
-  model.model = base.string();
-  const ModelFiles files = resolve_model(model);
-  o.init_cfg = files.cfg, o.init_weights = files.weights;
-  if (!c.quiet)
-    std::cerr << "train: " << member.name << ", starting from its shipped base " << base.string()
-              << " (--from-scratch to opt out)\n";
-}
 
 int run_train(TrainCommand c) {
   train::TrainOptions& o = c.train;
@@ -102,10 +55,9 @@ int run_train(TrainCommand c) {
     throw std::invalid_argument("give --cfg or --network, not both");
   if (c.from_scratch && !c.init_from.empty())
     throw std::invalid_argument("give --from-scratch or --init-from, not both");
-  if (!o.resume && o.cfg.empty()) use_family_member(c);
+  if (!o.resume && o.cfg.empty()) use_family_member(o, c.network, c.from_scratch, c.quiet);
   o.progress = c.quiet ? nullptr : &std::cerr;
-  o.stop = &interrupted;
-  std::signal(SIGINT, on_interrupt);
+  o.stop = catch_interrupts();
   const train::TrainResult r = train::train(o);
   std::signal(SIGINT, SIG_DFL);
   std::cout << r.message << "\n";

@@ -1,5 +1,16 @@
 #include "train_options.h"
 
+#include <time.h>
+
+#include <atomic>
+#include <csignal>
+#include <iostream>
+
+#include "model_files.h"
+#include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/train/family.h"
+#include "xyolo/train/xyolo_cfg.h"
+
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -71,6 +82,64 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
   } catch (const std::runtime_error& e) {
     throw std::runtime_error("--criteria-from " + log.string() + ": " + e.what());
   }
+}
+
+}  // namespace xyolo::apps
+
+namespace xyolo::apps {
+
+void use_family_member(train::TrainOptions& o, const std::string& network, bool from_scratch,
+                       bool quiet) {
+  const train::FamilyMember& member =
+      network.empty() ? train::default_member() : train::family_member(network);
+  dataset::ReadOptions read;
+  read.darknet_lists = {"train"};
+  train::XyoloCfgOptions cfg;
+  cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
+  o.cfg_text = train::member_cfg(member, cfg);
+  o.cfg_source = "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes";
+  if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
+  if (from_scratch || !o.init_weights.empty()) return;
+  const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;
+  if (!std::filesystem::exists(base / "model.json")) {
+    if (!quiet)
+      std::cerr << "train: no shipped base " << base.string()
+                << " (scripts/make-base-models.sh makes it): training from scratch\n";
+    return;
+  }
+  ModelOptions model;
+  model.model = base.string();
+  const ModelFiles files = resolve_model(model);
+  o.init_cfg = files.cfg, o.init_weights = files.weights;
+  if (!quiet)
+    std::cerr << "train: " << member.name << ", starting from its shipped base " << base.string()
+              << " (--from-scratch to opt out)\n";
+}
+
+namespace {
+
+std::atomic<bool> interrupted{false};
+std::atomic<long> first_interrupt_s{0};
+
+// One keypress can arrive twice (`timeout` signals the process and then its group): a second
+// Ctrl-C kills only 2 s or more after the first.
+void on_interrupt(int) {
+  timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  if (!interrupted) {
+    first_interrupt_s = long(now.tv_sec);
+    interrupted = true;
+  } else if (long(now.tv_sec) - first_interrupt_s >= 2) {
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
+}
+
+}  // namespace
+
+const std::atomic<bool>* catch_interrupts() {
+  std::signal(SIGINT, on_interrupt);
+  return &interrupted;
 }
 
 }  // namespace xyolo::apps

@@ -19,7 +19,10 @@ add_library(xyolo_train STATIC
   verdict_document.cpp
   augment_from_cfg.cpp
   family.cpp
+  scoring.cpp
+  report.cpp
 )
+find_package(OpenSSL REQUIRED)  # base64 of the report's inline pictures (EVP_EncodeBlock)
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check
 target_include_directories(xyolo_train PUBLIC include)
 find_package(OpenMP REQUIRED)  # the training kernels' parallel loops
@@ -28,7 +31,7 @@ find_library(DNNL_LIBRARY dnnl REQUIRED)
 find_path(DNNL_INCLUDE_DIR dnnl.h REQUIRED)
 target_include_directories(xyolo_train PRIVATE ${DNNL_INCLUDE_DIR})
 target_link_libraries(xyolo_train PUBLIC xyolo_infer xyolo_dataset OpenMP::OpenMP_CXX
-  PRIVATE Ceres::ceres ${DNNL_LIBRARY})
+  PRIVATE Ceres::ceres ${DNNL_LIBRARY} OpenSSL::Crypto)
 target_compile_options(xyolo_train PRIVATE -Wall -Wextra)
 
 # examples/xyolo.cfg built in: `xyolo init-cfg` and `xyolo train` without --cfg start from it;

@@ -93,3 +93,23 @@ TEST(Evaluate, ElevenPointAndAllPointInterpolation) {
   voc.points = 11;
   EXPECT_NEAR(evaluate(images, kNames, voc).per_class[0].ap, (6 + 5 * 2.0 / 3) / 11, 1e-12);
 }
+
+TEST(Evaluate, EachClassHasItsPrecisionRecallCurveAndItsBestF1Point) {
+  // Ball: TP at .9, FP at .6, TP at .3 over 2 truths; the goal post's detection is not on it.
+  const Box far{100, 100, 110, 110};
+  const Evaluation e = evaluate({{{det(0, .9f, kA), det(0, .6f, far), det(1, .5f, kA)}, {{0, kA}}},
+                                 {{det(0, .3f, kB)}, {{0, kB}}}},
+                                kNames);
+  const std::vector<PrPoint>& curve = e.per_class[0].curve;
+  ASSERT_EQ(curve.size(), 3u);
+  EXPECT_FLOAT_EQ(curve[0].confidence, .9f);
+  EXPECT_DOUBLE_EQ(curve[0].precision, 1);
+  EXPECT_DOUBLE_EQ(curve[0].recall, .5);
+  EXPECT_DOUBLE_EQ(curve[1].precision, .5);
+  EXPECT_DOUBLE_EQ(curve[2].precision, 2.0 / 3);
+  EXPECT_DOUBLE_EQ(curve[2].recall, 1);
+  // F1: 2/3 at .9, 1/2 at .6, 4/5 at .3.
+  EXPECT_FLOAT_EQ(best_f1_point(curve).confidence, .3f);
+  EXPECT_EQ(e.per_class[1].curve.size(), 1u);
+  EXPECT_EQ(best_f1_point({}).confidence, 0);
+}

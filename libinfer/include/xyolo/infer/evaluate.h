@@ -26,12 +26,24 @@ struct EvaluationOptions {
   float thresh = .25f;  // confidence for precision, recall, F1 and average IoU
 };
 
+// One point of a precision-recall curve: counting every detection of the class at or above
+// `confidence`.
+struct PrPoint {
+  float confidence = 0;
+  double precision = 0, recall = 0;
+};
+
 struct ClassAp {
   std::string name;
   double ap = 0;
   int truths = 0;
   int tp = 0, fp = 0;  // at `thresh`
+  std::vector<PrPoint> curve;  // at each of the class's ranked detections, confidence falling
 };
+
+// The point of the curve with the best F1: the confidence threshold to recommend for the class
+// (a zero point when the curve is empty).
+PrPoint best_f1_point(const std::vector<PrPoint>& curve);
 
 struct Evaluation {
   double map = 0;  // mean over classes of AP
