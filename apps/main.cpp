@@ -18,10 +18,11 @@ namespace {
 // default), keeping both cores busy in the training step's gaps, where the loader's workers
 // would augment the next batch. A short spin lets them sleep there (xyolo train 564-608 ->
 // 566-682 images/s in alternating runs, docs/benchmarks.md). libgomp reads its environment once,
-// as it loads, so `train` restarts itself with the setting; a user's own setting wins.
+// as it loads, so `train` and `retrain` restart themselves with the setting; a user's own setting
+// wins.
 void shorten_openmp_spin(int argc, char** argv) {
 #ifdef __linux__
-  if (argc < 2 || std::string(argv[1]) != "train") return;
+  if (argc < 2 || (std::string(argv[1]) != "train" && std::string(argv[1]) != "retrain")) return;
   if (std::getenv("GOMP_SPINCOUNT") || std::getenv("OMP_WAIT_POLICY")) return;
   setenv("GOMP_SPINCOUNT", "2000", 1);
   execv("/proc/self/exe", argv);  // returns only when it failed: train with libgomp's default
@@ -41,8 +42,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 1);
   app.footer("Run 'xyolo COMMAND --help' for a command's options.");
   xyolo::apps::Run run;
-  for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_meshes, xyolo::apps::add_validate, xyolo::apps::add_convert,
-                   xyolo::apps::add_show, xyolo::apps::add_stats, xyolo::apps::add_info,
+  for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_meshes, xyolo::apps::add_validate,
+                   xyolo::apps::add_convert, xyolo::apps::add_show, xyolo::apps::add_stats, xyolo::apps::add_info,
                    xyolo::apps::add_detect, xyolo::apps::add_eval, xyolo::apps::add_bench,
                    xyolo::apps::add_augment, xyolo::apps::add_anchors, xyolo::apps::add_train,
                    xyolo::apps::add_loss_check, xyolo::apps::add_export, xyolo::apps::add_retrain,

@@ -1,0 +1,140 @@
+// xyolo retrain and xyolo report as a user runs them (issue 15), on the project's synthetic
+// scenes: one command from an export to a model folder, a report and a deploy line; errors in the
+// export stop it; Ctrl-C and --resume; the report of a plain train run.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace fs = std::filesystem;
+using namespace xyolo::testing;
+
+namespace {
+
+class Retrain : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("xyolo-retrain");
+    ASSERT_EQ(run_xyolo("synth -n 60 --seed 5 --size 160x120 --quiet -o " + dir_->str("synth")).exit_code, 0);
+    export_ = dir_->str("synth/annotations.yaml") + " --images " + dir_->str("synth/images");
+    first_ = new CommandResult(run_xyolo("retrain " + export_ + " -o " + dir_->str("run") +
+                                         " --iterations 20 --threads 2 --baseline " XYOLO_SOURCE_DIR
+                                         "/examples/models/xyolo-paper"));
+  }
+  static void TearDownTestSuite() {
+    delete first_;
+    delete dir_;
+  }
+  static TempDir* dir_;
+  static std::string export_;
+  static CommandResult* first_;
+};
+TempDir* Retrain::dir_ = nullptr;
+std::string Retrain::export_;
+CommandResult* Retrain::first_ = nullptr;
+
+// Every picture of the report is inline and a PNG: nothing to fetch, nothing broken. (Searched
+// by hand: std::regex recurses per character and overflows the stack on megabytes of base64.)
+void expect_self_contained(const std::string& html) {
+  int images = 0;
+  for (size_t at = html.find("<img "); at != std::string::npos; at = html.find("<img ", at + 1)) {
+    ++images;
+    const size_t src = html.find("src=\"", at);
+    ASSERT_NE(src, std::string::npos);
+    const std::string png = "data:image/png;base64,iVBORw0KGgo";
+    EXPECT_EQ(html.compare(src + 5, png.size(), png), 0)
+        << html.substr(at, 80);
+  }
+  EXPECT_GE(images, 4) << "statistics, training chart, PR curves, detections";
+  EXPECT_EQ(html.find("http://"), std::string::npos);
+  EXPECT_EQ(html.find("https://"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+}
+
+}  // namespace
+
+TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->output;
+  for (const char* stage : {"[1/5] convert", "[2/5] train", "[3/5] score", "[4/5] export", "[5/5] report"})
+    EXPECT_NE(first_->output.find(stage), std::string::npos) << stage << "\n" << first_->output;
+  EXPECT_TRUE(fs::exists(dir_->path() / "run/model/model.json"));
+  EXPECT_TRUE(fs::exists(dir_->path() / "run/model/model.weights"));
+  const std::string html = read_text(dir_->path() / "run/report.html");
+  expect_self_contained(html);
+  for (const char* section : {"<h2>Dataset</h2>", "<h2>Training</h2>", "<h2>Test results</h2>",
+                              "<h2>Model</h2>", "<h2>Reproduce</h2>", "robot FPS"})
+    EXPECT_NE(html.find(section), std::string::npos) << section;
+  // The deploy line compares with the baseline, in the report and as the command's last line.
+  const size_t at = first_->output.find("deploy the ");
+  ASSERT_NE(at, std::string::npos) << first_->output;
+  const std::string line = first_->output.substr(at, first_->output.find('\n', at) - at);
+  EXPECT_NE(line.find(" against "), std::string::npos) << line;
+  EXPECT_NE(line.find("baseline xyolo-paper"), std::string::npos) << line;
+  EXPECT_NE(html.find(line), std::string::npos) << "the report says it too";
+}
+
+TEST_F(Retrain, TheReportsFiguresAreEvals) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->output;
+  const CommandResult eval =
+      run_xyolo("eval " + dir_->str("run/model") + " " + dir_->str("run/dataset") + " --json --quiet");
+  ASSERT_EQ(eval.exit_code, 0) << eval.output;
+  const nlohmann::json e = nlohmann::json::parse(eval.output);
+  char map[32];
+  std::snprintf(map, sizeof map, "<b>%.1f%%</b>", 100 * e["map50"].get<double>());
+  EXPECT_NE(read_text(dir_->path() / "run/report.html").find(map), std::string::npos) << map;
+}
+
+TEST_F(Retrain, ReportRebuildsTheReport) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->output;
+  const std::string before = read_text(dir_->path() / "run/report.html");
+  fs::remove(dir_->path() / "run/report.html");
+  const CommandResult again = run_xyolo("report " + dir_->str("run") + " --quiet");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  const std::string after = read_text(dir_->path() / "run/report.html");
+  expect_self_contained(after);
+  const auto deploy = [](const std::string& html) {
+    const size_t at = html.find("<p class=\"deploy\">");
+    return html.substr(at, html.find("</p>", at) - at);
+  };
+  EXPECT_EQ(deploy(after), deploy(before));
+  // A plain train run has a report too.
+  const CommandResult train_report = run_xyolo("report " + dir_->str("run/train") + " --quiet");
+  ASSERT_EQ(train_report.exit_code, 0) << train_report.output;
+  expect_self_contained(read_text(dir_->path() / "run/train/report.html"));
+}
+
+TEST_F(Retrain, ErrorsInTheExportStopTheRunBeforeTraining) {
+  write_text(dir_->path() / "bad.txt", "a.png|ball|{\"x1\": 1, \"y1\": 2, \"x2\": 5}|\n");
+  const CommandResult bad = run_xyolo("retrain " + dir_->str("bad.txt") + " --images " +
+                                      dir_->str("synth/images") + " -o " + dir_->str("bad-run"));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find(dir_->str("bad.txt") + ":1"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "bad-run/train"));
+  const CommandResult exists = run_xyolo("retrain " + export_ + " -o " + dir_->str("run"));
+  EXPECT_EQ(exists.exit_code, 1);
+  EXPECT_NE(exists.output.find("--resume"), std::string::npos) << exists.output;
+}
+
+// Ctrl-C during training leaves a run that --resume finishes, with only -o given.
+TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
+  const std::string run = dir_->str("interrupted");
+  // Ctrl-C once training has logged 5 iterations (a fixed delay would race a fast machine).
+  const CommandResult stopped = run_shell(
+      "'" XYOLO_BINARY "' retrain " + export_ + " -o " + run +
+      " --iterations 40 --threads 2 > " + run + ".log 2>&1 & pid=$!; "
+      "for i in $(seq 600); do [ \"$(wc -l < " + run + "/train/loss.csv 2>/dev/null || echo 0)\" -gt 5 ] && break; "
+      "sleep 0.1; done; kill -INT $pid; wait $pid; code=$?; cat " + run + ".log; exit $code");
+  ASSERT_EQ(stopped.exit_code, 130) << stopped.output;
+  EXPECT_NE(stopped.output.find("resume with: xyolo retrain --resume -o " + run), std::string::npos)
+      << stopped.output;
+  EXPECT_FALSE(fs::exists(fs::path(run) / "report.html"));
+  const CommandResult resumed = run_xyolo("retrain --resume -o " + run + " --threads 2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("continue the interrupted training"), std::string::npos) << resumed.output;
+  EXPECT_EQ(resumed.output.find("[1/5] convert"), std::string::npos) << "the conversion was done";
+  EXPECT_TRUE(fs::exists(fs::path(run) / "report.html"));
+  const nlohmann::json record = nlohmann::json::parse(read_text(fs::path(run) / "retrain.json"));
+  EXPECT_EQ(record["options"]["iterations"], 40);
+}
