@@ -3,6 +3,7 @@
 // shipped base with the default recipe, score on the test split, export the model folder and write
 // RUN/report.html. Ctrl-C leaves a run that `xyolo retrain --resume -o RUN` continues.
 // xyolo report RUN: rebuilds the report of a finished retrain (or train) run.
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <ctime>
@@ -30,13 +31,13 @@ namespace {
 // demo moved from 75.0% to 79.2% between two runs (docs/accuracy.md).
 constexpr double kDefaultNoise = 0.04;
 
-// What is kept for the rest of the run: what is left of the budget after training is for
-// scoring, export and the report (measured: seconds on a few hundred test images).
-constexpr double kReserveSeconds = 20, kReserveShare = 0.03;
+// What the budget keeps back from training for scoring, export and the report: 3% of it, within
+// 5-60 s (measured: under a second for 15 test images, a few seconds for a few hundred).
+double reserve_for_scoring(double budget_s) { return std::clamp(0.03 * budget_s, 5.0, 60.0); }
 
 struct RetrainCommand {
   ExportOptions input;
-  std::string out, budget = "45m", baseline, network, init_from;
+  std::string out, budget = "45m", baseline, network, init_from, resize;
   int iterations = 0;
   double noise = kDefaultNoise;
   bool resume = false, early_abort = false, from_scratch = false;
@@ -81,7 +82,8 @@ nlohmann::json options_json(const RetrainCommand& c, double budget_s) {
           {"budget_s", budget_s},       {"iterations", c.iterations},
           {"baseline", c.baseline},     {"network", c.network},
           {"init_from", c.init_from},   {"early_abort", c.early_abort},
-          {"from_scratch", c.from_scratch}, {"noise", c.noise}};
+          {"from_scratch", c.from_scratch}, {"noise", c.noise},
+          {"resize", c.resize}};
 }
 
 void options_from_json(const nlohmann::json& j, RetrainCommand& c) {
@@ -94,7 +96,7 @@ void options_from_json(const nlohmann::json& j, RetrainCommand& c) {
   i.threads = j["threads"], i.min_side = j["foot_min_side"], i.side_scale = j["foot_side_scale"];
   c.iterations = j["iterations"], c.baseline = j["baseline"], c.network = j["network"];
   c.init_from = j["init_from"], c.early_abort = j["early_abort"];
-  c.from_scratch = j["from_scratch"], c.noise = j["noise"];
+  c.from_scratch = j["from_scratch"], c.noise = j["noise"], c.resize = j.value("resize", "");
 }
 
 std::string reproduce_command(const RetrainCommand& c, double budget_s) {
@@ -110,6 +112,7 @@ std::string reproduce_command(const RetrainCommand& c, double budget_s) {
   if (!c.network.empty()) command += " --network " + c.network;
   if (!c.init_from.empty()) command += " --init-from " + c.init_from;
   if (c.from_scratch) command += " --from-scratch";
+  if (!c.resize.empty()) command += " --resize " + c.resize;
   if (c.early_abort) command += " --early-abort";
   command += " --seed " + std::to_string(c.input.seed);
   return command;
@@ -215,6 +218,12 @@ int run_retrain(RetrainCommand c) {
     }
     dataset::WriteOptions write;
     write.overwrite = true;  // a conversion a killed run left half done
+    if (!c.resize.empty()) {
+      int width = 0, height = 0;
+      if (std::sscanf(c.resize.c_str(), "%dx%d", &width, &height) != 2 || width < 1 || height < 1)
+        throw std::invalid_argument("--resize " + c.resize + ": expected WxH, e.g. 256x256");
+      write.resize = std::make_pair(width, height);
+    }
     const dataset::WriteSummary summary =
         dataset::write_darknet_dataset(data, dataset_dir.string(), options, write, report);
     if (!quiet) std::cerr << summary.text();
@@ -250,9 +259,8 @@ int run_retrain(RetrainCommand c) {
     if (c.iterations > 0) {
       o.iterations = c.iterations;
     } else {
-      const double reserve = std::max(kReserveSeconds, kReserveShare * budget_s);
-      o.budget_s = budget_s - record.spent() - reserve;
-      if (o.budget_s < 10)
+      o.budget_s = budget_s - record.spent() - reserve_for_scoring(budget_s);
+      if (o.budget_s < 5)
         throw std::invalid_argument("--budget " + c.budget + ": " + std::to_string(int(o.budget_s)) +
                                     " s left for training after the conversion; give more");
     }
@@ -340,6 +348,7 @@ void add_retrain(CLI::App& app, Run& run) {
   s->add_option("-o,--out", c->out, "the run folder (must not exist, unless --resume)")->required();
   s->add_option("--budget", c->budget, "wall-clock time for the whole command")->capture_default_str();
   s->add_option("--iterations", c->iterations, "a fixed number of iterations instead of --budget");
+  s->add_option("--resize", c->resize, "stretch the images to WxH as they are converted (faster training)");
   s->add_option("--baseline", c->baseline, "the model brought from home, scored on the same test split");
   s->add_option("--network", c->network, "a member of the family (default: the default member)");
   s->add_option("--init-from", c->init_from, "start from this model (default: the shipped base)");

@@ -18,6 +18,8 @@ packages=(
   darknet libopencv-dnn-dev python3-onnx
   # fuzzing every parser (bench/fuzz.sh, a test): clang's libFuzzer and sanitizers, its OpenMP
   clang-14 libclang-rt-14-dev libomp-14-dev
+  # the retrain report opened in a headless browser (a test: it renders, every image loads)
+  chromium
   # cross-compilation of libinfer for the Raspberry Pi, run under emulation
   g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user
 )

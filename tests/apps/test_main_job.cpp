@@ -93,8 +93,8 @@ TEST(MainJob, AugmentCopiesAndPreview) {
   EXPECT_FALSE(fs::exists(dir.path() / "aug3"));
 }
 
-// The README's first command, scripts/demo.sh, on this build's binary with a 20-second budget: the
-// dataset, its pictures, a trained model that `xyolo eval` scored and detections drawn.
+// The README's first command, scripts/demo.sh, on this build's binary with a 20-second budget:
+// `xyolo retrain`'s dataset, model and report, pictures, `xyolo eval`'s score and detections drawn.
 TEST(MainJob, TheDemoScriptRunsEndToEnd) {
   TempDir dir{"xyolo-demo"};
   const CommandResult r =
@@ -102,8 +102,10 @@ TEST(MainJob, TheDemoScriptRunsEndToEnd) {
                 dir.str() + "' XYOLO_DEMO_BUDGET=20s bash scripts/demo.sh");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("mAP@0.5 = "), std::string::npos) << r.output;
-  for (const char* file : {"dataset/obj.data", "show/contact-sheet.png", "dataset-stats.png",
-                           "run/model/model.json", "run/chart.png"})
+  EXPECT_NE(r.output.find("deploy the new model"), std::string::npos) << r.output;
+  for (const char* file : {"retrain/dataset/obj.data", "show/contact-sheet.png", "dataset-stats.png",
+                           "retrain/model/model.json", "retrain/train/chart.png",
+                           "retrain/report.html"})
     EXPECT_TRUE(fs::exists(dir.path() / file)) << file;
   int drawn = 0;
   for (const auto& entry : fs::directory_iterator(dir.path() / "detections")) drawn += 1;

@@ -1,10 +1,14 @@
 // xyolo retrain and xyolo report as a user runs them (issue 15), on the project's synthetic
 // scenes: one command from an export to a model folder, a report and a deploy line; errors in the
 // export stop it; Ctrl-C and --resume; the report of a plain train run.
+#include <cstdio>
 #include <filesystem>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
 
@@ -53,7 +57,75 @@ void expect_self_contained(const std::string& html) {
   EXPECT_EQ(html.find("<script"), std::string::npos);
 }
 
+// What headless Chromium makes of a report: how many images it holds, how many did not load
+// (read through a harness page that frames the report; the report itself has no script), and
+// the console messages of Chromium's log.
+struct BrowserView {
+  int images = -1, broken = -1;
+  std::vector<std::string> console;
+};
+
+std::string chromium() {
+  for (const char* name : {"chromium", "chromium-browser"})
+    if (run_shell(std::string("command -v ") + name + " > /dev/null").exit_code == 0) return name;
+  return "";
+}
+
+BrowserView open_in_chromium(const fs::path& report) {
+  const fs::path harness = report.parent_path() / (report.stem().string() + "-harness.html");
+  write_text(harness,
+             "<!DOCTYPE html><html><head><title>pending</title></head><body>\n"
+             "<iframe id=\"f\" src=\"" + report.filename().string() + "\" width=\"1280\" height=\"800\"></iframe>\n"
+             "<script>document.getElementById('f').onload = function () {\n"
+             "  var images = this.contentDocument.images, broken = 0;\n"
+             "  for (var i = 0; i < images.length; ++i)\n"
+             "    if (!(images[i].complete && images[i].naturalWidth > 0)) ++broken;\n"
+             "  document.title = 'images=' + images.length + ' broken=' + broken;\n"
+             "};</script></body></html>\n");
+  const CommandResult r = run_shell(
+      "timeout 120 " + chromium() + " --headless=new --no-sandbox --disable-gpu "
+      "--allow-file-access-from-files --virtual-time-budget=10000 --enable-logging=stderr --v=0 "
+      "--dump-dom 'file://" + harness.string() + "' 2> '" + harness.string() + ".log'");
+  BrowserView view;
+  std::sscanf(r.output.substr(r.output.find("<title>") == std::string::npos ? 0 : r.output.find("<title>")).c_str(),
+              "<title>images=%d broken=%d", &view.images, &view.broken);
+  std::istringstream log(read_text(harness.string() + ".log"));
+  for (std::string line; std::getline(log, line);)
+    if (line.find(":CONSOLE") != std::string::npos) view.console.push_back(line);
+  return view;
+}
+
 }  // namespace
+
+// The report opens in a browser as a team opens it: it renders, every image loads, the console
+// is silent and a screenshot is not blank; the same check fails on a report with a broken image.
+TEST_F(Retrain, TheReportRendersInHeadlessChromium) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->output;
+  if (chromium().empty()) GTEST_SKIP() << "chromium is absent (scripts/setup.sh installs it)";
+  const fs::path copy = dir_->path() / "browser";
+  fs::create_directories(copy);
+  fs::copy_file(dir_->path() / "run/report.html", copy / "report.html");
+  const BrowserView view = open_in_chromium(copy / "report.html");
+  EXPECT_GE(view.images, 4);
+  EXPECT_EQ(view.broken, 0);
+  EXPECT_TRUE(view.console.empty()) << view.console.front();
+  const CommandResult shot = run_shell(
+      "cd '" + copy.string() + "' && timeout 120 " + chromium() + " --headless=new --no-sandbox "
+      "--disable-gpu --window-size=1280,2400 --screenshot=shot.png 'file://" + (copy / "report.html").string() +
+      "' > /dev/null 2>&1");
+  const cv::Mat screenshot = cv::imread((copy / "shot.png").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(screenshot.empty()) << shot.output;
+  cv::Scalar mean, deviation;
+  cv::meanStdDev(screenshot, mean, deviation);
+  EXPECT_GT(deviation[0], 20) << "a blank page would be one colour";
+  // The check itself: one picture's data broken.
+  std::string html = read_text(copy / "report.html");
+  const size_t data = html.find("base64,") + 7;
+  html.replace(data, 200, "AAAA");
+  write_text(copy / "broken.html", html);
+  const BrowserView broken = open_in_chromium(copy / "broken.html");
+  EXPECT_EQ(broken.broken, 1) << "the harness must see a broken image";
+}
 
 TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
   ASSERT_EQ(first_->exit_code, 0) << first_->output;
