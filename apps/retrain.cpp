@@ -238,6 +238,7 @@ int run_retrain(RetrainCommand c) {
     o.seed = c.input.seed;
     o.threads = threads;
     o.early_abort = c.early_abort;
+    o.show_verdict = true;  // in the progress line and the report; it stops only with --early-abort
     o.progress = quiet ? nullptr : &std::cerr;
     o.resume = fs::exists(train_dir / "run.json");
     std::string base;

@@ -343,10 +343,23 @@ void training_section(std::ostream& html, const ReportInputs& in) {
   }
   const nlohmann::json verdict = read_json(dir / "verdict.json");
   if (!verdict.is_null()) {
-    html << "<h3>Early-abort verdict</h3>\n<p><b>" << escape(verdict.value("verdict", "")) << "</b>";
-    if (verdict.contains("message")) html << ": " << escape(verdict.value("message", ""));
+    html << "<h3>Early-abort verdict</h3>\n<p>At iteration " << verdict.value("iterations_seen", 0)
+         << ": <b>" << escape(verdict.value("verdict", "")) << "</b> with probability "
+         << pct(verdict.value("probability", 0.0));
+    if (verdict.contains("reason")) html << ": " << escape(verdict.value("reason", ""));
+    if (verdict.contains("criteria"))
+      html << " (criteria: burn-in " << fixed(verdict["criteria"].value("burn_in", 0.0), 3) << ", final "
+           << fixed(verdict["criteria"].value("final", 0.0), 3) << ", from "
+           << escape(verdict["criteria"].value("source", "")) << ").";
+    if (run.contains("early_abort"))
+      html << " The run stops on an abort verdict (--early-abort) and keeps its best weights.";
+    else
+      html << " It is shown, not acted on: only --early-abort stops a run.";
     html << "</p>\n";
   }
+  if (verdict.is_null())
+    html << "<h3>Early-abort verdict</h3>\n<p>None: the run ended within its burn-in of "
+         << run.value("burn_in", 0) << " iterations, where the loss says nothing yet.</p>\n";
   if (fs::exists(dir / "loss-check.png"))
     html << inline_png(cv::imread((dir / "loss-check.png").string()), "early-abort band") << "\n";
 }

@@ -117,6 +117,7 @@ class Run {
   double evaluate_validation();
   void save_checkpoint_now();
   bool check_early_abort();
+  std::string verdict_shown_;  // the latest verdict for the progress line, e.g. "continue 97%"
   void finish(TrainResult& result);
   void draw_chart();
   void show_progress(float loss, float rate, double images_per_s, bool final);
@@ -344,7 +345,9 @@ void Run::save_checkpoint_now() {
 // The verdict after burn-in: the loss curve's, and the validation mAP's (still 0 at a third of
 // the plan is a failure the loss cannot show).
 bool Run::check_early_abort() {
-  if (!o_.early_abort || state_.planned == 0 || state_.iteration <= schedule_.burn_in) return false;
+  if (!(o_.early_abort || o_.show_verdict) || state_.planned == 0 ||
+      state_.iteration <= schedule_.burn_in)
+    return false;
   LossCurve curve;
   curve.iteration = iterations_, curve.loss = losses_, curve.avg_loss = avg_losses_;
   curve.validation_map = state_.validation_maps;
@@ -352,15 +355,18 @@ bool Run::check_early_abort() {
   const int first_step =
       schedule_.policy == "steps" && !schedule_.steps.empty() ? schedule_.steps[0] : 0;
   const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95, first_step);
-  if (v.verdict != "abort") return false;  // judged at 0.95: an abort is that sure or a rule's
-  abort_reason_ = v.reason;
-  const nlohmann::json verdict = verdict_document(v, curve, o_.criteria, o_.criteria_source,
-                                                  state_.planned, schedule_.burn_in, first_step);
-  dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
-  dataset::write_image_atomically(
-      (dir_ / "loss-check.png").string(),
-      loss_check_chart(curve, v, state_.planned, schedule_.burn_in, o_.criteria));
-  return true;
+  verdict_shown_ = cv::format("%s %.0f%%", v.verdict.c_str(), 100 * v.probability);
+  const bool abort = o_.early_abort && v.verdict == "abort";  // at 0.95: that sure, or a rule's
+  if (o_.show_verdict || abort) {
+    const nlohmann::json verdict = verdict_document(v, curve, o_.criteria, o_.criteria_source,
+                                                    state_.planned, schedule_.burn_in, first_step);
+    dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
+    dataset::write_image_atomically(
+        (dir_ / "loss-check.png").string(),
+        loss_check_chart(curve, v, state_.planned, schedule_.burn_in, o_.criteria));
+  }
+  if (abort) abort_reason_ = v.reason;
+  return abort;
 }
 
 void Run::draw_chart() {
@@ -384,9 +390,10 @@ void Run::show_progress(float loss, float rate, double images_per_s, bool final)
                               ? std::string("-")
                               : cv::format("%.1f%%", 100 * state_.validation_maps.back().second);
   std::snprintf(
-      line, sizeof line, "train: %d/%s  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left",
+      line, sizeof line, "train: %d/%s  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left%s%s",
       state_.iteration, state_.planned ? std::to_string(state_.planned).c_str() : "(planning)",
-      loss, state_.avg_loss, rate, images_per_s, map.c_str(), duration_text(time_left()).c_str());
+      loss, state_.avg_loss, rate, images_per_s, map.c_str(), duration_text(time_left()).c_str(),
+      verdict_shown_.empty() ? "" : "  verdict ", verdict_shown_.c_str());
   if (terminal_)
     *o_.progress << "\r\033[K" << line << (final ? "\n" : "") << std::flush;
   else

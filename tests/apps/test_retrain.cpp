@@ -145,6 +145,9 @@ TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
   EXPECT_NE(line.find(" against "), std::string::npos) << line;
   EXPECT_NE(line.find("baseline xyolo-paper"), std::string::npos) << line;
   EXPECT_NE(html.find(line), std::string::npos) << "the report says it too";
+  // 20 iterations end within burn-in: no verdict yet, and the report says why.
+  EXPECT_FALSE(fs::exists(dir_->path() / "run/train/verdict.json"));
+  EXPECT_NE(html.find("None: the run ended within its burn-in"), std::string::npos);
 }
 
 TEST_F(Retrain, TheReportsFiguresAreEvals) {

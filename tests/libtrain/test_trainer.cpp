@@ -1,5 +1,7 @@
 // Training runs end to end on a small synthetic dataset the project makes itself: the run folder,
 // exact resumption, the budget, divergence, checkpoints of another network.
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -237,6 +239,25 @@ TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
   EXPECT_FALSE(cv::imread((dir / "loss-check.png").string()).empty());
   EXPECT_TRUE(fs::exists(dir / "model/model.json")) << "an aborted run still leaves its model";
   EXPECT_NE(r.message.find("early abort"), std::string::npos) << r.message;
+}
+
+// show_verdict (xyolo retrain): the same abort verdict is judged and shown, and the run goes on.
+TEST_F(TrainerTest, AShownVerdictDoesNotStopTheRun) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.iterations = 16;
+  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
+  o.show_verdict = true;
+  o.criteria = {1e-3, 1e-3};
+  std::ostringstream progress;
+  o.progress = &progress;
+  const train::TrainResult r = train::train(o);
+  EXPECT_EQ(r.outcome, "finished");
+  EXPECT_EQ(r.iterations, 16);
+  const nlohmann::json verdict = json_of(fs::path(run.str("r")) / "verdict.json");
+  EXPECT_EQ(verdict["verdict"], "abort");
+  EXPECT_GT(verdict["iterations_seen"].get<int>(), 12) << "the latest judgement, not the first";
+  EXPECT_NE(progress.str().find("verdict abort"), std::string::npos) << progress.str();
 }
 
 TEST_F(TrainerTest, AValidationMapStuckAtZeroAbortsWhereTheLossCannotTell) {

@@ -46,6 +46,9 @@ struct TrainOptions {
   double validation_fraction = 0.1;  // with resume: the run's own
   size_t cache_bytes = size_t(1) << 30;
   bool early_abort = false;
+  // Judge the curve at every validation after burn-in and show the verdict (progress line,
+  // verdict.json, loss-check.png) without stopping, unless early_abort.
+  bool show_verdict = false;
   Criteria criteria;                            // for the early abort
   std::string criteria_source = "the paper's";  // what run.json and verdict.json say of them
   std::ostream* progress = nullptr;             // the one-line progress display (nullptr: silent)
