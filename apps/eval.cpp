@@ -2,17 +2,12 @@
 // AlexeyAB's `detector map` rules (detections above 0.005 after NMS).
 #include <cstdio>
 #include <iostream>
-#include <thread>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "command.h"
 #include "model_files.h"
 #include "runtime_options.h"
-#include "xyolo/dataset/progress.h"
-#include "xyolo/dataset/readers.h"
 #include "xyolo/infer/evaluate.h"
 #include "xyolo/train/scoring.h"
 
@@ -40,7 +35,8 @@ static int run_eval(EvalOptions o) {
   options.points = o.points;
   options.iou_threshold = o.iou;
   options.thresh = o.runtime.thresh >= 0 ? o.runtime.thresh : files.thresholds.confidence;
-  const train::TestScore scored = train::score_test_list(files.cfg, files.weights, names, o.dataset, score);
+  const train::TestScore scored =
+      train::score_test_list(files.cfg, files.weights, names, o.dataset, score);
   const infer::Evaluation& e = scored.evaluation;
   const auto& images = scored.images;
   if (o.runtime.json) {

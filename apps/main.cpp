@@ -43,11 +43,11 @@ int main(int argc, char** argv) {
   app.footer("Run 'xyolo COMMAND --help' for a command's options.");
   xyolo::apps::Run run;
   for (auto add : {xyolo::apps::add_synth, xyolo::apps::add_meshes, xyolo::apps::add_validate,
-                   xyolo::apps::add_convert, xyolo::apps::add_show, xyolo::apps::add_stats, xyolo::apps::add_info,
-                   xyolo::apps::add_detect, xyolo::apps::add_eval, xyolo::apps::add_bench,
-                   xyolo::apps::add_augment, xyolo::apps::add_anchors, xyolo::apps::add_train,
-                   xyolo::apps::add_loss_check, xyolo::apps::add_export, xyolo::apps::add_retrain,
-                   xyolo::apps::add_report})
+                   xyolo::apps::add_convert, xyolo::apps::add_show, xyolo::apps::add_stats,
+                   xyolo::apps::add_info, xyolo::apps::add_detect, xyolo::apps::add_eval,
+                   xyolo::apps::add_bench, xyolo::apps::add_augment, xyolo::apps::add_anchors,
+                   xyolo::apps::add_train, xyolo::apps::add_loss_check, xyolo::apps::add_export,
+                   xyolo::apps::add_retrain, xyolo::apps::add_report})
     add(app, run);
   try {
     app.parse(argc, argv);

@@ -33,7 +33,9 @@ constexpr double kDefaultNoise = 0.04;
 
 // What the budget keeps back from training for scoring, export and the report: 3% of it, within
 // 5-60 s (measured: under a second for 15 test images, a few seconds for a few hundred).
-double reserve_for_scoring(double budget_s) { return std::clamp(0.03 * budget_s, 5.0, 60.0); }
+double reserve_for_scoring(double budget_s) {
+  return std::clamp(0.03 * budget_s, 5.0, 60.0);
+}
 
 struct RetrainCommand {
   ExportOptions input;
@@ -72,17 +74,28 @@ struct RunRecord {
 
 nlohmann::json options_json(const RetrainCommand& c, double budget_s) {
   const ExportOptions& i = c.input;
-  return {{"exports", i.exports},       {"images", i.images},
-          {"format", i.format},         {"classes", i.classes},
-          {"class_map", i.class_map},   {"goalpost_boxes", i.goalpost_boxes},
-          {"drop", i.drop},             {"strict", i.strict},
-          {"group_by", i.group_by},     {"test_fraction", i.test_fraction},
-          {"seed", i.seed},             {"threads", i.threads},
-          {"foot_min_side", i.min_side}, {"foot_side_scale", i.side_scale},
-          {"budget_s", budget_s},       {"iterations", c.iterations},
-          {"baseline", c.baseline},     {"network", c.network},
-          {"init_from", c.init_from},   {"early_abort", c.early_abort},
-          {"from_scratch", c.from_scratch}, {"noise", c.noise},
+  return {{"exports", i.exports},
+          {"images", i.images},
+          {"format", i.format},
+          {"classes", i.classes},
+          {"class_map", i.class_map},
+          {"goalpost_boxes", i.goalpost_boxes},
+          {"drop", i.drop},
+          {"strict", i.strict},
+          {"group_by", i.group_by},
+          {"test_fraction", i.test_fraction},
+          {"seed", i.seed},
+          {"threads", i.threads},
+          {"foot_min_side", i.min_side},
+          {"foot_side_scale", i.side_scale},
+          {"budget_s", budget_s},
+          {"iterations", c.iterations},
+          {"baseline", c.baseline},
+          {"network", c.network},
+          {"init_from", c.init_from},
+          {"early_abort", c.early_abort},
+          {"from_scratch", c.from_scratch},
+          {"noise", c.noise},
           {"resize", c.resize}};
 }
 
@@ -197,19 +210,25 @@ int run_retrain(RetrainCommand c) {
       throw std::invalid_argument(run.string() + " exists: choose another -o, or --resume");
     if (c.iterations <= 0) budget_s = parse_duration(c.budget, "--budget");
     fs::create_directories(run);
-    record.json = {{"version", 1}, {"options", options_json(c, budget_s)}, {"stages", nlohmann::json::object()}};
+    record.json = {{"version", 1},
+                   {"options", options_json(c, budget_s)},
+                   {"stages", nlohmann::json::object()}};
     record.save();
   }
-  const int threads = c.input.threads > 0 ? c.input.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = c.input.threads > 0 ? c.input.threads
+                                          : int(std::max(1u, std::thread::hardware_concurrency()));
   Stages stages(record, budget_s, quiet);
-  const fs::path dataset_dir = run / "dataset", train_dir = run / "train", model_dir = run / "model";
+  const fs::path dataset_dir = run / "dataset", train_dir = run / "train",
+                 model_dir = run / "model";
 
   // 1. Convert: the export(s) validated and split by recording; errors stop the run.
   if (!record.done("convert")) {
-    stages.begin(1, "convert", "validate and convert " + std::to_string(c.input.exports.size()) + " export(s)");
+    stages.begin(1, "convert",
+                 "validate and convert " + std::to_string(c.input.exports.size()) + " export(s)");
     const dataset::DatasetOptions options = dataset_options(c.input);
     dataset::Report report;
-    const dataset::PreparedDataset data = dataset::prepare_dataset(export_inputs(c.input), options, report);
+    const dataset::PreparedDataset data =
+        dataset::prepare_dataset(export_inputs(c.input), options, report);
     if (!report.ok(options.strict)) {
       std::cerr << report.summary(options.strict);
       std::cerr << "xyolo: error: " << report.errors() << " error(s), " << report.warnings()
@@ -251,7 +270,8 @@ int run_retrain(RetrainCommand c) {
         base = c.init_from;
       }
       use_family_member(o, c.network, c.from_scratch, quiet);
-      if (base.empty() && !o.init_weights.empty()) base = fs::path(o.init_weights).parent_path().string();
+      if (base.empty() && !o.init_weights.empty())
+        base = fs::path(o.init_weights).parent_path().string();
       // A fine-tuned curve is not on the paper's scale: the criteria come from the base's own
       // run, whose loss.csv ships beside it.
       if (!base.empty() && fs::exists(fs::path(base) / "loss.csv"))
@@ -262,11 +282,14 @@ int run_retrain(RetrainCommand c) {
     } else {
       o.budget_s = budget_s - record.spent() - reserve_for_scoring(budget_s);
       if (o.budget_s < 5)
-        throw std::invalid_argument("--budget " + c.budget + ": " + std::to_string(int(o.budget_s)) +
+        throw std::invalid_argument("--budget " + c.budget + ": " +
+                                    std::to_string(int(o.budget_s)) +
                                     " s left for training after the conversion; give more");
     }
-    stages.begin(2, "train", o.resume ? "continue the interrupted training"
-                                      : "train " + (base.empty() ? std::string("from scratch") : "from " + base));
+    stages.begin(2, "train",
+                 o.resume
+                     ? "continue the interrupted training"
+                     : "train " + (base.empty() ? std::string("from scratch") : "from " + base));
     o.stop = catch_interrupts();
     const train::TrainResult r = train::train(o);
     std::signal(SIGINT, SIG_DFL);
@@ -279,8 +302,9 @@ int run_retrain(RetrainCommand c) {
   }
 
   // 3-5. Score, export and report.
-  stages.begin(3, "score", "the new model" + std::string(c.baseline.empty() ? "" : " and the baseline") +
-                               " on the test split");
+  stages.begin(3, "score",
+               "the new model" + std::string(c.baseline.empty() ? "" : " and the baseline") +
+                   " on the test split");
   train::ReportInputs report = score_for_report(run, dataset_dir, train_dir, c.baseline, threads);
   stages.end("score");
 
@@ -299,7 +323,8 @@ int run_retrain(RetrainCommand c) {
   train::write_report(report, (run / "report.html").string());
   stages.end("report");
   std::cout << "report: " << (run / "report.html").string() << "\nmodel: " << model_dir.string()
-            << "\n" << report.deploy_line << "\n";
+            << "\n"
+            << report.deploy_line << "\n";
   return 0;
 }
 
@@ -325,10 +350,12 @@ int run_report(const std::string& run_dir, int threads, bool quiet) {
     dataset_dir = fs::path(record.value("dataset", ""));
     if (dataset_dir.filename() == "obj.data") dataset_dir = dataset_dir.parent_path();
   } else {
-    throw std::invalid_argument(run.string() + ": neither a retrain run (retrain.json) nor a train run (run.json)");
+    throw std::invalid_argument(
+        run.string() + ": neither a retrain run (retrain.json) nor a train run (run.json)");
   }
   if (!fs::exists(train_dir / "model" / "model.json"))
-    throw std::invalid_argument(run.string() + ": the run has no model yet (finish it with --resume)");
+    throw std::invalid_argument(run.string() +
+                                ": the run has no model yet (finish it with --resume)");
   if (!quiet) std::cerr << "report: scoring on the test split of " << dataset_dir.string() << "\n";
   train::ReportInputs report = score_for_report(run, dataset_dir, train_dir, baseline, threads);
   report.deploy_line = train::deploy_decision(report.model, report.baseline, noise);
@@ -347,14 +374,18 @@ void add_retrain(CLI::App& app, Run& run) {
       "retrain", "convert, train, score and report in one command inside one time budget");
   add_export_options(*s, c->input, false);
   s->add_option("-o,--out", c->out, "the run folder (must not exist, unless --resume)")->required();
-  s->add_option("--budget", c->budget, "wall-clock time for the whole command")->capture_default_str();
+  s->add_option("--budget", c->budget, "wall-clock time for the whole command")
+      ->capture_default_str();
   s->add_option("--iterations", c->iterations, "a fixed number of iterations instead of --budget");
-  s->add_option("--resize", c->resize, "stretch the images to WxH as they are converted (faster training)");
-  s->add_option("--baseline", c->baseline, "the model brought from home, scored on the same test split");
+  s->add_option("--resize", c->resize,
+                "stretch the images to WxH as they are converted (faster training)");
+  s->add_option("--baseline", c->baseline,
+                "the model brought from home, scored on the same test split");
   s->add_option("--network", c->network, "a member of the family (default: the default member)");
   s->add_option("--init-from", c->init_from, "start from this model (default: the shipped base)");
   s->add_flag("--from-scratch", c->from_scratch, "do not start from the shipped base");
-  s->add_flag("--early-abort", c->early_abort, "stop a run predicted to fail, keeping its best weights");
+  s->add_flag("--early-abort", c->early_abort,
+              "stop a run predicted to fail, keeping its best weights");
   s->add_option("--noise", c->noise, "mAP difference (fraction) the deploy line calls equal")
       ->capture_default_str();
   s->add_flag("--resume", c->resume, "continue the run in -o where it stopped");
@@ -371,7 +402,9 @@ void add_report(CLI::App& app, Run& run) {
   s->add_flag("--quiet", *quiet, "no progress lines");
   s->callback([=, &run] {
     run = [=] {
-      return run_report(*dir, *threads > 0 ? *threads : int(std::max(1u, std::thread::hardware_concurrency())), *quiet);
+      return run_report(
+          *dir, *threads > 0 ? *threads : int(std::max(1u, std::thread::hardware_concurrency())),
+          *quiet);
     };
   });
 }

@@ -90,7 +90,8 @@ void add_meshes(CLI::App& app, Run& run) {
   c->add_option("-o,--out", *out, "output folder")->required();
   c->add_option("--ball-diameter", *diameter, "the football's diameter, metres")
       ->capture_default_str();
-  c->callback([out, diameter, &run] { run = [out, diameter] { return run_meshes(*out, *diameter); }; });
+  c->callback(
+      [out, diameter, &run] { run = [out, diameter] { return run_meshes(*out, *diameter); }; });
 }
 
 }  // namespace xyolo::apps

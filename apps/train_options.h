@@ -3,8 +3,8 @@
 
 #include <string>
 
-#include "xyolo/train/loss_curve.h"
 #include <atomic>
+#include "xyolo/train/loss_curve.h"
 
 #include "xyolo/train/trainer.h"
 

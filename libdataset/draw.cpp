@@ -23,7 +23,8 @@ void draw_annotations(cv::Mat& image, const std::vector<Annotation>& annotations
     if (!a.in_image || a.vector.empty()) continue;
     const int cls = a.type == "ball" ? 0 : a.type == "goalpost" ? 1 : a.type == "robot" ? 2 : 3;
     std::vector<cv::Point> points;
-    for (const Point& p : a.vector) points.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
+    for (const Point& p : a.vector)
+      points.emplace_back(int(std::lround(p.x)), int(std::lround(p.y)));
     if (a.vector.size() == 2) {
       cv::rectangle(image, points[0], points[1], class_colour(cls), thickness);
     } else {

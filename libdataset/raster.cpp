@@ -174,7 +174,9 @@ ViewVolume::ViewVolume(const CameraProfile& camera) {
   // The undistorted radius of the image's corner: r (1 + k1 r^2 + k2 r^4) = corner, by bisection
   // up to where the lens polynomial stops growing.
   const double corner = std::hypot(camera.width / 2.0, camera.height / 2.0) / camera.focal_px();
-  const auto lens = [&](double r) { return r * (1 + camera.k1 * r * r + camera.k2 * r * r * r * r); };
+  const auto lens = [&](double r) {
+    return r * (1 + camera.k1 * r * r + camera.k2 * r * r * r * r);
+  };
   double low = 0, high = corner;
   for (int k = 0; k < 60 && lens(high) < corner && lens(high * 1.5) > lens(high); ++k) high *= 1.5;
   for (int k = 0; k < 60; ++k) {
@@ -315,8 +317,8 @@ cv::Vec3d to_world(const cv::Matx44d& model_to_world, const cv::Vec3f& p) {
 void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
                const CameraProfile& camera, const CameraPose& pose, const Light& light,
                RenderTarget& target) {
-  if (!target.depth.isContinuous() || !target.ids.isContinuous() ||
-      !target.colour.isContinuous() || target.depth.size() != cv::Size(camera.width, camera.height))
+  if (!target.depth.isContinuous() || !target.ids.isContinuous() || !target.colour.isContinuous() ||
+      target.depth.size() != cv::Size(camera.width, camera.height))
     throw std::invalid_argument("draw_mesh: the target is not make_target's for this camera");
   const cv::Vec3d sun = cv::normalize(light.towards_sun);
   const cv::Matx33d normal_matrix = linear_part(model_to_world).inv().t();

@@ -161,11 +161,15 @@ namespace {
 double uniform(std::mt19937_64& rng, double a, double b) {
   return a + (b - a) * std::uniform_real_distribution<double>(0, 1)(rng);
 }
-double uniform(std::mt19937_64& rng, const Range& r) { return uniform(rng, r.min, r.max); }
+double uniform(std::mt19937_64& rng, const Range& r) {
+  return uniform(rng, r.min, r.max);
+}
 int count_in(std::mt19937_64& rng, const Range& r) {
   return int(std::floor(uniform(rng, r.min, r.max + 1 - 1e-9)));
 }
-double radians(double degrees) { return degrees * CV_PI / 180; }
+double radians(double degrees) {
+  return degrees * CV_PI / 180;
+}
 
 cv::Matx44d translation(const cv::Vec3d& t) {
   return cv::Matx44d(1, 0, 0, t[0], 0, 1, 0, t[1], 0, 0, 1, t[2], 0, 0, 0, 1);
@@ -177,8 +181,8 @@ cv::Matx44d rotation(const cv::Vec3d& axis_angle) {
   const cv::Vec3d k = angle > 0 ? axis_angle / angle : cv::Vec3d(0, 0, 1);
   const cv::Matx33d K(0, -k[2], k[1], k[2], 0, -k[0], -k[1], k[0], 0);
   const cv::Matx33d r = cv::Matx33d::eye() + std::sin(angle) * K + (1 - std::cos(angle)) * K * K;
-  return cv::Matx44d(r(0, 0), r(0, 1), r(0, 2), 0, r(1, 0), r(1, 1), r(1, 2), 0, r(2, 0),
-                     r(2, 1), r(2, 2), 0, 0, 0, 0, 1);
+  return cv::Matx44d(r(0, 0), r(0, 1), r(0, 2), 0, r(1, 0), r(1, 1), r(1, 2), 0, r(2, 0), r(2, 1),
+                     r(2, 2), 0, 0, 0, 0, 1);
 }
 
 // Object ids in the id buffer.
@@ -205,8 +209,9 @@ cv::Rect screen_bounds(const Mesh& mesh, const cv::Matx44d& to_world, const Came
     x1 = std::max(x1, pixel.x), y1 = std::max(y1, pixel.y);
   }
   if (!(x1 >= x0)) return {};
-  const cv::Rect box(cv::Point(int(std::floor(std::max(-1.0, x0))), int(std::floor(std::max(-1.0, y0)))),
-                     cv::Point(int(std::ceil(std::min(1e6, x1))) + 1, int(std::ceil(std::min(1e6, y1))) + 1));
+  const cv::Rect box(
+      cv::Point(int(std::floor(std::max(-1.0, x0))), int(std::floor(std::max(-1.0, y0)))),
+      cv::Point(int(std::ceil(std::min(1e6, x1))) + 1, int(std::ceil(std::min(1e6, y1))) + 1));
   return box & image;
 }
 
@@ -230,7 +235,8 @@ void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
   for (int k = 0; k < blocks; ++k) {
     const int w = int(uniform(rng, 0.02, 0.25) * colour.cols);
     const int h = int(uniform(rng, 0.05, 0.6) * colour.rows);
-    const cv::Point at(int(uniform(rng, -0.1, 1) * colour.cols), int(uniform(rng, 0.1, 0.7) * colour.rows));
+    const cv::Point at(int(uniform(rng, -0.1, 1) * colour.cols),
+                       int(uniform(rng, 0.1, 0.7) * colour.rows));
     cv::rectangle(colour, cv::Rect(at, cv::Size(w, h)),
                   cv::Scalar(uniform(rng, 0, 255), uniform(rng, 0, 255), uniform(rng, 0, 255)),
                   cv::FILLED);
@@ -241,8 +247,9 @@ void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
 void motion_blur(cv::Mat& image, double length, double angle) {
   const int size = std::max(3, int(std::ceil(length)) | 1);
   cv::Mat kernel = cv::Mat::zeros(size, size, CV_32F);
-  const cv::Point2d c(size / 2.0, size / 2.0), d(std::cos(angle) * length / 2, std::sin(angle) * length / 2);
-  cv::line(kernel, cv::Point(c - d) , cv::Point(c + d), 1.0, 1, cv::LINE_AA);
+  const cv::Point2d c(size / 2.0, size / 2.0),
+      d(std::cos(angle) * length / 2, std::sin(angle) * length / 2);
+  cv::line(kernel, cv::Point(c - d), cv::Point(c + d), 1.0, 1, cv::LINE_AA);
   kernel /= cv::sum(kernel)[0];
   cv::filter2D(image, image, -1, kernel, {-1, -1}, 0, cv::BORDER_REFLECT);
 }
@@ -274,12 +281,12 @@ MeshSceneRenderer::MeshSceneRenderer(SceneConfig config) : config_(std::move(con
                : fitted(config_.robot_mesh, y_up_to_z_up(), config_.robot_height, true);
   const MeshMaterial paint{"goal", {0.95f, 0.95f, 0.95f}, {}, {}};
   post_ = make_cylinder(config_.post_diameter / 2, config_.goal_height, 16, paint);
-  crossbar_ = make_cylinder(config_.post_diameter / 2, config_.goal_width + 2 * config_.post_diameter,
-                            12, paint);
+  crossbar_ = make_cylinder(config_.post_diameter / 2,
+                            config_.goal_width + 2 * config_.post_diameter, 12, paint);
   noise_.create(config_.camera.height + 64, config_.camera.width + 64, CV_32FC3);
   cv::RNG(1).fill(noise_, cv::RNG::NORMAL, 0, 1);
-  const cv::Vec3f grasses[] = {{0.18f, 0.45f, 0.16f}, {0.25f, 0.52f, 0.2f}, {0.14f, 0.38f, 0.2f},
-                               {0.3f, 0.5f, 0.25f}};
+  const cv::Vec3f grasses[] = {
+      {0.18f, 0.45f, 0.16f}, {0.25f, 0.52f, 0.2f}, {0.14f, 0.38f, 0.2f}, {0.3f, 0.5f, 0.25f}};
   for (size_t k = 0; k < std::size(grasses); ++k)
     fields_.push_back(make_field(config_.field, grasses[k], 0.04 + 0.03 * double(k), k + 1));
   if (!config_.backgrounds.empty()) {
@@ -296,7 +303,9 @@ MeshSceneRenderer::MeshSceneRenderer(SceneConfig config) : config_(std::move(con
   }
 }
 
-Scene MeshSceneRenderer::render(std::mt19937_64& rng) const { return render(rng, nullptr); }
+Scene MeshSceneRenderer::render(std::mt19937_64& rng) const {
+  return render(rng, nullptr);
+}
 
 Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
   const SceneConfig& c = config_;
@@ -317,7 +326,8 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
                           -std::sin(tilt));
   const CameraPose pose = CameraPose::look_at(eye, eye + forward, {0, 0, -1});
   if (truth) *truth = {pose, {}};
-  const double elevation = radians(uniform(rng, c.sun_elevation)), azimuth = uniform(rng, 0, 2 * CV_PI);
+  const double elevation = radians(uniform(rng, c.sun_elevation)),
+               azimuth = uniform(rng, 0, 2 * CV_PI);
   Light light;
   light.towards_sun = {std::cos(elevation) * std::cos(azimuth),
                        std::cos(elevation) * std::sin(azimuth), std::sin(elevation)};
@@ -334,9 +344,11 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
     }
     // The crossbar along y, its top at the posts' top.
     const cv::Matx44d along_y = rotation({-CV_PI / 2, 0, 0});
-    objects.push_back({&crossbar_,
-                       translation({side * (hl + r), -(c.goal_width / 2 + 2 * r), c.goal_height - r}) * along_y,
-                       "", {}});
+    objects.push_back(
+        {&crossbar_,
+         translation({side * (hl + r), -(c.goal_width / 2 + 2 * r), c.goal_height - r}) * along_y,
+         "",
+         {}});
   }
   // A ground point: in view, where the ray through a random pixel meets the ground between
   // `near` and `far` metres away (lens distortion ignored, so the point may sit a little
@@ -345,9 +357,10 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
     if (uniform(rng, 0, 1) < in_view)
       for (int attempt = 0; attempt < 20; ++attempt) {
         const double f = camera.focal_px();
-        const cv::Vec3d ray = pose.world_to_camera.t() *
-                              cv::Vec3d((uniform(rng, 0, camera.width) - camera.width / 2.0) / f,
-                                        (uniform(rng, 0, camera.height) - camera.height / 2.0) / f, 1);
+        const cv::Vec3d ray =
+            pose.world_to_camera.t() *
+            cv::Vec3d((uniform(rng, 0, camera.width) - camera.width / 2.0) / f,
+                      (uniform(rng, 0, camera.height) - camera.height / 2.0) / f, 1);
         if (!(ray[2] < -1e-6)) continue;  // at or above the horizon
         const cv::Vec3d ground = eye + (-eye[2] / ray[2]) * ray;
         const double d = cv::norm(ground - eye);
@@ -380,12 +393,14 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
   std::vector<Mesh> robots(size_t(count_in(rng, c.robot_count)), robot_);
   for (Mesh& robot : robots) {
     if (robot.materials.size() > 1)  // a team colour on the marker
-      robot.materials[1].diffuse = rng() % 2 ? cv::Vec3f(0.8f, 0.15f, 0.1f) : cv::Vec3f(0.1f, 0.25f, 0.8f);
+      robot.materials[1].diffuse =
+          rng() % 2 ? cv::Vec3f(0.8f, 0.15f, 0.1f) : cv::Vec3f(0.1f, 0.25f, 0.8f);
     for (int attempt = 0; attempt < 20; ++attempt) {
       const cv::Vec3d at = somewhere(0.6, 5, 0.6);
       if (!free_at(at, 0.35)) continue;
       taken.push_back(at);
-      objects.push_back({&robot, translation(at) * rotation({0, 0, uniform(rng, -CV_PI, CV_PI)}), "robot", at});
+      objects.push_back(
+          {&robot, translation(at) * rotation({0, 0, uniform(rng, -CV_PI, CV_PI)}), "robot", at});
       break;
     }
   }
@@ -403,10 +418,12 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
   }
   paint_background(target.colour, backgrounds_, rng);
   draw_mesh(fields_[rng() % fields_.size()], cv::Matx44d::eye(), kField, big, pose, light, target);
-  for (const Placed& o : objects) draw_shadow(*o.mesh, o.to_world, 0, kField, big, pose, light, target);
+  for (const Placed& o : objects)
+    draw_shadow(*o.mesh, o.to_world, 0, kField, big, pose, light, target);
   for (size_t k = 0; k < objects.size(); ++k)
-    draw_mesh(*objects[k].mesh, objects[k].to_world, objects[k].type.empty() ? kGoalFrame : kFirstLabelled + int(k),
-              big, pose, light, target);
+    draw_mesh(*objects[k].mesh, objects[k].to_world,
+              objects[k].type.empty() ? kGoalFrame : kFirstLabelled + int(k), big, pose, light,
+              target);
 
   Scene scene;
   if (ss > 1) {
@@ -419,7 +436,8 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
   if (uniform(rng, 0, 1) < c.motion_blur) {
     blur = uniform(rng, c.motion_blur_px);
     // A head turns more often than it nods.
-    const double angle = uniform(rng, 0, 1) < 0.7 ? radians(uniform(rng, -20, 20)) : uniform(rng, 0, CV_PI);
+    const double angle =
+        uniform(rng, 0, 1) < 0.7 ? radians(uniform(rng, -20, 20)) : uniform(rng, 0, CV_PI);
     motion_blur(scene.image, blur, angle);
   }
   // Exposure and sensor noise: a window of the renderer's fixed noise field at a random place
@@ -462,9 +480,10 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
       project(camera, pose, o.foot, p, &foot_depth);
       project(camera, pose, top, p, &top_depth);
       if (foot_depth <= 2 * kNearPlane) continue;  // its foot is behind the camera
-      if (top_depth <= 2 * kNearPlane)  // the part of the post in front of the camera
+      if (top_depth <= 2 * kNearPlane)             // the part of the post in front of the camera
         top = o.foot + (top - o.foot) * ((foot_depth - 2 * kNearPlane) / (foot_depth - top_depth));
-      for (const cv::Vec3d& corner : {o.foot - across, o.foot + across, top + across, top - across}) {
+      for (const cv::Vec3d& corner :
+           {o.foot - across, o.foot + across, top + across, top - across}) {
         project(camera, pose, corner, p);
         label.corners.push_back(clamped(p, camera));
       }
@@ -478,7 +497,8 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
       a.vector = label.corners;
       for (size_t i = a.vector.size(); i > 1; --i) std::swap(a.vector[i - 1], a.vector[rng() % i]);
     } else {
-      a.vector = {{label.box.x, label.box.y}, {label.box.x + label.box.width, label.box.y + label.box.height}};
+      a.vector = {{label.box.x, label.box.y},
+                  {label.box.x + label.box.width, label.box.y + label.box.height}};
     }
     scene.annotations.push_back(a);
     if (truth) truth->objects.push_back(label);

@@ -64,7 +64,9 @@ std::vector<FacePlane> truncated_icosahedron_faces() {
   const double norm2 = v[0].dot(v[0]);
   for (const cv::Vec3d& corner : v)  // a cut point (2 c + neighbour) / 3; c . neighbour = |c|^2 - 2
     faces.push_back({cv::normalize(corner), (3 * norm2 - 2) / (3 * std::sqrt(norm2)), true});
-  const auto is_edge = [&](size_t a, size_t b) { return std::abs(cv::norm(v[a] - v[b]) - 2) < 1e-9; };
+  const auto is_edge = [&](size_t a, size_t b) {
+    return std::abs(cv::norm(v[a] - v[b]) - 2) < 1e-9;
+  };
   for (size_t a = 0; a < v.size(); ++a)
     for (size_t b = a + 1; b < v.size(); ++b)
       for (size_t c = b + 1; c < v.size(); ++c)
@@ -93,8 +95,10 @@ cv::Mat football_texture(int width) {
       bool pentagon = false;
       for (const FacePlane& f : faces) {
         const double reach = ray.dot(f.normal) / f.distance;
-        if (reach > best) second = best, best = reach, pentagon = f.pentagon;
-        else if (reach > second) second = reach;
+        if (reach > best)
+          second = best, best = reach, pentagon = f.pentagon;
+        else if (reach > second)
+          second = reach;
       }
       const bool on_seam = (best - second) / best < seam;
       const uchar grey = on_seam ? 70 : pentagon ? 25 : 240;
@@ -195,7 +199,7 @@ Mesh make_robot(double height) {
     return make_box({x0 * h, y0 * h, z0 * h}, {x1 * h, y1 * h, z1 * h}, body);
   };
   // Proportions of a kid-size humanoid, in units of its height.
-  Mesh robot = box(-0.14f, -0.06f, 0.00f, -0.02f, 0.12f, 0.03f);        // left foot
+  Mesh robot = box(-0.14f, -0.06f, 0.00f, -0.02f, 0.12f, 0.03f);  // left foot
   append_mesh(robot, box(0.02f, -0.06f, 0.00f, 0.14f, 0.12f, 0.03f), cv::Matx44d::eye());
   append_mesh(robot, box(-0.12f, -0.04f, 0.03f, -0.04f, 0.04f, 0.45f), cv::Matx44d::eye());
   append_mesh(robot, box(0.04f, -0.04f, 0.03f, 0.12f, 0.04f, 0.45f), cv::Matx44d::eye());
@@ -203,13 +207,14 @@ Mesh make_robot(double height) {
   append_mesh(robot, box(-0.22f, -0.04f, 0.42f, -0.15f, 0.04f, 0.78f), cv::Matx44d::eye());
   append_mesh(robot, box(0.15f, -0.04f, 0.42f, 0.22f, 0.04f, 0.78f), cv::Matx44d::eye());
   append_mesh(robot, box(-0.08f, -0.07f, 0.82f, 0.08f, 0.07f, 1.00f), cv::Matx44d::eye());
-  append_mesh(robot,
-              make_box({-0.1f * h, 0.07f * h, 0.55f * h}, {0.1f * h, 0.075f * h, 0.72f * h}, marker),
-              cv::Matx44d::eye());
+  append_mesh(
+      robot, make_box({-0.1f * h, 0.07f * h, 0.55f * h}, {0.1f * h, 0.075f * h, 0.72f * h}, marker),
+      cv::Matx44d::eye());
   // One material per name: the parts share "body", and the marker is the second.
   std::vector<MeshMaterial> materials = {body, marker};
   for (size_t t = 0; t < robot.triangle_material.size(); ++t)
-    robot.triangle_material[t] = robot.materials[size_t(robot.triangle_material[t])].name == "marker";
+    robot.triangle_material[t] =
+        robot.materials[size_t(robot.triangle_material[t])].name == "marker";
   robot.materials = materials;
   return robot;
 }
@@ -224,12 +229,13 @@ Mesh make_field(const FieldSpec& s, const cv::Vec3f& grass_rgb, double stripe_co
   // The texture: field x runs right, field y up (row 0 is the far side, y = +total_y / 2).
   cv::Mat grass(size, CV_32FC3);
   cv::RNG(seed).fill(grass, cv::RNG::NORMAL, 0, 6);  // the grain of the turf
-  const double stripe = s.length / 18;  // mowing stripes across the field
+  const double stripe = s.length / 18;               // mowing stripes across the field
   for (int row = 0; row < size.height; ++row)
     for (int col = 0; col < size.width; ++col) {
       const double x = col / s.texels_per_metre - total_x / 2;
       const float light = 1 + float(stripe_contrast) * (int(std::floor(x / stripe)) % 2 ? 1 : -1);
-      for (int k = 0; k < 3; ++k) grass.at<cv::Vec3f>(row, col)[k] += 255 * grass_rgb[2 - k] * light;
+      for (int k = 0; k < 3; ++k)
+        grass.at<cv::Vec3f>(row, col)[k] += 255 * grass_rgb[2 - k] * light;
     }
   cv::Mat texture;
   grass.convertTo(texture, CV_8UC3);
@@ -340,7 +346,8 @@ aiMesh* assimp_part(const Mesh& mesh, int material, const cv::Matx33d& rotation)
     const cv::Vec3d n = rotation * cv::Vec3d(mesh.normals[v]);
     part->mVertices[k] = aiVector3D(float(p[0]), float(p[1]), float(p[2]));
     part->mNormals[k] = aiVector3D(float(n[0]), float(n[1]), float(n[2]));
-    if (!mesh.uvs.empty()) part->mTextureCoords[0][k] = aiVector3D(mesh.uvs[v][0], mesh.uvs[v][1], 0);
+    if (!mesh.uvs.empty())
+      part->mTextureCoords[0][k] = aiVector3D(mesh.uvs[v][0], mesh.uvs[v][1], 0);
   }
   part->mNumFaces = unsigned(triangles.size());
   part->mFaces = new aiFace[triangles.size()];
@@ -391,9 +398,8 @@ void write_gltf(const Mesh& mesh, const std::string& path) {
       scene.mMaterials[k] = assimp_material(mesh.materials[k], texture);
     }
     const cv::Matx44d z_to_y = y_up_to_z_up().inv();
-    const cv::Matx33d rotation(z_to_y(0, 0), z_to_y(0, 1), z_to_y(0, 2), z_to_y(1, 0),
-                               z_to_y(1, 1), z_to_y(1, 2), z_to_y(2, 0), z_to_y(2, 1),
-                               z_to_y(2, 2));
+    const cv::Matx33d rotation(z_to_y(0, 0), z_to_y(0, 1), z_to_y(0, 2), z_to_y(1, 0), z_to_y(1, 1),
+                               z_to_y(1, 2), z_to_y(2, 0), z_to_y(2, 1), z_to_y(2, 2));
     std::vector<aiMesh*> parts;
     for (int k = 0; k < int(mesh.materials.size()); ++k)
       if (aiMesh* part = assimp_part(mesh, k, rotation)) parts.push_back(part);

@@ -223,7 +223,7 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
         y << "    - {type: " << a.type << ", in_image: " << (a.in_image ? "true" : "false");
         if (a.in_image) {
           y << ", blurred: " << (a.blurred ? "true" : "false")
-          << ", concealed: " << (a.concealed ? "true" : "false") << ", vector: [";
+            << ", concealed: " << (a.concealed ? "true" : "false") << ", vector: [";
           for (size_t k = 0; k < a.vector.size(); ++k)
             y << (k ? "," : "") << "[" << a.vector[k].x << "," << a.vector[k].y << "]";
           y << "]";
@@ -252,8 +252,9 @@ void write_synthetic_export(const std::string& dir, const SynthOptions& options,
     throw std::runtime_error(std::string("cannot write annotations.yaml: ") + std::strerror(errno));
   }
   try {
-    write_image_atomically((temporary / "preview.png").string(),
-                           tile_images(previews, 4, {320, 320 * previews[0].rows / previews[0].cols}));
+    write_image_atomically(
+        (temporary / "preview.png").string(),
+        tile_images(previews, 4, {320, 320 * previews[0].rows / previews[0].cols}));
   } catch (...) {
     fs::remove_all(temporary);
     throw;

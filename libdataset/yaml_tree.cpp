@@ -232,7 +232,8 @@ namespace xyolo::dataset {
 nlohmann::json parse_yaml_config(const std::string& text, const std::string& file,
                                  const std::string& schema_name, const std::string& what) {
   const YamlNode root = parse_yaml(text, file);
-  if (root.kind != YamlNode::Kind::kMap && !root.is_null()) throw InputError({file, root.line}, what);
+  if (root.kind != YamlNode::Kind::kMap && !root.is_null())
+    throw InputError({file, root.line}, what);
   const nlohmann::json json =
       root.kind == YamlNode::Kind::kMap ? yaml_to_json(root) : nlohmann::json::object();
   const auto problems = validate_against_schema(json, schema_name);

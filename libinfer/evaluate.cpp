@@ -89,7 +89,8 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images,
       precision.push_back(tp + fp > 0 ? double(tp) / (tp + fp) : 0);
       recall.push_back(result.per_class[k].truths > 0 ? double(tp) / result.per_class[k].truths
                                                       : 0);
-      if (r.cls == k) result.per_class[k].curve.push_back({r.confidence, precision.back(), recall.back()});
+      if (r.cls == k)
+        result.per_class[k].curve.push_back({r.confidence, precision.back(), recall.back()});
     }
     result.per_class[k].ap = average_precision(precision, recall, options.points);
     result.map += result.per_class[k].ap / std::max(classes, 1);
@@ -108,7 +109,8 @@ PrPoint best_f1_point(const std::vector<PrPoint>& curve) {
   PrPoint best;
   double best_f1 = -1;
   for (const PrPoint& p : curve) {
-    const double f1 = p.precision + p.recall > 0 ? 2 * p.precision * p.recall / (p.precision + p.recall) : 0;
+    const double f1 =
+        p.precision + p.recall > 0 ? 2 * p.precision * p.recall / (p.precision + p.recall) : 0;
     if (f1 > best_f1) best_f1 = f1, best = p;
   }
   return best;

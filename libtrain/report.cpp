@@ -46,8 +46,7 @@ ScoredModel score_model(const std::string& label, const std::string& cfg,
     const auto start = std::chrono::steady_clock::now();
     detector.detect(rgb.data, rgb.cols, rgb.rows, {.25f, options.nms});
     const double elapsed =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-            .count();
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     if (k >= 3) ms.push_back(elapsed);
   }
   std::nth_element(ms.begin(), ms.begin() + long(ms.size() / 2), ms.end());
@@ -97,11 +96,20 @@ std::string escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -124,8 +132,8 @@ std::string inline_png(const cv::Mat& image, const std::string& alt) {
   std::vector<uchar> png;
   if (image.empty() || !cv::imencode(".png", image, png)) return "";
   std::string base64(4 * ((png.size() + 2) / 3) + 1, '\0');
-  const int length = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(base64.data()), png.data(),
-                                     int(png.size()));
+  const int length =
+      EVP_EncodeBlock(reinterpret_cast<unsigned char*>(base64.data()), png.data(), int(png.size()));
   base64.resize(size_t(std::max(0, length)));
   return "<img alt=\"" + escape(alt) + "\" src=\"data:image/png;base64," + base64 + "\">";
 }
@@ -160,7 +168,8 @@ LossRows read_loss_csv(const fs::path& path) {
       rows.iterations.push_back(std::stoi(f[0]));
       rows.loss.push_back(std::stod(f[2]));
       rows.avg_loss.push_back(std::stod(f[3]));
-      if (f.size() > 7 && !f[7].empty()) rows.maps.emplace_back(rows.iterations.back(), std::stod(f[7]));
+      if (f.size() > 7 && !f[7].empty())
+        rows.maps.emplace_back(rows.iterations.back(), std::stod(f[7]));
     } catch (const std::exception&) {
       rows.iterations.resize(rows.loss.size());
     }
@@ -196,7 +205,8 @@ cv::Mat pr_chart(const infer::Evaluation& e) {
     for (const infer::PrPoint& p : c.curve) line.push_back(at(p.recall, p.precision));
     if (line.size() > 1) cv::polylines(chart, line, false, colour, 2, cv::LINE_AA);
     const infer::PrPoint best = infer::best_f1_point(c.curve);
-    if (!c.curve.empty()) cv::circle(chart, at(best.recall, best.precision), 6, colour, 2, cv::LINE_AA);
+    if (!c.curve.empty())
+      cv::circle(chart, at(best.recall, best.precision), 6, colour, 2, cv::LINE_AA);
     cv::putText(chart, c.name + " AP " + pct(c.ap), {left + 15, H - bottom - 15 - 20 * int(k)},
                 cv::FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv::LINE_AA);
   }
@@ -215,17 +225,20 @@ Outcome draw_outcome(const infer::ImageEvaluation& image, const std::vector<Clas
   Outcome o;
   std::vector<const infer::Detection*> kept;
   for (const infer::Detection& d : image.detections)
-    if (d.cls >= 0 && size_t(d.cls) < at.size() && d.confidence >= at[size_t(d.cls)].point.confidence &&
+    if (d.cls >= 0 && size_t(d.cls) < at.size() &&
+        d.confidence >= at[size_t(d.cls)].point.confidence &&
         at[size_t(d.cls)].point.confidence > 0)
       kept.push_back(&d);
-  std::sort(kept.begin(), kept.end(), [](auto* a, auto* b) { return a->confidence > b->confidence; });
+  std::sort(kept.begin(), kept.end(),
+            [](auto* a, auto* b) { return a->confidence > b->confidence; });
   std::vector<bool> taken(image.truths.size(), false);
   const int thickness = canvas ? std::max(2, canvas->cols / 300) : 1;
   for (const infer::Detection* d : kept) {
     int match = -1;
     float best = .5f;
     for (size_t j = 0; j < image.truths.size(); ++j)
-      if (!taken[j] && image.truths[j].cls == d->cls && infer::iou(d->box, image.truths[j].box) > best)
+      if (!taken[j] && image.truths[j].cls == d->cls &&
+          infer::iou(d->box, image.truths[j].box) > best)
         best = infer::iou(d->box, image.truths[j].box), match = int(j);
     if (match >= 0) taken[size_t(match)] = true;
     ++(match >= 0 ? o.tp : o.fp);
@@ -245,7 +258,8 @@ Outcome draw_outcome(const infer::ImageEvaluation& image, const std::vector<Clas
   return o;
 }
 
-cv::Mat detections_sheet(const ScoredModel& m, const std::vector<ClassThreshold>& at, size_t count) {
+cv::Mat detections_sheet(const ScoredModel& m, const std::vector<ClassThreshold>& at,
+                         size_t count) {
   std::vector<Outcome> outcomes;
   for (size_t i = 0; i < m.score.images.size(); ++i) {
     Outcome o = draw_outcome(m.score.images[i], at, nullptr);
@@ -291,7 +305,8 @@ void dataset_section(std::ostream& html, const ReportInputs& in) {
     for (const auto& b : s.value("boxes", nlohmann::json::array())) html << "<td>" << b << "</td>";
     html << "</tr>\n";
   }
-  html << "</table>\n<h3>The split's groups</h3>\n<table><tr><th>group</th><th>images</th><th>side</th></tr>\n";
+  html << "</table>\n<h3>The split's "
+          "groups</h3>\n<table><tr><th>group</th><th>images</th><th>side</th></tr>\n";
   for (const auto& g : d["split"].value("groups", nlohmann::json::array()))
     html << "<tr><td>" << escape(g.value("name", "")) << "</td><td>" << g.value("images", 0)
          << "</td><td>" << escape(g.value("side", "")) << "</td></tr>\n";
@@ -303,15 +318,16 @@ void dataset_section(std::ostream& html, const ReportInputs& in) {
     std::vector<std::string> names;
     for (const auto& c : classes) names.push_back(c.get<std::string>());
     html << "<h3>Box sizes and places</h3>\n"
-         << inline_png(dataset::stats_chart(dataset::compute_stats(all, names)), "dataset statistics")
+         << inline_png(dataset::stats_chart(dataset::compute_stats(all, names)),
+                       "dataset statistics")
          << "\n";
   } catch (const std::exception& e) {
     html << "<p>Statistics unavailable: " << escape(e.what()) << "</p>\n";
   }
   const nlohmann::json v = read_json(dir / "validation.json");
   const nlohmann::json problems = v.value("problems", nlohmann::json::array());
-  html << "<h3>Validation</h3>\n<p>" << v.value("errors", 0) << " errors, " << v.value("warnings", 0)
-       << " warnings.</p>\n";
+  html << "<h3>Validation</h3>\n<p>" << v.value("errors", 0) << " errors, "
+       << v.value("warnings", 0) << " warnings.</p>\n";
   if (!problems.empty()) {
     html << "<table><tr><th>severity</th><th>where</th><th>problem</th></tr>\n";
     size_t shown = 0;
@@ -338,8 +354,9 @@ void training_section(std::ostream& html, const ReportInputs& in) {
     html << inline_png(training_chart(rows.iterations, rows.loss, rows.avg_loss, rows.maps, planned,
                                       "loss and validation mAP@0.5"),
                        "training chart")
-         << "\n<p>" << rows.iterations.back() << " of " << planned << " planned iterations; final average loss "
-         << fixed(rows.avg_loss.back(), 3) << ".</p>\n";
+         << "\n<p>" << rows.iterations.back() << " of " << planned
+         << " planned iterations; final average loss " << fixed(rows.avg_loss.back(), 3)
+         << ".</p>\n";
   }
   const nlohmann::json verdict = read_json(dir / "verdict.json");
   if (!verdict.is_null()) {
@@ -348,8 +365,8 @@ void training_section(std::ostream& html, const ReportInputs& in) {
          << pct(verdict.value("probability", 0.0));
     if (verdict.contains("reason")) html << ": " << escape(verdict.value("reason", ""));
     if (verdict.contains("criteria"))
-      html << " (criteria: burn-in " << fixed(verdict["criteria"].value("burn_in", 0.0), 3) << ", final "
-           << fixed(verdict["criteria"].value("final", 0.0), 3) << ", from "
+      html << " (criteria: burn-in " << fixed(verdict["criteria"].value("burn_in", 0.0), 3)
+           << ", final " << fixed(verdict["criteria"].value("final", 0.0), 3) << ", from "
            << escape(verdict["criteria"].value("source", "")) << ").";
     if (run.contains("early_abort"))
       html << " The run stops on an abort verdict (--early-abort) and keeps its best weights.";
@@ -374,15 +391,18 @@ void results_section(std::ostream& html, const ReportInputs& in) {
   html << "<th>threshold</th><th>precision</th><th>recall</th><th>F1</th></tr>\n";
   for (size_t k = 0; k < at.size(); ++k) {
     const infer::ClassAp& c = m.score.evaluation.per_class[k];
-    html << "<tr><td>" << escape(c.name) << "</td><td>" << c.truths << "</td><td>" << pct(c.ap) << "</td>";
+    html << "<tr><td>" << escape(c.name) << "</td><td>" << c.truths << "</td><td>" << pct(c.ap)
+         << "</td>";
     if (in.baseline) {
       const auto& theirs = in.baseline->score.evaluation.per_class;
       html << "<td>" << (k < theirs.size() ? pct(theirs[k].ap) : "") << "</td>";
     }
-    html << "<td>" << fixed(at[k].point.confidence, 3) << "</td><td>" << fixed(at[k].point.precision, 2)
-         << "</td><td>" << fixed(at[k].point.recall, 2) << "</td><td>" << fixed(at[k].f1, 2) << "</td></tr>\n";
+    html << "<td>" << fixed(at[k].point.confidence, 3) << "</td><td>"
+         << fixed(at[k].point.precision, 2) << "</td><td>" << fixed(at[k].point.recall, 2)
+         << "</td><td>" << fixed(at[k].f1, 2) << "</td></tr>\n";
   }
-  html << "<tr><td><b>mAP@0.5</b></td><td></td><td><b>" << pct(m.score.evaluation.map) << "</b></td>";
+  html << "<tr><td><b>mAP@0.5</b></td><td></td><td><b>" << pct(m.score.evaluation.map)
+       << "</b></td>";
   if (in.baseline) html << "<td><b>" << pct(in.baseline->score.evaluation.map) << "</b></td>";
   html << "<td></td><td></td><td></td><td></td></tr></table>\n"
        << "<h3>Precision and recall</h3>\n"
@@ -403,9 +423,9 @@ void model_section(std::ostream& html, const ReportInputs& in) {
   std::vector<const ScoredModel*> models = {&in.model};
   if (in.baseline) models.push_back(&*in.baseline);
   for (const ScoredModel* m : models)
-    html << "<tr><td>" << escape(m->label) << "</td><td>" << m->input_width << "x" << m->input_height
-         << "</td><td>" << fixed(m->weights_bytes / 1e6, 2) << " MB</td><td>" << fixed(m->float_ops / 1e9, 3)
-         << "</td><td>" << fixed(m->latency_ms, 2) << " ms</td><td>"
+    html << "<tr><td>" << escape(m->label) << "</td><td>" << m->input_width << "x"
+         << m->input_height << "</td><td>" << fixed(m->weights_bytes / 1e6, 2) << " MB</td><td>"
+         << fixed(m->float_ops / 1e9, 3) << "</td><td>" << fixed(m->latency_ms, 2) << " ms</td><td>"
          << fixed(1000 / std::max(1e-6, m->latency_ms), 0) << "</td><td>"
          << fixed(kPiFlopsPerSecond / std::max(1.0, m->float_ops), 1) << "</td></tr>\n";
   html << "</table>\n<p>Latency: the median of 30 frames on one thread of this machine, frame to "
@@ -417,22 +437,25 @@ void model_section(std::ostream& html, const ReportInputs& in) {
 
 void write_report(const ReportInputs& in, const std::string& path) {
   std::ostringstream html;
-  html << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
-       << escape(in.title) << "</title>\n<style>\n"
-       << "body{font-family:sans-serif;max-width:1280px;margin:2em auto;padding:0 1em;color:#222}\n"
-       << "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:3px 8px;"
-          "text-align:right}th{background:#f3f3f3}td:first-child{text-align:left}\n"
-       << ".deploy{font-size:1.3em;padding:.6em 1em;background:#eef6ee;border-left:6px solid #3a3}\n"
-       << "img{max-width:100%;display:block;margin:.5em 0}pre{background:#f6f6f6;padding:.6em;"
-          "overflow-x:auto}\n</style></head><body>\n<h1>" << escape(in.title) << "</h1>\n"
-       << "<p class=\"deploy\">" << escape(in.deploy_line) << "</p>\n";
+  html
+      << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
+      << escape(in.title) << "</title>\n<style>\n"
+      << "body{font-family:sans-serif;max-width:1280px;margin:2em auto;padding:0 1em;color:#222}\n"
+      << "table{border-collapse:collapse;margin:.5em 0}td,th{border:1px solid #ccc;padding:3px 8px;"
+         "text-align:right}th{background:#f3f3f3}td:first-child{text-align:left}\n"
+      << ".deploy{font-size:1.3em;padding:.6em 1em;background:#eef6ee;border-left:6px solid #3a3}\n"
+      << "img{max-width:100%;display:block;margin:.5em 0}pre{background:#f6f6f6;padding:.6em;"
+         "overflow-x:auto}\n</style></head><body>\n<h1>"
+      << escape(in.title) << "</h1>\n"
+      << "<p class=\"deploy\">" << escape(in.deploy_line) << "</p>\n";
   if (!in.stage_seconds.empty()) {
     html << "<table><tr>";
     double total = 0;
     for (const auto& [stage, seconds] : in.stage_seconds)
       html << "<th>" << escape(stage) << "</th>", total += seconds;
     html << "<th>total</th></tr><tr>";
-    for (const auto& [stage, seconds] : in.stage_seconds) html << "<td>" << fixed(seconds, 1) << " s</td>";
+    for (const auto& [stage, seconds] : in.stage_seconds)
+      html << "<td>" << fixed(seconds, 1) << " s</td>";
     html << "<td>" << fixed(total, 1) << " s</td></tr></table>\n";
   }
   dataset_section(html, in);

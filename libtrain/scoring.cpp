@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <atomic>
 #include <memory>
-#include <stdexcept>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include <opencv2/imgcodecs.hpp>
@@ -44,8 +44,8 @@ TestScore score_test_list(const std::string& cfg, const std::string& weights,
         const auto found = std::find(names.begin(), names.end(), a.type);
         const int cls = found == names.end() ? -1 : int(found - names.begin());
         image.truths.push_back({cls,
-                                {float(a.vector[0].x), float(a.vector[0].y),
-                                 float(a.vector[1].x), float(a.vector[1].y)}});
+                                {float(a.vector[0].x), float(a.vector[0].y), float(a.vector[1].x),
+                                 float(a.vector[1].y)}});
       }
       progress.advance();
     }

@@ -390,7 +390,8 @@ void Run::show_progress(float loss, float rate, double images_per_s, bool final)
                               ? std::string("-")
                               : cv::format("%.1f%%", 100 * state_.validation_maps.back().second);
   std::snprintf(
-      line, sizeof line, "train: %d/%s  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left%s%s",
+      line, sizeof line,
+      "train: %d/%s  loss %.3f  avg %.3f  lr %.2g  %.0f img/s  mAP %s  %s left%s%s",
       state_.iteration, state_.planned ? std::to_string(state_.planned).c_str() : "(planning)",
       loss, state_.avg_loss, rate, images_per_s, map.c_str(), duration_text(time_left()).c_str(),
       verdict_shown_.empty() ? "" : "  verdict ", verdict_shown_.c_str());

@@ -103,9 +103,9 @@ TEST(MainJob, TheDemoScriptRunsEndToEnd) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("mAP@0.5 = "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("deploy the new model"), std::string::npos) << r.output;
-  for (const char* file : {"retrain/dataset/obj.data", "show/contact-sheet.png", "dataset-stats.png",
-                           "retrain/model/model.json", "retrain/train/chart.png",
-                           "retrain/report.html"})
+  for (const char* file :
+       {"retrain/dataset/obj.data", "show/contact-sheet.png", "dataset-stats.png",
+        "retrain/model/model.json", "retrain/train/chart.png", "retrain/report.html"})
     EXPECT_TRUE(fs::exists(dir.path() / file)) << file;
   int drawn = 0;
   for (const auto& entry : fs::directory_iterator(dir.path() / "detections")) drawn += 1;

@@ -21,7 +21,9 @@ class Retrain : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("xyolo-retrain");
-    ASSERT_EQ(run_xyolo("synth -n 60 --seed 5 --size 160x120 --quiet -o " + dir_->str("synth")).exit_code, 0);
+    ASSERT_EQ(
+        run_xyolo("synth -n 60 --seed 5 --size 160x120 --quiet -o " + dir_->str("synth")).exit_code,
+        0);
     export_ = dir_->str("synth/annotations.yaml") + " --images " + dir_->str("synth/images");
     first_ = new CommandResult(run_xyolo("retrain " + export_ + " -o " + dir_->str("run") +
                                          " --iterations 20 --threads 2 --baseline " XYOLO_SOURCE_DIR
@@ -48,8 +50,7 @@ void expect_self_contained(const std::string& html) {
     const size_t src = html.find("src=\"", at);
     ASSERT_NE(src, std::string::npos);
     const std::string png = "data:image/png;base64,iVBORw0KGgo";
-    EXPECT_EQ(html.compare(src + 5, png.size(), png), 0)
-        << html.substr(at, 80);
+    EXPECT_EQ(html.compare(src + 5, png.size(), png), 0) << html.substr(at, 80);
   }
   EXPECT_GE(images, 4) << "statistics, training chart, PR curves, detections";
   EXPECT_EQ(html.find("http://"), std::string::npos);
@@ -75,20 +76,26 @@ BrowserView open_in_chromium(const fs::path& report) {
   const fs::path harness = report.parent_path() / (report.stem().string() + "-harness.html");
   write_text(harness,
              "<!DOCTYPE html><html><head><title>pending</title></head><body>\n"
-             "<iframe id=\"f\" src=\"" + report.filename().string() + "\" width=\"1280\" height=\"800\"></iframe>\n"
-             "<script>document.getElementById('f').onload = function () {\n"
-             "  var images = this.contentDocument.images, broken = 0;\n"
-             "  for (var i = 0; i < images.length; ++i)\n"
-             "    if (!(images[i].complete && images[i].naturalWidth > 0)) ++broken;\n"
-             "  document.title = 'images=' + images.length + ' broken=' + broken;\n"
-             "};</script></body></html>\n");
+             "<iframe id=\"f\" src=\"" +
+                 report.filename().string() +
+                 "\" width=\"1280\" height=\"800\"></iframe>\n"
+                 "<script>document.getElementById('f').onload = function () {\n"
+                 "  var images = this.contentDocument.images, broken = 0;\n"
+                 "  for (var i = 0; i < images.length; ++i)\n"
+                 "    if (!(images[i].complete && images[i].naturalWidth > 0)) ++broken;\n"
+                 "  document.title = 'images=' + images.length + ' broken=' + broken;\n"
+                 "};</script></body></html>\n");
   const CommandResult r = run_shell(
-      "timeout 120 " + chromium() + " --headless=new --no-sandbox --disable-gpu "
+      "timeout 120 " + chromium() +
+      " --headless=new --no-sandbox --disable-gpu "
       "--allow-file-access-from-files --virtual-time-budget=10000 --enable-logging=stderr --v=0 "
-      "--dump-dom 'file://" + harness.string() + "' 2> '" + harness.string() + ".log'");
+      "--dump-dom 'file://" +
+      harness.string() + "' 2> '" + harness.string() + ".log'");
   BrowserView view;
-  std::sscanf(r.output.substr(r.output.find("<title>") == std::string::npos ? 0 : r.output.find("<title>")).c_str(),
-              "<title>images=%d broken=%d", &view.images, &view.broken);
+  std::sscanf(
+      r.output.substr(r.output.find("<title>") == std::string::npos ? 0 : r.output.find("<title>"))
+          .c_str(),
+      "<title>images=%d broken=%d", &view.images, &view.broken);
   std::istringstream log(read_text(harness.string() + ".log"));
   for (std::string line; std::getline(log, line);)
     if (line.find(":CONSOLE") != std::string::npos) view.console.push_back(line);
@@ -109,10 +116,11 @@ TEST_F(Retrain, TheReportRendersInHeadlessChromium) {
   EXPECT_GE(view.images, 4);
   EXPECT_EQ(view.broken, 0);
   EXPECT_TRUE(view.console.empty()) << view.console.front();
-  const CommandResult shot = run_shell(
-      "cd '" + copy.string() + "' && timeout 120 " + chromium() + " --headless=new --no-sandbox "
-      "--disable-gpu --window-size=1280,2400 --screenshot=shot.png 'file://" + (copy / "report.html").string() +
-      "' > /dev/null 2>&1");
+  const CommandResult shot =
+      run_shell("cd '" + copy.string() + "' && timeout 120 " + chromium() +
+                " --headless=new --no-sandbox "
+                "--disable-gpu --window-size=1280,2400 --screenshot=shot.png 'file://" +
+                (copy / "report.html").string() + "' > /dev/null 2>&1");
   const cv::Mat screenshot = cv::imread((copy / "shot.png").string(), cv::IMREAD_GRAYSCALE);
   ASSERT_FALSE(screenshot.empty()) << shot.output;
   cv::Scalar mean, deviation;
@@ -129,7 +137,8 @@ TEST_F(Retrain, TheReportRendersInHeadlessChromium) {
 
 TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
   ASSERT_EQ(first_->exit_code, 0) << first_->output;
-  for (const char* stage : {"[1/5] convert", "[2/5] train", "[3/5] score", "[4/5] export", "[5/5] report"})
+  for (const char* stage :
+       {"[1/5] convert", "[2/5] train", "[3/5] score", "[4/5] export", "[5/5] report"})
     EXPECT_NE(first_->output.find(stage), std::string::npos) << stage << "\n" << first_->output;
   EXPECT_TRUE(fs::exists(dir_->path() / "run/model/model.json"));
   EXPECT_TRUE(fs::exists(dir_->path() / "run/model/model.weights"));
@@ -152,8 +161,8 @@ TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
 
 TEST_F(Retrain, TheReportsFiguresAreEvals) {
   ASSERT_EQ(first_->exit_code, 0) << first_->output;
-  const CommandResult eval =
-      run_xyolo("eval " + dir_->str("run/model") + " " + dir_->str("run/dataset") + " --json --quiet");
+  const CommandResult eval = run_xyolo("eval " + dir_->str("run/model") + " " +
+                                       dir_->str("run/dataset") + " --json --quiet");
   ASSERT_EQ(eval.exit_code, 0) << eval.output;
   const nlohmann::json e = nlohmann::json::parse(eval.output);
   char map[32];
@@ -196,18 +205,23 @@ TEST_F(Retrain, ErrorsInTheExportStopTheRunBeforeTraining) {
 TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
   const std::string run = dir_->str("interrupted");
   // Ctrl-C once training has logged 5 iterations (a fixed delay would race a fast machine).
-  const CommandResult stopped = run_shell(
-      "'" XYOLO_BINARY "' retrain " + export_ + " -o " + run +
-      " --iterations 40 --threads 2 > " + run + ".log 2>&1 & pid=$!; "
-      "for i in $(seq 600); do [ \"$(wc -l < " + run + "/train/loss.csv 2>/dev/null || echo 0)\" -gt 5 ] && break; "
-      "sleep 0.1; done; kill -INT $pid; wait $pid; code=$?; cat " + run + ".log; exit $code");
+  const CommandResult stopped =
+      run_shell("'" XYOLO_BINARY "' retrain " + export_ + " -o " + run +
+                " --iterations 40 --threads 2 > " + run +
+                ".log 2>&1 & pid=$!; "
+                "for i in $(seq 600); do [ \"$(wc -l < " +
+                run +
+                "/train/loss.csv 2>/dev/null || echo 0)\" -gt 5 ] && break; "
+                "sleep 0.1; done; kill -INT $pid; wait $pid; code=$?; cat " +
+                run + ".log; exit $code");
   ASSERT_EQ(stopped.exit_code, 130) << stopped.output;
   EXPECT_NE(stopped.output.find("resume with: xyolo retrain --resume -o " + run), std::string::npos)
       << stopped.output;
   EXPECT_FALSE(fs::exists(fs::path(run) / "report.html"));
   const CommandResult resumed = run_xyolo("retrain --resume -o " + run + " --threads 2");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_NE(resumed.output.find("continue the interrupted training"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("continue the interrupted training"), std::string::npos)
+      << resumed.output;
   EXPECT_EQ(resumed.output.find("[1/5] convert"), std::string::npos) << "the conversion was done";
   EXPECT_TRUE(fs::exists(fs::path(run) / "report.html"));
   const nlohmann::json record = nlohmann::json::parse(read_text(fs::path(run) / "retrain.json"));

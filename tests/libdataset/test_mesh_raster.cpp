@@ -214,7 +214,8 @@ TEST(Raster, AShadowFallsOnTheGroundUnderTheSun) {
 TEST(Raster, MipmapsFilterADistantTexture) {
   cv::Mat checker(256, 256, CV_8UC3);
   for (int y = 0; y < 256; ++y)
-    for (int x = 0; x < 256; ++x) checker.at<cv::Vec3b>(y, x) = cv::Vec3b::all((x + y) % 2 ? 255 : 0);
+    for (int x = 0; x < 256; ++x)
+      checker.at<cv::Vec3b>(y, x) = cv::Vec3b::all((x + y) % 2 ? 255 : 0);
   Mesh far_square = square({1, 1, 1});
   far_square.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
   far_square.materials[0].texture = checker;

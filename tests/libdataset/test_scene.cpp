@@ -132,9 +132,8 @@ TEST(SceneLabels, ABallsBoxIsItsAnalyticProjectionWithAndWithoutDistortion) {
         if (o.type != "ball" || !well_inside(o.box, config.camera)) continue;
         const cv::Rect2d expected =
             analytic_sphere_box(config.camera, truth.pose, o.position, config.ball_diameter / 2);
-        for (const double error :
-             {o.box.x - expected.x, o.box.y - expected.y, o.box.br().x - expected.br().x,
-              o.box.br().y - expected.br().y})
+        for (const double error : {o.box.x - expected.x, o.box.y - expected.y,
+                                   o.box.br().x - expected.br().x, o.box.br().y - expected.br().y})
           worst = std::max(worst, std::abs(error));
         ++balls;
       }
@@ -281,8 +280,9 @@ TEST(SceneConfig, AnOpenCvCalibrationGivesTheProfile) {
   EXPECT_EQ(s.camera.width, 320) << "keys after the file override it";
   EXPECT_EQ(s.camera.k1, -0.2);
   write_text(dir.path() / "bad.yaml", "%YAML:1.0\nimage_width: 640\n");
-  EXPECT_NE(message_of<InputError>([&] { read_camera_calibration(dir.str("bad.yaml")); })
-                .find("camera_matrix"),
+  EXPECT_NE(message_of<InputError>([&] {
+              read_camera_calibration(dir.str("bad.yaml"));
+            }).find("camera_matrix"),
             std::string::npos);
 }
 

@@ -49,9 +49,9 @@ struct Light {
 };
 
 struct RenderTarget {
-  cv::Mat colour;  // CV_8UC3, BGR
-  cv::Mat depth;   // CV_32F, camera z of the nearest surface; +inf where nothing was drawn
-  cv::Mat ids;     // CV_32S, the object id of the nearest surface; -1 where nothing was drawn
+  cv::Mat colour;    // CV_8UC3, BGR
+  cv::Mat depth;     // CV_32F, camera z of the nearest surface; +inf where nothing was drawn
+  cv::Mat ids;       // CV_32S, the object id of the nearest surface; -1 where nothing was drawn
   cv::Mat shadowed;  // CV_8U, 255 where draw_shadow darkened the pixel
 };
 

@@ -42,7 +42,7 @@ struct SceneConfig {
   Range sun_elevation{25, 80};
   double motion_blur = 0.3;  // chance of camera motion blur
   Range motion_blur_px{3, 14};
-  double noise = 0.02;    // sensor noise, standard deviation as a fraction of 255
+  double noise = 0.02;  // sensor noise, standard deviation as a fraction of 255
   // Anti-aliasing: drawn at this multiple of the size, then reduced; 1 smooths the objects'
   // outlines instead (smooth_object_edges), 3x faster.
   int supersampling = 1;

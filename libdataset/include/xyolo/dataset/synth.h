@@ -52,7 +52,8 @@ struct SynthOptions {
 
 // Renders options.count scenes into DIR/images/ and writes DIR/annotations.yaml, an ImageTagger
 // YAML export in TORSO-21's merged shape (image names "<imageset>-synth_NNNNN.jpg"), and
-// DIR/preview.png, the first scenes with their labels drawn. The same seed gives the same files. Built in a temporary folder and renamed: nothing half-written.
+// DIR/preview.png, the first scenes with their labels drawn. The same seed gives the same files.
+// Built in a temporary folder and renamed: nothing half-written.
 void write_synthetic_export(const std::string& dir, const SynthOptions& options,
                             const SceneRenderer& renderer);
 

@@ -37,7 +37,7 @@ struct ClassAp {
   std::string name;
   double ap = 0;
   int truths = 0;
-  int tp = 0, fp = 0;  // at `thresh`
+  int tp = 0, fp = 0;          // at `thresh`
   std::vector<PrPoint> curve;  // at each of the class's ranked detections, confidence falling
 };
 

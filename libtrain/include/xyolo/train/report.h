@@ -26,8 +26,8 @@ struct ScoredModel {
   std::vector<std::string> names;
   TestScore score;
   double weights_bytes = 0;
-  double float_ops = 0;      // per frame, Darknet's count (2 x multiply-adds, XNOR included)
-  double latency_ms = 0;     // median over repeated frames on this machine, one thread
+  double float_ops = 0;   // per frame, Darknet's count (2 x multiply-adds, XNOR included)
+  double latency_ms = 0;  // median over repeated frames on this machine, one thread
   int input_width = 0, input_height = 0;
 };
 
@@ -57,8 +57,8 @@ struct ReportInputs {
   std::optional<ScoredModel> baseline;
   std::string deploy_line;
   std::vector<std::pair<std::string, double>> stage_seconds;  // what took how long
-  std::vector<std::string> commands;  // to reproduce the run
-  std::string augment_preview_png;    // a PNG file to show, or empty
+  std::vector<std::string> commands;                          // to reproduce the run
+  std::string augment_preview_png;                            // a PNG file to show, or empty
 };
 
 // Writes the report under a temporary name and renames it. Throws std::runtime_error.

@@ -22,7 +22,7 @@ struct ScoreOptions {
 };
 
 struct TestScore {
-  std::vector<std::string> image_paths;      // per test image
+  std::vector<std::string> image_paths;        // per test image
   std::vector<infer::ImageEvaluation> images;  // detections and truths, in pixels
   infer::Evaluation evaluation;
 };
