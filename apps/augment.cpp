@@ -47,40 +47,14 @@ static cv::Mat read_image(const dataset::ImageEntry& e) {
   return image;
 }
 
-// Each (image, copy) has its own generator, so threads and order do not change the output.
-static std::mt19937_64 copy_rng(uint64_t seed, size_t image, int copy) {
-  return std::mt19937_64(seed * 1000003u + image * 131u + uint64_t(copy));
-}
-
 static int run_preview(const AugmentOptions& o, const dataset::AugmentConfig& config) {
   const dataset::LoadedDataset loaded = dataset::load_darknet_dataset(o.dataset);
-  const auto& images = loaded.data.images;
-  if (images.empty()) throw std::runtime_error(o.dataset + ": no images");
-  std::vector<cv::Mat> tiles;
-  std::vector<std::string> captions;
-  const cv::Size cell(config.output.width, config.output.height);
-  for (int row = 0; row < o.rows && row < int(images.size()); ++row) {
-    const size_t index =
-        size_t(row) * images.size() / size_t(std::min<int>(o.rows, int(images.size())));
-    const dataset::Sample sample{read_image(images[index]),
-                                 dataset::boxes_of(images[index], loaded.class_names)};
-    cv::Mat original;
-    cv::resize(sample.image, original, cell, 0, 0, cv::INTER_AREA);
-    dataset::draw_boxes(original, sample.boxes, loaded.class_names);
-    tiles.push_back(original);
-    captions.push_back("original");
-    for (int k = 1; k < o.columns; ++k) {
-      std::mt19937_64 rng = copy_rng(o.seed, index, k);
-      dataset::Sample out = dataset::augment(sample, config, rng);
-      dataset::draw_boxes(out.image, out.boxes, loaded.class_names);
-      tiles.push_back(out.image);
-      captions.push_back("augmented " + std::to_string(k));
-    }
-  }
   const std::string png = o.out.empty() ? "augment-preview.png" : o.out;
-  dataset::write_image_atomically(png, dataset::tile_images(tiles, o.columns, cell, captions));
-  std::cout << "wrote " << png << " (" << tiles.size() / size_t(o.columns)
-            << " rows: original, then " << o.columns - 1 << " augmented)\n";
+  const cv::Mat grid = dataset::augmentation_preview(loaded, config, o.rows, o.columns, o.seed);
+  dataset::write_image_atomically(png, grid);
+  const int rows = std::min<int>(o.rows, int(loaded.data.images.size()));
+  std::cout << "wrote " << png << " (" << rows << " rows: original, then " << o.columns - 1
+            << " augmented)\n";
   return 0;
 }
 
@@ -116,7 +90,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
                                      dataset::boxes_of(entry, loaded.class_names)};
         const cv::Scalar mean = cv::mean(sample.image);
         for (int k = 0; k < o.copies; ++k) {
-          std::mt19937_64 rng = copy_rng(o.seed, i, k);
+          std::mt19937_64 rng = dataset::augmentation_rng(o.seed, i, k);
           dataset::AugmentCounts mine;
           const dataset::Sample copy = dataset::augment(sample, config, rng, &mine, &mean);
           const std::string name =

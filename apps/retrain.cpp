@@ -19,6 +19,9 @@
 #include "model_files.h"
 #include "runtime_options.h"
 #include "train_options.h"
+#include "xyolo/dataset/augment.h"
+#include "xyolo/dataset/draw.h"
+#include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/report.h"
 
 namespace fs = std::filesystem;
@@ -155,6 +158,23 @@ class Stages {
   Clock::time_point started_;
 };
 
+// What the run's augmentation does to its train images, for the report: RUN/augment-preview.png
+// (4 images, each with 3 augmented versions), drawn once.
+void write_augmentation_preview(const fs::path& run, const fs::path& dataset_dir,
+                                const fs::path& train_dir) {
+  const fs::path png = run / "augment-preview.png";
+  if (fs::exists(png)) return;
+  std::ifstream in(train_dir / "run.json");
+  const nlohmann::json record = nlohmann::json::parse(in);
+  const infer::Network network = infer::Network::from_cfg_file((train_dir / "train.cfg").string());
+  const dataset::AugmentConfig config =
+      train::training_augment(record.value("augment", std::string()), network);
+  dataset::write_image_atomically(
+      png.string(),
+      dataset::augmentation_preview(dataset::load_darknet_dataset(dataset_dir.string()), config, 4,
+                                    4, record.value("seed", uint64_t(1))));
+}
+
 // The finished stages' seconds, in the order they run.
 std::vector<std::pair<std::string, double>> stage_seconds(const nlohmann::json& stages) {
   std::vector<std::pair<std::string, double>> out;
@@ -180,6 +200,7 @@ train::ReportInputs score_for_report(const fs::path& run, const fs::path& datase
   report.title = "xyolo retrain: " + run.filename().string();
   report.dataset_dir = dataset_dir.string();
   report.train_dir = train_dir.string();
+  report.augment_preview_png = (run / "augment-preview.png").string();
   report.model =
       train::score_model("new model", files.cfg, files.weights, names, report.dataset_dir, score);
   if (!baseline.empty()) {
@@ -300,6 +321,7 @@ int run_retrain(RetrainCommand c) {
     }
     stages.end("train");
   }
+  write_augmentation_preview(run, dataset_dir, train_dir);
 
   // 3-5. Score, export and report.
   stages.begin(3, "score",

@@ -4,14 +4,20 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <filesystem>
+
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "colour_pass.h"
 #include "text_util.h"
+#include "xyolo/dataset/draw.h"
 #include "xyolo/dataset/error.h"
 #include "xyolo/dataset/schema.h"
 #include "yaml_tree.h"
+
+namespace fs = std::filesystem;
 
 namespace xyolo::dataset {
 namespace {
@@ -373,6 +379,36 @@ void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposur
   plan.hsv = true;
   plan.hue = float(hue), plan.saturation = float(saturation), plan.exposure = float(exposure);
   apply_colour(bgr, plan, bgr);
+}
+
+cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& config, int rows,
+                             int columns, uint64_t seed) {
+  const std::vector<ImageEntry>& images = dataset.data.images;
+  if (images.empty()) throw std::runtime_error("the dataset has no images to preview");
+  std::vector<cv::Mat> tiles;
+  std::vector<std::string> captions;
+  const cv::Size cell(config.output.width, config.output.height);
+  const int shown = std::min<int>(rows, int(images.size()));
+  for (int row = 0; row < shown; ++row) {
+    const size_t index = size_t(row) * images.size() / size_t(shown);
+    const std::string path = (fs::path(images[index].images_dir) / images[index].name).string();
+    const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
+    if (image.empty()) throw std::runtime_error(path + ": image cannot be decoded");
+    const Sample sample{image, boxes_of(images[index], dataset.class_names)};
+    cv::Mat original;
+    cv::resize(sample.image, original, cell, 0, 0, cv::INTER_AREA);
+    draw_boxes(original, sample.boxes, dataset.class_names);
+    tiles.push_back(original);
+    captions.push_back("original");
+    for (int k = 1; k < columns; ++k) {
+      std::mt19937_64 rng = augmentation_rng(seed, index, k);
+      Sample out = augment(sample, config, rng);
+      draw_boxes(out.image, out.boxes, dataset.class_names);
+      tiles.push_back(out.image);
+      captions.push_back("augmented " + std::to_string(k));
+    }
+  }
+  return tile_images(tiles, columns, cell, captions);
 }
 
 }  // namespace xyolo::dataset

@@ -144,8 +144,9 @@ TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
   EXPECT_TRUE(fs::exists(dir_->path() / "run/model/model.weights"));
   const std::string html = read_text(dir_->path() / "run/report.html");
   expect_self_contained(html);
-  for (const char* section : {"<h2>Dataset</h2>", "<h2>Training</h2>", "<h2>Test results</h2>",
-                              "<h2>Model</h2>", "<h2>Reproduce</h2>", "robot FPS"})
+  for (const char* section :
+       {"<h2>Dataset</h2>", "<h2>Augmentation</h2>", "<h2>Training</h2>", "<h2>Test results</h2>",
+        "<h2>Model</h2>", "<h2>Reproduce</h2>", "robot FPS"})
     EXPECT_NE(html.find(section), std::string::npos) << section;
   // The deploy line compares with the baseline, in the report and as the command's last line.
   const size_t at = first_->output.find("deploy the ");

@@ -15,6 +15,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/labels.h"
 
 namespace xyolo::dataset {
@@ -93,5 +94,17 @@ std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& config
 // wrapping), saturation and value multiplied, clamped, rounded. The colour pass of augment() runs
 // the same arithmetic.
 void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposure);
+
+// The generator of image `image`'s copy `copy`: its own per (image, copy), so that threads and
+// order do not change what `xyolo augment` writes.
+inline std::mt19937_64 augmentation_rng(uint64_t seed, size_t image, int copy) {
+  return std::mt19937_64(seed * 1000003u + image * 131u + uint64_t(copy));
+}
+
+// A picture of what augmentation does to a dataset: `rows` train images spread over the list,
+// each as it is (resized to the output size), then `columns - 1` augmented versions, with their
+// boxes drawn, from augmentation_rng(seed, image, copy): the same seed gives the same picture.
+cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& config, int rows,
+                             int columns, uint64_t seed);
 
 }  // namespace xyolo::dataset
