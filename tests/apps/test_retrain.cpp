@@ -228,3 +228,27 @@ TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
   const nlohmann::json record = nlohmann::json::parse(read_text(fs::path(run) / "retrain.json"));
   EXPECT_EQ(record["options"]["iterations"], 40);
 }
+
+// kill -9 during training, then --resume: with a fixed iteration count the report's figures are an
+// uninterrupted run's.
+TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
+  const auto results = [](const fs::path& report) {  // the test table, without timings
+    const std::string html = read_text(report);
+    const size_t from = html.find("<h2>Test results</h2>");
+    return html.substr(from, html.find("<h3>Precision and recall</h3>") - from);
+  };
+  const std::string whole = dir_->str("whole"), killed = dir_->str("killed");
+  ASSERT_EQ(
+      run_xyolo("retrain " + export_ + " -o " + whole + " --iterations 24 --threads 2").exit_code,
+      0);
+  run_shell("'" XYOLO_BINARY "' retrain " + export_ + " -o " + killed +
+            " --iterations 24 --threads 2 > /dev/null 2>&1 & pid=$!; "
+            "for i in $(seq 600); do [ \"$(wc -l < " +
+            killed +
+            "/train/loss.csv 2>/dev/null || echo 0)\" -gt 5 ] && break; "
+            "sleep 0.1; done; kill -9 $pid; wait $pid");
+  ASSERT_FALSE(fs::exists(fs::path(killed) / "report.html")) << "killed before the end";
+  const CommandResult resumed = run_xyolo("retrain --resume -o " + killed + " --threads 2");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_EQ(results(fs::path(killed) / "report.html"), results(fs::path(whole) / "report.html"));
+}
