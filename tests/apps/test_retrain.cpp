@@ -252,3 +252,39 @@ TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(results(fs::path(killed) / "report.html"), results(fs::path(whole) / "report.html"));
 }
+
+// What a kill at the other stages leaves: no dataset (the conversion is built beside and renamed),
+// or a trained run without its score, export and report. --resume completes both,
+// with the uninterrupted run's test results.
+TEST_F(Retrain, ResumeCompletesTheLeftoversOfEachStage) {
+  ASSERT_EQ(first_->exit_code, 0) << first_->output;
+  const auto results = [](const fs::path& report) {
+    const std::string html = read_text(report);
+    const size_t from = html.find("<h2>Test results</h2>");
+    return html.substr(from, html.find("<h3>Precision and recall</h3>") - from);
+  };
+  const fs::path original = dir_->path() / "run";
+  const auto leave = [&](const std::string& name, const std::vector<std::string>& stages_kept,
+                         const std::vector<std::string>& removed) {
+    const fs::path copy = dir_->path() / name;
+    fs::copy(original, copy, fs::copy_options::recursive);
+    nlohmann::json record = nlohmann::json::parse(read_text(copy / "retrain.json"));
+    nlohmann::json stages = nlohmann::json::object();
+    for (const std::string& s : stages_kept) stages[s] = record["stages"][s];
+    record["stages"] = stages;
+    write_text(copy / "retrain.json", record.dump(2));
+    for (const std::string& r : removed) fs::remove_all(copy / r);
+    return copy;
+  };
+  const fs::path after_training =
+      leave("after-training", {"convert", "train"}, {"model", "report.html"});
+  const CommandResult finished =
+      run_xyolo("retrain --resume -o " + after_training.string() + " --quiet");
+  ASSERT_EQ(finished.exit_code, 0) << finished.output;
+  EXPECT_EQ(results(after_training / "report.html"), results(original / "report.html"));
+  EXPECT_TRUE(fs::exists(after_training / "model/model.json"));
+  const fs::path in_convert = leave("in-convert", {}, {"train", "model", "report.html", "dataset"});
+  const CommandResult again = run_xyolo("retrain --resume -o " + in_convert.string() + " --quiet");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(results(in_convert / "report.html"), results(original / "report.html"));
+}
