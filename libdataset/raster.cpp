@@ -229,6 +229,7 @@ struct Surface {
   int id;
   const cv::Vec3d& sun;
   const Light& light;
+  bool silhouette_only;  // depth and id, no colour
 };
 
 // One triangle whose corners are all in front of the camera, into the target.
@@ -269,6 +270,10 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
     const double depth = 1 / (over_z[0] + over_z[1] + over_z[2]);
     const size_t at = size_t(y) * row_pixels + size_t(x);
     if (!(depth < depth_buffer[at])) return;
+    if (s.silhouette_only) {
+      depth_buffer[at] = float(depth), id_buffer[at] = s.id;
+      return;
+    }
     const cv::Vec3f p(over_z * depth);
     float shade = flat_shade;
     if (!flat) {
@@ -314,9 +319,10 @@ cv::Vec3d to_world(const cv::Matx44d& model_to_world, const cv::Vec3f& p) {
 
 }  // namespace
 
-void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
-               const CameraProfile& camera, const CameraPose& pose, const Light& light,
-               RenderTarget& target) {
+namespace {
+
+void draw(const Mesh& mesh, const cv::Matx44d& model_to_world, int id, const CameraProfile& camera,
+          const CameraPose& pose, const Light& light, RenderTarget& target, bool silhouette_only) {
   if (!target.depth.isContinuous() || !target.ids.isContinuous() || !target.colour.isContinuous() ||
       target.depth.size() != cv::Size(camera.width, camera.height))
     throw std::invalid_argument("draw_mesh: the target is not make_target's for this camera");
@@ -333,13 +339,27 @@ void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const cv::Vec3i& tri = mesh.triangles[t];
     const MeshMaterial& material = mesh.materials[size_t(mesh.triangle_material[t])];
-    const Surface surface{material, !material.texture.empty() && !mesh.uvs.empty(), id, sun, light};
+    const Surface surface{
+        material, !material.texture.empty() && !mesh.uvs.empty(), id, sun, light, silhouette_only};
     const Corner triangle[3] = {corners[size_t(tri[0])], corners[size_t(tri[1])],
                                 corners[size_t(tri[2])]};
     for_each_part_in_view(triangle, view, [&](const Corner& a, const Corner& b, const Corner& c) {
       rasterize(a, b, c, surface, camera, target);
     });
   }
+}
+
+}  // namespace
+
+void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
+               const CameraProfile& camera, const CameraPose& pose, const Light& light,
+               RenderTarget& target) {
+  draw(mesh, model_to_world, id, camera, pose, light, target, false);
+}
+
+void draw_silhouette(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
+                     const CameraProfile& camera, const CameraPose& pose, RenderTarget& target) {
+  draw(mesh, model_to_world, id, camera, pose, Light{}, target, true);
 }
 
 void smooth_object_edges(RenderTarget& target) {

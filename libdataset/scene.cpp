@@ -459,7 +459,7 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
     const int id = kFirstLabelled + int(k);
     const cv::Rect bounds = screen_bounds(*o.mesh, o.to_world, big, pose);
     if (bounds.empty()) continue;
-    draw_mesh(*o.mesh, o.to_world, id, big, pose, light, alone);
+    draw_silhouette(*o.mesh, o.to_world, id, big, pose, alone);
     const cv::Mat mine = alone.ids(bounds) == id;
     ObjectLabel label;
     label.type = o.type;

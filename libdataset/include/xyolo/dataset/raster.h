@@ -66,6 +66,11 @@ void draw_mesh(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
                const CameraProfile& camera, const CameraPose& pose, const Light& light,
                RenderTarget& target);
 
+// The same pixels and depths as draw_mesh, into target.depth and target.ids only: an object's
+// silhouette for its labels, without the cost of shading and texturing.
+void draw_silhouette(const Mesh& mesh, const cv::Matx44d& model_to_world, int id,
+                     const CameraProfile& camera, const CameraPose& pose, RenderTarget& target);
+
 // Cheap anti-aliasing for a scene drawn at its own size: where the id buffer changes between
 // neighbours (an object's outline), the colour is blended with its 3x3 mean. Drawing at twice the
 // size and reducing is the exact alternative, at about 3x the time.
