@@ -119,13 +119,7 @@ void motion_blur(cv::Mat& image, const AugmentConfig::MotionBlur& m, std::mt1993
   }
   const int length = uniform_int(rng, m.min_length, m.max_length);
   if (length < 2) return;
-  const double angle = uniform(rng, 0, CV_PI), r = (length - 1) / 2.0;
-  cv::Mat kernel = cv::Mat::zeros(length, length, CV_32F);
-  const cv::Point2d c(r, r), d(r * std::cos(angle), r * std::sin(angle));
-  cv::line(kernel, cv::Point(cvRound(c.x - d.x), cvRound(c.y - d.y)),
-           cv::Point(cvRound(c.x + d.x), cvRound(c.y + d.y)), cv::Scalar(1.0), 1, cv::LINE_8);
-  kernel /= cv::sum(kernel)[0];
-  cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
+  line_motion_blur(image, length, uniform(rng, 0, CV_PI));
 }
 
 // Shadows multiply every channel by 1 - strength x mask (the HSV value falls, hue and saturation
@@ -379,6 +373,17 @@ void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposur
   plan.hsv = true;
   plan.hue = float(hue), plan.saturation = float(saturation), plan.exposure = float(exposure);
   apply_colour(bgr, plan, bgr);
+}
+
+void line_motion_blur(cv::Mat& image, int length, double angle) {
+  if (length < 2) return;
+  const double r = (length - 1) / 2.0;
+  cv::Mat kernel = cv::Mat::zeros(length, length, CV_32F);
+  const cv::Point2d c(r, r), d(r * std::cos(angle), r * std::sin(angle));
+  cv::line(kernel, cv::Point(cvRound(c.x - d.x), cvRound(c.y - d.y)),
+           cv::Point(cvRound(c.x + d.x), cvRound(c.y + d.y)), cv::Scalar(1.0), 1, cv::LINE_8);
+  kernel /= cv::sum(kernel)[0];
+  cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
 }
 
 cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& config, int rows,

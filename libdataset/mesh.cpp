@@ -114,6 +114,16 @@ cv::Vec3f Mesh::highest() const {
                     [](float a, float b) { return std::max(a, b); });
 }
 
+cv::Matx33d linear_part(const cv::Matx44d& m) {
+  return cv::Matx33d(m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1),
+                     m(2, 2));
+}
+
+cv::Vec3d transform_point(const cv::Matx44d& transform, const cv::Vec3f& p) {
+  const cv::Vec4d w = transform * cv::Vec4d(p[0], p[1], p[2], 1);
+  return {w[0], w[1], w[2]};
+}
+
 void build_mipmaps(MeshMaterial& material) {
   material.mipmaps.clear();
   if (material.texture.empty()) return;

@@ -307,16 +307,6 @@ void rasterize(const Corner& ca, const Corner& cb, const Corner& cc, const Surfa
   });
 }
 
-cv::Matx33d linear_part(const cv::Matx44d& m) {
-  return cv::Matx33d(m(0, 0), m(0, 1), m(0, 2), m(1, 0), m(1, 1), m(1, 2), m(2, 0), m(2, 1),
-                     m(2, 2));
-}
-
-cv::Vec3d to_world(const cv::Matx44d& model_to_world, const cv::Vec3f& p) {
-  const cv::Vec4d w = model_to_world * cv::Vec4d(p[0], p[1], p[2], 1);
-  return {w[0], w[1], w[2]};
-}
-
 }  // namespace
 
 namespace {
@@ -331,7 +321,7 @@ void draw(const Mesh& mesh, const cv::Matx44d& model_to_world, int id, const Cam
   const ViewVolume view(camera);
   std::vector<Corner> corners(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    corners[v].camera = pose.to_camera(to_world(model_to_world, mesh.positions[v]));
+    corners[v].camera = pose.to_camera(transform_point(model_to_world, mesh.positions[v]));
     if (v < mesh.normals.size())
       corners[v].normal = cv::normalize(normal_matrix * cv::Vec3d(mesh.normals[v]));
     if (v < mesh.uvs.size()) corners[v].uv = mesh.uvs[v];
@@ -385,7 +375,7 @@ void draw_shadow(const Mesh& mesh, const cv::Matx44d& model_to_world, double gro
   const double keep = lit > 0 ? light.ambient / lit : 1;
   std::vector<Corner> corners(mesh.positions.size());
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    const cv::Vec3d p = to_world(model_to_world, mesh.positions[v]);
+    const cv::Vec3d p = transform_point(model_to_world, mesh.positions[v]);
     const double above = std::max(0.0, p[2] - ground_z);
     corners[v].camera = pose.to_camera(p - (above / sun[2]) * sun);  // along the sun's rays
   }

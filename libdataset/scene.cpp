@@ -11,6 +11,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "text_util.h"
+#include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/error.h"
 #include "yaml_tree.h"
 
@@ -202,9 +203,8 @@ cv::Rect screen_bounds(const Mesh& mesh, const cv::Matx44d& to_world, const Came
   const cv::Rect image(0, 0, camera.width, camera.height);
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (const cv::Vec3f& p : mesh.positions) {
-    const cv::Vec4d w = to_world * cv::Vec4d(p[0], p[1], p[2], 1);
     cv::Point2d pixel;
-    if (!project(camera, pose, {w[0], w[1], w[2]}, pixel)) return image;
+    if (!project(camera, pose, transform_point(to_world, p), pixel)) return image;
     x0 = std::min(x0, pixel.x), y0 = std::min(y0, pixel.y);
     x1 = std::max(x1, pixel.x), y1 = std::max(y1, pixel.y);
   }
@@ -241,17 +241,6 @@ void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
                   cv::Scalar(uniform(rng, 0, 255), uniform(rng, 0, 255), uniform(rng, 0, 255)),
                   cv::FILLED);
   }
-}
-
-// Camera motion during the exposure, as a line kernel: `length` pixels at `angle`.
-void motion_blur(cv::Mat& image, double length, double angle) {
-  const int size = std::max(3, int(std::ceil(length)) | 1);
-  cv::Mat kernel = cv::Mat::zeros(size, size, CV_32F);
-  const cv::Point2d c(size / 2.0, size / 2.0),
-      d(std::cos(angle) * length / 2, std::sin(angle) * length / 2);
-  cv::line(kernel, cv::Point(c - d), cv::Point(c + d), 1.0, 1, cv::LINE_AA);
-  kernel /= cv::sum(kernel)[0];
-  cv::filter2D(image, image, -1, kernel, {-1, -1}, 0, cv::BORDER_REFLECT);
 }
 
 Point clamped(const cv::Point2d& p, const CameraProfile& camera) {
@@ -434,11 +423,11 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
   }
   double blur = 0;
   if (uniform(rng, 0, 1) < c.motion_blur) {
-    blur = uniform(rng, c.motion_blur_px);
+    blur = std::round(uniform(rng, c.motion_blur_px));  // the kernel's length in whole pixels
     // A head turns more often than it nods.
     const double angle =
         uniform(rng, 0, 1) < 0.7 ? radians(uniform(rng, -20, 20)) : uniform(rng, 0, CV_PI);
-    motion_blur(scene.image, blur, angle);
+    line_motion_blur(scene.image, int(blur), angle);
   }
   // Exposure and sensor noise: a window of the renderer's fixed noise field at a random place
   // (drawing fresh normal noise took longer than the rest of the scene).

@@ -169,20 +169,22 @@ Mesh make_box(const cv::Vec3f& lo, const cv::Vec3f& hi, const MeshMaterial& mate
   return m;
 }
 
+void transform_mesh(Mesh& mesh, const cv::Matx44d& transform) {
+  const cv::Matx33d normal_matrix = linear_part(transform).inv().t();  // normals: inverse transpose
+  for (cv::Vec3f& p : mesh.positions) p = cv::Vec3f(transform_point(transform, p));
+  for (cv::Vec3f& n : mesh.normals) n = cv::Vec3f(cv::normalize(normal_matrix * cv::Vec3d(n)));
+}
+
 void append_mesh(Mesh& whole, const Mesh& part, const cv::Matx44d& transform) {
   const int first_vertex = int(whole.positions.size());
   const int first_material = int(whole.materials.size());
-  const cv::Matx33d linear(transform(0, 0), transform(0, 1), transform(0, 2), transform(1, 0),
-                           transform(1, 1), transform(1, 2), transform(2, 0), transform(2, 1),
-                           transform(2, 2));
-  const cv::Matx33d normal_matrix = linear.inv().t();
+  Mesh moved = part;
+  transform_mesh(moved, transform);
   if (whole.uvs.size() < whole.positions.size() && !part.uvs.empty())
     whole.uvs.resize(whole.positions.size(), {0, 0});
-  for (size_t v = 0; v < part.positions.size(); ++v) {
-    const cv::Vec3f& p = part.positions[v];
-    const cv::Vec4d w = transform * cv::Vec4d(p[0], p[1], p[2], 1);
-    whole.positions.push_back({float(w[0]), float(w[1]), float(w[2])});
-    whole.normals.push_back(cv::Vec3f(cv::normalize(normal_matrix * cv::Vec3d(part.normals[v]))));
+  for (size_t v = 0; v < moved.positions.size(); ++v) {
+    whole.positions.push_back(moved.positions[v]);
+    whole.normals.push_back(moved.normals[v]);
     if (!whole.uvs.empty()) whole.uvs.push_back(v < part.uvs.size() ? part.uvs[v] : cv::Vec2f());
   }
   for (const cv::Vec3i& t : part.triangles)
@@ -290,15 +292,7 @@ Mesh make_field(const FieldSpec& s, const cv::Vec3f& grass_rgb, double stripe_co
 }
 
 void fit_to_size(Mesh& mesh, const cv::Matx44d& transform, double size, bool by_height) {
-  const cv::Matx33d turn(transform(0, 0), transform(0, 1), transform(0, 2), transform(1, 0),
-                         transform(1, 1), transform(1, 2), transform(2, 0), transform(2, 1),
-                         transform(2, 2));
-  const cv::Matx33d normal_matrix = turn.inv().t();
-  for (cv::Vec3f& p : mesh.positions) {
-    const cv::Vec4d w = transform * cv::Vec4d(p[0], p[1], p[2], 1);
-    p = {float(w[0]), float(w[1]), float(w[2])};
-  }
-  for (cv::Vec3f& n : mesh.normals) n = cv::Vec3f(cv::normalize(normal_matrix * cv::Vec3d(n)));
+  transform_mesh(mesh, transform);
   const cv::Vec3f lo = mesh.lowest(), hi = mesh.highest(), extent = hi - lo;
   const double largest = by_height ? extent[2] : std::max({extent[0], extent[1], extent[2]});
   if (!(largest > 0)) throw std::invalid_argument("fit_to_size: the mesh has no extent");
@@ -397,9 +391,7 @@ void write_gltf(const Mesh& mesh, const std::string& path) {
       }
       scene.mMaterials[k] = assimp_material(mesh.materials[k], texture);
     }
-    const cv::Matx44d z_to_y = y_up_to_z_up().inv();
-    const cv::Matx33d rotation(z_to_y(0, 0), z_to_y(0, 1), z_to_y(0, 2), z_to_y(1, 0), z_to_y(1, 1),
-                               z_to_y(1, 2), z_to_y(2, 0), z_to_y(2, 1), z_to_y(2, 2));
+    const cv::Matx33d rotation = linear_part(y_up_to_z_up().inv());
     std::vector<aiMesh*> parts;
     for (int k = 0; k < int(mesh.materials.size()); ++k)
       if (aiMesh* part = assimp_part(mesh, k, rotation)) parts.push_back(part);

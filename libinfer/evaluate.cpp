@@ -98,19 +98,20 @@ Evaluation evaluate(const std::vector<ImageEvaluation>& images,
   result.fn = total_truths - result.tp;
   result.precision = result.tp + result.fp > 0 ? double(result.tp) / (result.tp + result.fp) : 0;
   result.recall = total_truths > 0 ? double(result.tp) / total_truths : 0;
-  result.f1 = result.precision + result.recall > 0
-                  ? 2 * result.precision * result.recall / (result.precision + result.recall)
-                  : 0;
+  result.f1 = f1_score(result.precision, result.recall);
   result.average_iou = result.tp + result.fp > 0 ? iou_sum / (result.tp + result.fp) : 0;
   return result;
+}
+
+double f1_score(double precision, double recall) {
+  return precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
 }
 
 PrPoint best_f1_point(const std::vector<PrPoint>& curve) {
   PrPoint best;
   double best_f1 = -1;
   for (const PrPoint& p : curve) {
-    const double f1 =
-        p.precision + p.recall > 0 ? 2 * p.precision * p.recall / (p.precision + p.recall) : 0;
+    const double f1 = f1_score(p.precision, p.recall);
     if (f1 > best_f1) best_f1 = f1, best = p;
   }
   return best;

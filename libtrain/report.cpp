@@ -23,6 +23,16 @@ namespace fs = std::filesystem;
 
 namespace xyolo::train {
 
+namespace {
+
+std::string pct(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f%%", 100 * v);
+  return text;
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------------------------------------
 // Figures
 
@@ -58,20 +68,13 @@ std::vector<ClassThreshold> recommended_thresholds(const infer::Evaluation& eval
   std::vector<ClassThreshold> out;
   for (const infer::ClassAp& c : evaluation.per_class) {
     const infer::PrPoint p = infer::best_f1_point(c.curve);
-    const double f1 =
-        p.precision + p.recall > 0 ? 2 * p.precision * p.recall / (p.precision + p.recall) : 0;
-    out.push_back({c.name, p, f1});
+    out.push_back({c.name, p, infer::f1_score(p.precision, p.recall)});
   }
   return out;
 }
 
 std::string deploy_decision(const ScoredModel& model, const std::optional<ScoredModel>& baseline,
                             double noise) {
-  const auto pct = [](double v) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.1f%%", 100 * v);
-    return std::string(text);
-  };
   const double mine = model.score.evaluation.map;
   if (!baseline)
     return "deploy the " + model.label + ": test mAP@0.5 " + pct(mine) + " (no baseline given)";
@@ -113,12 +116,6 @@ std::string escape(const std::string& text) {
     }
   }
   return out;
-}
-
-std::string pct(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.1f%%", 100 * v);
-  return text;
 }
 
 std::string fixed(double v, int digits) {
@@ -236,10 +233,11 @@ Outcome draw_outcome(const infer::ImageEvaluation& image, const std::vector<Clas
   for (const infer::Detection* d : kept) {
     int match = -1;
     float best = .5f;
-    for (size_t j = 0; j < image.truths.size(); ++j)
-      if (!taken[j] && image.truths[j].cls == d->cls &&
-          infer::iou(d->box, image.truths[j].box) > best)
-        best = infer::iou(d->box, image.truths[j].box), match = int(j);
+    for (size_t j = 0; j < image.truths.size(); ++j) {
+      if (taken[j] || image.truths[j].cls != d->cls) continue;
+      const float overlap = infer::iou(d->box, image.truths[j].box);
+      if (overlap > best) best = overlap, match = int(j);
+    }
     if (match >= 0) taken[size_t(match)] = true;
     ++(match >= 0 ? o.tp : o.fp);
     if (canvas)

@@ -102,6 +102,13 @@ BrowserView open_in_chromium(const fs::path& report) {
   return view;
 }
 
+// The report's test table: its figures without the timings.
+std::string test_results(const fs::path& report) {
+  const std::string html = read_text(report);
+  const size_t from = html.find("<h2>Test results</h2>");
+  return html.substr(from, html.find("<h3>Precision and recall</h3>") - from);
+}
+
 }  // namespace
 
 // The report opens in a browser as a team opens it: it renders, every image loads, the console
@@ -232,11 +239,6 @@ TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
 // kill -9 during training, then --resume: with a fixed iteration count the report's figures are an
 // uninterrupted run's.
 TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
-  const auto results = [](const fs::path& report) {  // the test table, without timings
-    const std::string html = read_text(report);
-    const size_t from = html.find("<h2>Test results</h2>");
-    return html.substr(from, html.find("<h3>Precision and recall</h3>") - from);
-  };
   const std::string whole = dir_->str("whole"), killed = dir_->str("killed");
   ASSERT_EQ(
       run_xyolo("retrain " + export_ + " -o " + whole + " --iterations 24 --threads 2").exit_code,
@@ -250,7 +252,8 @@ TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
   ASSERT_FALSE(fs::exists(fs::path(killed) / "report.html")) << "killed before the end";
   const CommandResult resumed = run_xyolo("retrain --resume -o " + killed + " --threads 2");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
-  EXPECT_EQ(results(fs::path(killed) / "report.html"), results(fs::path(whole) / "report.html"));
+  EXPECT_EQ(test_results(fs::path(killed) / "report.html"),
+            test_results(fs::path(whole) / "report.html"));
 }
 
 // What a kill at the other stages leaves: no dataset (the conversion is built beside and renamed),
@@ -258,11 +261,6 @@ TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
 // with the uninterrupted run's test results.
 TEST_F(Retrain, ResumeCompletesTheLeftoversOfEachStage) {
   ASSERT_EQ(first_->exit_code, 0) << first_->output;
-  const auto results = [](const fs::path& report) {
-    const std::string html = read_text(report);
-    const size_t from = html.find("<h2>Test results</h2>");
-    return html.substr(from, html.find("<h3>Precision and recall</h3>") - from);
-  };
   const fs::path original = dir_->path() / "run";
   const auto leave = [&](const std::string& name, const std::vector<std::string>& stages_kept,
                          const std::vector<std::string>& removed) {
@@ -281,10 +279,10 @@ TEST_F(Retrain, ResumeCompletesTheLeftoversOfEachStage) {
   const CommandResult finished =
       run_xyolo("retrain --resume -o " + after_training.string() + " --quiet");
   ASSERT_EQ(finished.exit_code, 0) << finished.output;
-  EXPECT_EQ(results(after_training / "report.html"), results(original / "report.html"));
+  EXPECT_EQ(test_results(after_training / "report.html"), test_results(original / "report.html"));
   EXPECT_TRUE(fs::exists(after_training / "model/model.json"));
   const fs::path in_convert = leave("in-convert", {}, {"train", "model", "report.html", "dataset"});
   const CommandResult again = run_xyolo("retrain --resume -o " + in_convert.string() + " --quiet");
   ASSERT_EQ(again.exit_code, 0) << again.output;
-  EXPECT_EQ(results(in_convert / "report.html"), results(original / "report.html"));
+  EXPECT_EQ(test_results(in_convert / "report.html"), test_results(original / "report.html"));
 }

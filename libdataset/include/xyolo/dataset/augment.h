@@ -95,6 +95,10 @@ std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& config
 // the same arithmetic.
 void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposure);
 
+// Camera motion during the exposure: a line kernel `length` pixels long at `angle` (radians from
+// the x axis), reflected at the borders. Augmentation and the mesh scenes both blur this way.
+void line_motion_blur(cv::Mat& image, int length, double angle);
+
 // The generator of image `image`'s copy `copy`: its own per (image, copy), so that threads and
 // order do not change what `xyolo augment` writes.
 inline std::mt19937_64 augmentation_rng(uint64_t seed, size_t image, int copy) {

@@ -34,6 +34,10 @@ struct Mesh {
   cv::Vec3f highest() const;
 };
 
+// The rotation and scale of a 4x4 placement (its upper-left 3x3), and a vertex moved by it.
+cv::Matx33d linear_part(const cv::Matx44d& transform);
+cv::Vec3d transform_point(const cv::Matx44d& transform, const cv::Vec3f& p);
+
 // Reads a mesh file. A file assimp cannot read, a file without triangles, or a texture that is
 // missing throws InputError naming the file and assimp's reason.
 Mesh load_mesh(const std::string& path);

@@ -29,6 +29,9 @@ Mesh make_cylinder(double radius, double length, int segments, const MeshMateria
 // An axis-aligned box between two corners, with flat normals.
 Mesh make_box(const cv::Vec3f& lowest, const cv::Vec3f& highest, const MeshMaterial& material);
 
+// Moves every vertex by `transform`, and its normal by the inverse transpose.
+void transform_mesh(Mesh& mesh, const cv::Matx44d& transform);
+
 // Appends `part`, moved by `transform`, to `whole` (its materials after whole's).
 void append_mesh(Mesh& whole, const Mesh& part, const cv::Matx44d& transform);
 

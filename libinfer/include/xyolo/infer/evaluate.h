@@ -41,6 +41,9 @@ struct ClassAp {
   std::vector<PrPoint> curve;  // at each of the class's ranked detections, confidence falling
 };
 
+// 2PR / (P + R), 0 when both are 0.
+double f1_score(double precision, double recall);
+
 // The point of the curve with the best F1: the confidence threshold to recommend for the class
 // (a zero point when the curve is empty).
 PrPoint best_f1_point(const std::vector<PrPoint>& curve);
