@@ -75,7 +75,7 @@ void add_eval(CLI::App& app, Run& run) {
       ->capture_default_str();
   c->add_option("--iou", o->iou, "IoU a match needs (strictly above)")->capture_default_str();
   c->add_flag("--quiet", o->quiet, "no progress line");
-  add_runtime_options(*c, o->runtime);
+  add_runtime_options(*c, o->runtime, false);
   c->callback([o, &run] {
     const size_t need = o->model.cfg.empty() ? 2 : 1;
     if (o->args.size() != need)

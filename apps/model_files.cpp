@@ -66,6 +66,8 @@ ModelFiles from_manifest(const fs::path& manifest) {
     files.thresholds.confidence =
         json["thresholds"].value("confidence", files.thresholds.confidence);
     files.thresholds.nms = json["thresholds"].value("nms", files.thresholds.nms);
+    files.thresholds.max_detections =
+        json["thresholds"].value("max_detections", files.thresholds.max_detections);
   }
   const std::string sha = dataset::sha256_file(files.weights);
   if (sha != json["weights_sha256"].get<std::string>())

@@ -25,3 +25,9 @@ target_link_libraries(bench_loader PRIVATE xyolo_dataset xyolo_train)
 
 add_executable(bench_train bench_train.cpp)
 target_link_libraries(bench_train PRIVATE xyolo_train)
+
+# The decoding's worst case, random weights (tests/support's randomize).
+if(TARGET xyolo_infer_test_support)
+  add_executable(bench_decode bench_decode.cpp)
+  target_link_libraries(bench_decode PRIVATE xyolo_infer_test_support)
+endif()

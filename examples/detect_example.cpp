@@ -24,8 +24,10 @@ int main(int argc, char** argv) {
   try {
     xyolo::infer::Detector detector(argv[1], argv[2]);  // throws for a bad cfg or weights file
     std::vector<xyolo::infer::Detection> boxes;          // reused from frame to frame
-    // The frame loop's call never throws: a frame it cannot use gives a status.
-    const auto status = detector.detect({rgb.data(), width, height}, boxes, {0.25f, 0.45f});
+    // The frame loop's call never throws: a frame it cannot use gives a status. It allocates
+    // nothing once `boxes` has grown, and returns at most 100 boxes, the most confident.
+    const xyolo::infer::Thresholds thresholds{0.25f, 0.45f, 100};  // confidence, NMS IoU, cap
+    const auto status = detector.detect({rgb.data(), width, height}, boxes, thresholds);
     if (status != xyolo::infer::DetectStatus::kOk)
       return std::fprintf(stderr, "%s\n", xyolo::infer::to_string(status)), 1;
     for (const auto& d : boxes)

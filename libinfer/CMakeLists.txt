@@ -23,6 +23,8 @@ add_library(xyolo_infer STATIC
 )
 target_include_directories(xyolo_infer PUBLIC include)
 target_compile_options(xyolo_infer PRIVATE -Wall -Wextra)
+# NMS's vectorised IoU must round as iou() does (no fused multiply-adds in one of them).
+set_source_files_properties(detector.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 set_target_properties(xyolo_infer PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The robot-side example, built with the library alone.

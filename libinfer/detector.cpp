@@ -19,8 +19,33 @@ float iou(const Box& a, const Box& b) {
   return inter / (area_a + area_b - inter);
 }
 
+float* Candidates::add(const Box& box, float objectness_value) {
+  boxes.push_back(box);
+  objectness.push_back(objectness_value);
+  probabilities.resize(probabilities.size() + size_t(classes), 0.f);
+  return probabilities_of(size() - 1);
+}
+
+void Candidates::clear() {
+  boxes.clear();
+  objectness.clear();
+  probabilities.clear();
+}
+
+void Candidates::reserve(size_t candidates) {
+  boxes.reserve(candidates);
+  objectness.reserve(candidates);
+  probabilities.reserve(candidates * size_t(classes));
+  workspace.order.reserve(candidates);
+  for (auto* kept : {&workspace.x1, &workspace.y1, &workspace.x2, &workspace.y2, &workspace.area})
+    kept->reserve(candidates);
+}
+
 void decode_yolo(const YoloLayer& l, const float* out, int net_w, int net_h, float threshold,
-                 std::vector<Candidate>& candidates) {
+                 Candidates& candidates) {
+  if (candidates.size() == 0) candidates.classes = l.classes;
+  if (candidates.classes != l.classes)
+    throw std::invalid_argument("decode_yolo: [yolo] layers with different class counts");
   const int lw = l.out_shape.w, lh = l.out_shape.h, spatial = lw * lh;
   for (int p = 0; p < spatial; ++p) {
     const int i = p % lw, j = p / lw;
@@ -28,49 +53,81 @@ void decode_yolo(const YoloLayer& l, const float* out, int net_w, int net_h, flo
       const float* base = out + n * (l.classes + 5) * spatial + p;
       const float objectness = base[4 * spatial];
       if (objectness <= threshold) continue;
+      const auto entry = [&](int k) { return objectness * base[(5 + k) * spatial]; };
+      int k = 0;
+      while (k < l.classes && !(entry(k) > threshold)) ++k;
+      if (k == l.classes) continue;  // no class entry would survive: skip the box maths
       const float cx = (i + base[0]) / lw, cy = (j + base[spatial]) / lh;
       const float w = std::exp(base[2 * spatial]) * l.anchors[2 * l.mask[n]] / net_w;
       const float h = std::exp(base[3 * spatial]) * l.anchors[2 * l.mask[n] + 1] / net_h;
-      Candidate c;
-      c.box = {cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2};
-      c.objectness = objectness;
-      c.probabilities.resize(l.classes);
-      for (int k = 0; k < l.classes; ++k) {
-        const float prob = objectness * base[(5 + k) * spatial];
-        c.probabilities[k] = prob > threshold ? prob : 0;
-      }
-      candidates.push_back(std::move(c));
+      float* probabilities =
+          candidates.add({cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2}, objectness);
+      for (; k < l.classes; ++k) probabilities[k] = entry(k) > threshold ? entry(k) : 0;
     }
   }
 }
 
-void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms) {
-  // Darknet's do_nms_sort visits every candidate; those with probability 0 for a class cannot
-  // suppress or be suppressed in it, so only the others are sorted and compared.
-  std::vector<Candidate*> order;
-  for (int k = 0; k < classes; ++k) {
-    order.clear();
-    for (Candidate& c : candidates)
-      if (c.probabilities[k] > 0) order.push_back(&c);
-    std::stable_sort(order.begin(), order.end(), [k](const Candidate* a, const Candidate* b) {
-      return a->probabilities[k] > b->probabilities[k];
+namespace {
+
+// IoU above `nms` with any of the n kept boxes: iou() for every pair, written without branches
+// so that it vectorises (16 pairs an instruction with AVX-512). It replaced a loop that rejected
+// disjoint pairs by their extents first: with every anchor a candidate and no cap, NMS took 51%
+// of the frame that way. detector.cpp is built with -ffp-contract=off, so that both compute the
+// same rounding.
+#if defined(__x86_64__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+bool overlaps_any(const Box& a, const float* __restrict x1, const float* __restrict y1,
+                  const float* __restrict x2, const float* __restrict y2,
+                  const float* __restrict area, size_t n, float nms) {
+  const float area_a = (a.x2 - a.x1) * (a.y2 - a.y1);
+  if (!(area_a > 0)) return false;
+  int overlaps = 0;
+  for (size_t j = 0; j < n; ++j) {
+    const float w = std::min(a.x2, x2[j]) - std::max(a.x1, x1[j]),
+                h = std::min(a.y2, y2[j]) - std::max(a.y1, y1[j]);
+    const float inter = w * h;
+    overlaps += (area[j] > 0) & (w > 0) & (h > 0) & (inter / (area_a + area[j] - inter) > nms);
+  }
+  return overlaps > 0;
+}
+
+}  // namespace
+
+void nms_per_class(Candidates& c, float nms, int max_per_class) {
+  // Darknet's do_nms_sort compares every pair after each better box that survives. The same
+  // result, a box survives when no better surviving box overlaps it, comes from comparing each box
+  // with the kept ones only. Candidates with probability 0 for a class cannot suppress or be
+  // suppressed in it, so only the others are sorted.
+  const size_t classes = size_t(c.classes);
+  Candidates::Workspace& kept = c.workspace;
+  for (size_t k = 0; k < classes; ++k) {
+    const auto probability = [&](uint32_t i) -> float& { return c.probabilities[i * classes + k]; };
+    kept.order.clear();
+    for (uint32_t i = 0; i < c.size(); ++i)
+      if (probability(i) > 0) kept.order.push_back(i);
+    // Darknet's stable sort, by probability with ties in candidate order, without its buffer.
+    std::sort(kept.order.begin(), kept.order.end(), [&](uint32_t a, uint32_t b) {
+      return probability(a) > probability(b) || (probability(a) == probability(b) && a < b);
     });
-    for (size_t i = 0; i < order.size(); ++i) {
-      if (order[i]->probabilities[k] == 0) continue;
-      const Box& a = order[i]->box;
-      for (size_t j = i + 1; j < order.size(); ++j) {
-        const Box& b = order[j]->box;
-        // Most pairs are far apart: rejecting them by their extents first is much cheaper than IoU.
-        if (b.x1 >= a.x2 || a.x1 >= b.x2 || b.y1 >= a.y2 || a.y1 >= b.y2) continue;
-        if (order[j]->probabilities[k] > 0 && iou(a, b) > nms) order[j]->probabilities[k] = 0;
+    for (auto* v : {&kept.x1, &kept.y1, &kept.x2, &kept.y2, &kept.area}) v->clear();
+    for (const uint32_t i : kept.order) {
+      const Box& b = c.boxes[i];
+      const bool full = max_per_class > 0 && kept.x1.size() >= size_t(max_per_class);
+      if (full ||
+          (nms < 1 && overlaps_any(b, kept.x1.data(), kept.y1.data(), kept.x2.data(),
+                                   kept.y2.data(), kept.area.data(), kept.x1.size(), nms))) {
+        probability(i) = 0;
+        continue;
       }
+      kept.x1.push_back(b.x1), kept.y1.push_back(b.y1), kept.x2.push_back(b.x2);
+      kept.y2.push_back(b.y2), kept.area.push_back((b.x2 - b.x1) * (b.y2 - b.y1));
     }
   }
 }
 
-void append_detections(const std::vector<Candidate>& candidates, float threshold, int width,
-                       int height, int net_w, int net_h, bool letterbox,
-                       std::vector<Detection>& detections) {
+void append_detections(const Candidates& candidates, float threshold, int width, int height,
+                       int net_w, int net_h, bool letterbox, std::vector<Detection>& detections) {
   // Letterbox: the image was scaled by s into the middle of the network input (correct_yolo_boxes).
   float sx = 1, sy = 1, ox = 0, oy = 0;
   if (letterbox) {
@@ -78,23 +135,41 @@ void append_detections(const std::vector<Candidate>& candidates, float threshold
     sx = float(net_w) / (width * s), sy = float(net_h) / (height * s);
     ox = (net_w - width * s) / 2 / net_w, oy = (net_h - height * s) / 2 / net_h;
   }
-  for (const Candidate& c : candidates)
-    for (size_t k = 0; k < c.probabilities.size(); ++k) {
-      if (!(c.probabilities[k] > threshold)) continue;
+  for (size_t i = 0; i < candidates.size(); ++i) {
+    const Box& b = candidates.boxes[i];
+    const float* probabilities = candidates.probabilities_of(i);
+    for (int k = 0; k < candidates.classes; ++k) {
+      if (!(probabilities[k] > threshold)) continue;
       Detection d;
-      d.cls = int(k);
-      d.confidence = c.probabilities[k];
-      d.box = {(c.box.x1 - ox) * sx * width, (c.box.y1 - oy) * sy * height,
-               (c.box.x2 - ox) * sx * width, (c.box.y2 - oy) * sy * height};
+      d.cls = k;
+      d.confidence = probabilities[k];
+      d.box = {(b.x1 - ox) * sx * width, (b.y1 - oy) * sy * height, (b.x2 - ox) * sx * width,
+               (b.y2 - oy) * sy * height};
       detections.push_back(d);
     }
+  }
 }
 
-std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
-                                     int width, int height, int net_w, int net_h, bool letterbox) {
+std::vector<Detection> to_detections(const Candidates& candidates, float threshold, int width,
+                                     int height, int net_w, int net_h, bool letterbox) {
   std::vector<Detection> detections;
   append_detections(candidates, threshold, width, height, net_w, net_h, letterbox, detections);
   return detections;
+}
+
+void keep_most_confident(std::vector<Detection>& detections, int max_detections) {
+  if (max_detections <= 0 || detections.size() <= size_t(max_detections)) return;
+  // A total order, so that equal confidences are cut the same way on every platform; the heap of
+  // partial_sort allocates nothing.
+  const auto more_confident = [](const Detection& a, const Detection& b) {
+    if (a.confidence != b.confidence) return a.confidence > b.confidence;
+    if (a.cls != b.cls) return a.cls < b.cls;
+    if (a.box.y1 != b.box.y1) return a.box.y1 < b.box.y1;
+    return a.box.x1 < b.box.x1;
+  };
+  std::partial_sort(detections.begin(), detections.begin() + max_detections, detections.end(),
+                    more_confident);
+  detections.resize(size_t(max_detections));
 }
 
 namespace {
@@ -193,14 +268,24 @@ Detector::Detector(const std::string& cfg_path, const std::string& weights_path)
 
 Detector::Detector(Network network) : network_(std::move(network)) {
   input_.resize(network_.input_shape().size());
-  if (classes() == 0)
+  size_t most_candidates = 0;
+  for (size_t i = 0; i < network_.layers().size(); ++i)
+    if (auto* y = dynamic_cast<const YoloLayer*>(network_.layers()[i].get())) {
+      if (!yolo_layers_.empty() && y->classes != classes())
+        throw ModelError(network_.cfg_file(), 0,
+                         "the [yolo] layers disagree on the number of classes");
+      yolo_layers_.push_back(i);
+      most_candidates += size_t(y->out_shape.w) * y->out_shape.h * y->mask.size();
+    }
+  if (yolo_layers_.empty())
     throw ModelError(network_.cfg_file(), 0, "the network has no [yolo] layer: nothing to detect");
+  candidates_.classes = classes();
+  candidates_.reserve(most_candidates);
 }
 
 int Detector::classes() const {
-  for (const auto& l : network_.layers())
-    if (auto* y = dynamic_cast<const YoloLayer*>(l.get())) return y->classes;
-  return 0;
+  if (yolo_layers_.empty()) return 0;
+  return static_cast<const YoloLayer&>(*network_.layers()[yolo_layers_[0]]).classes;
 }
 
 DetectStatus Detector::detect(const Frame& frame, std::vector<Detection>& out,
@@ -217,6 +302,7 @@ DetectStatus Detector::detect(const Frame& frame, std::vector<Detection>& out,
     const NetOptions& net = network_.options();
     append_detections(candidates_, t.confidence, frame.width, frame.height, net.width, net.height,
                       net.letter_box, out);
+    keep_most_confident(out, t.max_detections);
   } catch (const std::bad_alloc&) {
     out.clear();
     return DetectStatus::kOutOfMemory;
@@ -236,17 +322,20 @@ void Detector::run_network(const float* input, const Thresholds& t) {
   const NetOptions& o = network_.options();
   network_.forward(input);
   candidates_.clear();
-  for (size_t i = 0; i < network_.layers().size(); ++i)
-    if (auto* y = dynamic_cast<const YoloLayer*>(network_.layers()[i].get()))
-      decode_yolo(*y, network_.output(i), o.width, o.height, t.confidence, candidates_);
-  if (t.nms < 1) nms_per_class(candidates_, classes(), t.nms);
+  for (const size_t i : yolo_layers_)
+    decode_yolo(static_cast<const YoloLayer&>(*network_.layers()[i]), network_.output(i), o.width,
+                o.height, t.confidence, candidates_);
+  if (t.nms < 1 || t.max_detections > 0) nms_per_class(candidates_, t.nms, t.max_detections);
 }
 
 std::vector<Detection> Detector::detect_input(const float* input, int width, int height,
                                               const Thresholds& t) {
   run_network(input, t);
   const NetOptions& o = network_.options();
-  return to_detections(candidates_, t.confidence, width, height, o.width, o.height, o.letter_box);
+  std::vector<Detection> detections =
+      to_detections(candidates_, t.confidence, width, height, o.width, o.height, o.letter_box);
+  keep_most_confident(detections, t.max_detections);
+  return detections;
 }
 
 }  // namespace xyolo::infer

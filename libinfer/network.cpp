@@ -1,5 +1,6 @@
 #include "xyolo/infer/network.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -97,10 +98,13 @@ Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
     net.layers_.push_back(std::move(layer));
   }
   if (net.layers_.empty()) first.fail("the cfg has no layers");
+  size_t most_sources = 0;
   for (const auto& layer : net.layers_) {
     layer->allocate();
     net.outputs_.emplace_back(layer->out_shape.size());
+    most_sources = std::max(most_sources, layer->sources.size());
   }
+  net.layer_inputs_.reserve(most_sources);
   return net;
 }
 
@@ -157,23 +161,22 @@ void Network::save_weights(const std::string& path) const {
   writer.commit();
 }
 
+const std::vector<const float*>& Network::inputs_of(size_t layer, const float* input) {
+  layer_inputs_.clear();  // reserved at planning: a frame allocates nothing
+  for (int source : layers_[layer]->sources)
+    layer_inputs_.push_back(source < 0 ? input : outputs_[source].data());
+  return layer_inputs_;
+}
+
 void Network::forward(const float* input) {
-  std::vector<const float*> inputs;
-  for (size_t i = 0; i < layers_.size(); ++i) {
-    inputs.clear();
-    for (int source : layers_[i]->sources)
-      inputs.push_back(source < 0 ? input : outputs_[source].data());
-    layers_[i]->forward(inputs, outputs_[i].data());
-  }
+  for (size_t i = 0; i < layers_.size(); ++i)
+    layers_[i]->forward(inputs_of(i, input), outputs_[i].data());
 }
 
 void Network::forward_timed(const float* input, std::vector<double>& seconds) {
   seconds.resize(layers_.size(), 0.0);
-  std::vector<const float*> inputs;
   for (size_t i = 0; i < layers_.size(); ++i) {
-    inputs.clear();
-    for (int source : layers_[i]->sources)
-      inputs.push_back(source < 0 ? input : outputs_[source].data());
+    const auto& inputs = inputs_of(i, input);
     const auto start = std::chrono::steady_clock::now();
     layers_[i]->forward(inputs, outputs_[i].data());
     seconds[i] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

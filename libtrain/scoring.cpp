@@ -23,7 +23,7 @@ TestScore score_test_list(const std::string& cfg, const std::string& weights,
   const dataset::Export data = dataset::read_darknet(dataset, read);
   if (data.images.empty())
     throw std::runtime_error(dataset + ": the test list (valid= in obj.data) is empty");
-  const infer::Thresholds scoring{.005f, options.nms};
+  const infer::Thresholds scoring{.005f, options.nms, 0};  // every box: a PR curve needs them all
   TestScore score;
   score.images.resize(data.images.size());
   score.image_paths.resize(data.images.size());

@@ -444,7 +444,7 @@ void Run::finish(TrainResult& result) {
         {"height", net_->options().height},
         {"letterbox", net_->options().letter_box}}},
       {"anchors", anchors},
-      {"thresholds", {{"confidence", .25}, {"nms", .45}}},
+      {"thresholds", {{"confidence", .25}, {"nms", .45}, {"max_detections", 100}}},
       {"training",
        {{"iterations", state_.iteration},
         {"images", state_.images},

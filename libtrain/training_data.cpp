@@ -110,7 +110,7 @@ TrainingData load_training_data(const std::string& path, const TrainingDataOptio
 infer::Evaluation evaluate_images(infer::Detector& detector, const std::vector<EvalImage>& images,
                                   const std::vector<std::string>& names) {
   std::vector<infer::ImageEvaluation> results(images.size());
-  const infer::Thresholds scoring{.005f, .45f};
+  const infer::Thresholds scoring{.005f, .45f, 0};  // eval's: every box, no cap
   for (size_t i = 0; i < images.size(); ++i) {
     results[i].detections =
         detector.detect(images[i].rgb.data(), images[i].width, images[i].height, scoring);

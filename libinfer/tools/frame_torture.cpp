@@ -81,7 +81,8 @@ int main(int argc, char** argv) {
     if (bytes == 0 && f.pixels) f.pixels = reinterpret_cast<const uint8_t*>("");  // not null
     // Now and then a threshold of 0: every candidate passes, the decoding's worst case.
     const float confidence = rng() % 16 == 0 ? 0.f : .05f + float(rng() % 950) / 1000.f;
-    const Thresholds t{confidence, float(rng() % 1001) / 1000.f};
+    const Thresholds t{confidence, float(rng() % 1001) / 1000.f,
+                       rng() % 4 == 0 ? 0 : int(rng() % 200)};
     const DetectStatus status = detector.detect(f, out, t);
     if (status != expected_status(f)) {
       std::fprintf(stderr, "frame %ld (%dx%d, %d channels, stride %zu): %s, expected %s\n", i,

@@ -212,18 +212,19 @@ TEST(OnnxExport, DecodedDetectionsEqualOurDecoding) {
   size_t row = 0, checked = 0;
   for (size_t i : yolo_layers(net)) {
     const auto& yolo = static_cast<const YoloLayer&>(*net.layers()[i]);
-    std::vector<Candidate> candidates;  // cell by cell, anchor by anchor
+    Candidates candidates;  // cell by cell, anchor by anchor
     decode_yolo(yolo, net.output(i), w, h, -1, candidates);
     const size_t cells = size_t(yolo.out_shape.w) * yolo.out_shape.h, anchors = yolo.mask.size();
     ASSERT_EQ(candidates.size(), cells * anchors);
     for (size_t a = 0; a < anchors; ++a)
       for (size_t p = 0; p < cells; ++p, ++row) {
-        const Candidate& c = candidates[p * anchors + a];
-        const float expected[] = {c.box.x1 * w, c.box.y1 * h, c.box.x2 * w, c.box.y2 * h};
+        const size_t c = p * anchors + a;
+        const Box& b = candidates.boxes[c];
+        const float expected[] = {b.x1 * w, b.y1 * h, b.x2 * w, b.y2 * h};
         const float* got = theirs.ptr<float>(0, int(row));
         const Mismatch box = compare(got, expected, 4, 1e-3, 1e-4);
-        const Mismatch confidence =
-            compare(got + 4, c.probabilities.data(), c.probabilities.size(), 1e-6, 1e-4);
+        const Mismatch confidence = compare(got + 4, candidates.probabilities_of(c),
+                                            size_t(candidates.classes), 1e-6, 1e-4);
         ASSERT_LE(box.worst, 1.0) << "row " << row << " coordinate " << box.index;
         ASSERT_LE(confidence.worst, 1.0) << "row " << row << " class " << confidence.index;
         ++checked;
@@ -313,7 +314,7 @@ TEST(OnnxExport, TrainedModelSameDetectionsOnRealFrames) {
   Detector ours(dir.str("run/model/model.cfg"), dir.str("run/model/model.weights"));
   cv::dnn::Net theirs = cv::dnn::readNetFromONNX(onnx.string());
   const int w = ours.network().options().width, h = ours.network().options().height;
-  const Thresholds thresholds{.005f, .45f};  // eval's threshold: a 20-iteration model is unsure
+  const Thresholds thresholds{.005f, .45f, 0};  // eval's: a 20-iteration model is unsure
   std::vector<float> input(size_t(3) * w * h);
   size_t frames_seen = 0, detections = 0;
   for (const auto& entry : fs::directory_iterator(frames)) {
@@ -328,14 +329,14 @@ TEST(OnnxExport, TrainedModelSameDetectionsOnRealFrames) {
     const int shape[] = {1, 3, h, w};
     theirs.setInput(cv::Mat(4, shape, CV_32F, input.data()));
     const cv::Mat rows = theirs.forward("detections");
-    std::vector<Candidate> candidates(rows.size[1]);
+    Candidates candidates(rows.size[2] - 4);
     for (int r = 0; r < rows.size[1]; ++r) {
       const float* v = rows.ptr<float>(0, r);
-      candidates[r].box = {v[0] / w, v[1] / h, v[2] / w, v[3] / h};
-      for (int k = 0; k < rows.size[2] - 4; ++k)
-        candidates[r].probabilities.push_back(v[4 + k] > thresholds.confidence ? v[4 + k] : 0);
+      float* probabilities = candidates.add({v[0] / w, v[1] / h, v[2] / w, v[3] / h}, 0);
+      for (int k = 0; k < candidates.classes; ++k)
+        probabilities[k] = v[4 + k] > thresholds.confidence ? v[4 + k] : 0;
     }
-    nms_per_class(candidates, rows.size[2] - 4, thresholds.nms);
+    nms_per_class(candidates, thresholds.nms);
     const std::vector<Detection> got =
         to_detections(candidates, thresholds.confidence, rgb.cols, rgb.rows, w, h, false);
     ASSERT_EQ(got.size(), expected.size()) << entry.path();

@@ -31,33 +31,67 @@ struct Detection {
 struct Thresholds {
   float confidence = .25f;  // keep class entries with objectness x probability above this
   float nms = .45f;         // per-class NMS IoU; 1 keeps every box
+  // At most this many detections a frame, the most confident (0: no cap). It bounds the time an
+  // unsure model takes: with random weights every anchor passes .25. eval and `detect --nms 1`
+  // turn it off; the cap drops only what Darknet's NMS would rank below the first
+  // max_detections.
+  int max_detections = 100;
 };
 
-// A candidate box of a YOLO layer with its per-class probabilities (Darknet's `detection`).
-struct Candidate {
-  Box box;  // normalised to the network input, [0, 1]
-  float objectness = 0;
-  std::vector<float> probabilities;  // objectness x class probability, 0 at or below the threshold
+// The candidate boxes of a frame's [yolo] layers (Darknet's `detection`s), as arrays: box i has
+// boxes[i] (normalised to the network input, [0, 1]), objectness[i] and the class entries
+// probabilities[i * classes + k] (objectness x class probability, 0 at or below the threshold).
+// clear() keeps the capacity, so a Detector decodes frame after frame without allocating.
+struct Candidates {
+  int classes = 0;
+  std::vector<Box> boxes;
+  std::vector<float> objectness;
+  std::vector<float> probabilities;
+
+  explicit Candidates(int classes = 0) : classes(classes) {}
+  size_t size() const { return boxes.size(); }
+  float* probabilities_of(size_t i) { return probabilities.data() + i * size_t(classes); }
+  const float* probabilities_of(size_t i) const {
+    return probabilities.data() + i * size_t(classes);
+  }
+  // Appends a candidate with all class entries 0 and returns them.
+  float* add(const Box& box, float objectness_value);
+  void clear();
+  void reserve(size_t candidates);
+
+  // nms_per_class's workspace, kept here so that it is allocated once: a class's candidates by
+  // probability, and the boxes kept so far as arrays (so that comparing with them vectorises).
+  struct Workspace {
+    std::vector<uint32_t> order;
+    std::vector<float> x1, y1, x2, y2, area;
+  } workspace;
 };
 
 // Darknet's get_yolo_detections for one [yolo] layer output: x = (i + sx) / lw,
-// w = exp(tw) * anchor_w / net_w, candidates with objectness > threshold.
+// w = exp(tw) * anchor_w / net_w, candidates with objectness > threshold. Appends, cell by cell
+// and anchor by anchor, only the candidates with a class entry above the threshold (the others
+// could never become a detection); the box maths runs after that test.
 void decode_yolo(const YoloLayer& layer, const float* output, int net_width, int net_height,
-                 float threshold, std::vector<Candidate>& candidates);
+                 float threshold, Candidates& candidates);
 
 // Darknet's do_nms_sort: per class, by probability, zero the probability of boxes overlapping a
-// better one by more than `nms`.
-void nms_per_class(std::vector<Candidate>& candidates, int classes, float nms);
+// better one by more than `nms`. With `max_per_class` > 0, each class stops after that many
+// boxes are kept and zeroes the rest: the kept ones are the first max_per_class that Darknet
+// keeps, and the work is bounded by candidates x max_per_class.
+void nms_per_class(Candidates& candidates, float nms, int max_per_class = 0);
 
 // One detection per class entry above `threshold`, boxes scaled to an image of width x height
 // (the network saw it stretched, or letterboxed when `letterbox`). append_detections adds them
 // to `detections` instead.
-void append_detections(const std::vector<Candidate>& candidates, float threshold, int width,
-                       int height, int net_width, int net_height, bool letterbox,
+void append_detections(const Candidates& candidates, float threshold, int width, int height,
+                       int net_width, int net_height, bool letterbox,
                        std::vector<Detection>& detections);
-std::vector<Detection> to_detections(const std::vector<Candidate>& candidates, float threshold,
-                                     int width, int height, int net_width, int net_height,
-                                     bool letterbox);
+std::vector<Detection> to_detections(const Candidates& candidates, float threshold, int width,
+                                     int height, int net_width, int net_height, bool letterbox);
+
+// Keeps the `max_detections` most confident (0: all), most confident first. Without a cut the
+// order is left as it is.
+void keep_most_confident(std::vector<Detection>& detections, int max_detections);
 
 // Resizes interleaved 8-bit RGB to the network input (3 planes of floats in [0, 1]): bilinear with
 // OpenCV's INTER_LINEAR pixel-centre convention (what training uses), stretched, or letterboxed on
@@ -88,7 +122,9 @@ class Detector {
   Detector(const std::string& cfg_path, const std::string& weights_path);
   explicit Detector(Network network);
   // The robot's form: never throws. A frame it cannot use gives its status and no detections;
-  // `out` is cleared and refilled, so its capacity is reused from frame to frame.
+  // `out` is cleared and refilled, so its capacity is reused from frame to frame. Once `out` has
+  // grown to what a frame needs (before the max_detections cut, at most classes x
+  // max_detections), nothing is allocated per frame (tests/libinfer/test_detector).
   //   std::vector<Detection> boxes;
   //   if (detector.detect({rgb, 640, 480}, boxes) != DetectStatus::kOk) ...
   DetectStatus detect(const Frame& frame, std::vector<Detection>& out,
@@ -106,8 +142,9 @@ class Detector {
   // input (the network's size) -> candidates_, after NMS
   void run_network(const float* input, const Thresholds& thresholds);
   Network network_;
+  std::vector<size_t> yolo_layers_;
   std::vector<float> input_;
-  std::vector<Candidate> candidates_;
+  Candidates candidates_;  // reserved for every anchor of every cell: no allocation per frame
 };
 
 }  // namespace xyolo::infer

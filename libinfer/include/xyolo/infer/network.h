@@ -65,6 +65,8 @@ class Network {
   NetOptions options_;
   std::vector<std::unique_ptr<Layer>> layers_;
   std::vector<std::vector<float>> outputs_;  // one buffer per layer, sized at planning
+  std::vector<const float*> layer_inputs_;   // the layer's sources, for forward
+  const std::vector<const float*>& inputs_of(size_t layer, const float* input);
   WeightsHeader header_;
   std::string cfg_file_;
 };
