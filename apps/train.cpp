@@ -20,7 +20,8 @@ namespace {
 
 struct TrainCommand {
   train::TrainOptions train;
-  std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from, network;
+  std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from, network,
+                      stop_at;
   std::vector<std::string> init_from;
   double margin = 1.1;
   bool quiet = false, from_scratch = false;
@@ -34,6 +35,7 @@ int run_train(TrainCommand c) {
     throw std::invalid_argument("give --budget or --iterations, not both");
   o.checkpoint_every = parse_every(c.checkpoint_every, "--checkpoint-every");
   if (!c.eval_every.empty()) o.evaluate_every = parse_every(c.eval_every, "--eval-every");
+  if (!c.stop_at.empty()) o.stop_at = parse_every(c.stop_at, "--stop-at");
   if (!c.criteria.empty() && !c.criteria_from.empty())
     throw std::invalid_argument("give --criteria or --criteria-from, not both");
   o.criteria = parse_criteria(c.criteria);
@@ -61,6 +63,10 @@ int run_train(TrainCommand c) {
   const train::TrainResult r = train::train(o);
   std::signal(SIGINT, SIG_DFL);
   std::cout << r.message << "\n";
+  if (r.outcome == "paused") {
+    std::cout << "continue with: xyolo train --resume -o " << o.out << " [--stop-at LATER]\n";
+    return 0;
+  }
   if (r.outcome == "interrupted") {
     std::cout << "resume with: xyolo train --resume -o " << o.out << "\n";
     return 130;
@@ -89,6 +95,9 @@ void add_train(CLI::App& app, Run& run) {
   s->add_option("--iterations", c->train.iterations,
                 "a fixed number of iterations (default: the cfg's max_batches)");
   s->add_flag("--resume", c->train.resume, "continue the run in --out from its checkpoint");
+  s->add_option("--stop-at", c->stop_at,
+                "pause, resumable, once the run has trained this long in all (e.g. 5m) or this "
+                "many iterations (e.g. 300it); its plan stays the whole budget's");
   s->add_option("--init-from", c->init_from,
                 "start from a model: its folder or model.json, or CFG WEIGHTS; layers whose "
                 "shapes match are loaded")

@@ -357,7 +357,7 @@ bool Run::check_early_abort() {
   const Verdict v = judge(curve, state_.planned, schedule_.burn_in, o_.criteria, 0.95, first_step);
   verdict_shown_ = cv::format("%s %.0f%%", v.verdict.c_str(), 100 * v.probability);
   const bool abort = o_.early_abort && v.verdict == "abort";  // at 0.95: that sure, or a rule's
-  if (o_.show_verdict || abort) {
+  if (o_.show_verdict || o_.early_abort) {                    // the latest verdict, read by a sweep
     const nlohmann::json verdict = verdict_document(v, curve, o_.criteria, o_.criteria_source,
                                                     state_.planned, schedule_.burn_in, first_step);
     dataset::write_file_atomically((dir_ / "verdict.json").string(), verdict.dump(2) + "\n");
@@ -556,6 +556,11 @@ TrainResult Run::go() {
     }
     if (o_.budget_s > 0 && time_left() <= 0) {
       result.outcome = "budget";
+      break;
+    }
+    if ((o_.stop_at.iterations > 0 && state_.iteration >= o_.stop_at.iterations) ||
+        (o_.stop_at.seconds > 0 && elapsed() >= o_.stop_at.seconds)) {
+      result.outcome = "paused";
       break;
     }
     const auto step_start = Clock::now();

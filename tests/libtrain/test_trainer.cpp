@@ -152,6 +152,32 @@ TEST_F(TrainerTest, ResumeContinuesExactlyWhereTheRunStopped) {
             deterministic_columns(fs::path(run.str("straight")) / "loss.csv"));
 }
 
+// A sweep's rungs: paused at 4 of 8 iterations (an evaluation's iteration, so that the pause
+// evaluates nothing the straight run does not), then continued: the same run, byte for byte.
+TEST_F(TrainerTest, StopAtPausesAndResumeContinuesTheSamePlan) {
+  TempDir run("xyolo-run");
+  train::train(options(run.str("straight")));
+  train::TrainOptions o = options(run.str("rungs"));
+  o.early_abort = true;  // the sweep's trials run with it, and leave their latest verdict
+  o.stop_at = {0, 4};
+  const train::TrainResult first = train::train(o);
+  EXPECT_EQ(first.outcome, "paused") << first.message;
+  EXPECT_EQ(first.iterations, 4);
+  EXPECT_EQ(first.planned, 8) << "the plan is the whole run's";
+  EXPECT_TRUE(fs::exists(fs::path(run.str("rungs")) / "model/model.json"))
+      << "a paused run has its model folder as it stands";
+  train::TrainOptions resume;
+  resume.out = run.str("rungs");
+  resume.resume = true;
+  const train::TrainResult second = train::train(resume);
+  EXPECT_EQ(second.outcome, "finished");
+  EXPECT_EQ(second.iterations, 8);
+  EXPECT_EQ(read_text(fs::path(run.str("rungs")) / "model/model.weights"),
+            read_text(fs::path(run.str("straight")) / "model/model.weights"));
+  EXPECT_EQ(deterministic_columns(fs::path(run.str("rungs")) / "loss.csv"),
+            deterministic_columns(fs::path(run.str("straight")) / "loss.csv"));
+}
+
 TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   TempDir run("xyolo-run");
   train::TrainOptions o = options(run.str("r"));

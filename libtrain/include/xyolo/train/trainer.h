@@ -53,10 +53,16 @@ struct TrainOptions {
   std::string criteria_source = "the paper's";  // what run.json and verdict.json say of them
   std::ostream* progress = nullptr;             // the one-line progress display (nullptr: silent)
   const std::atomic<bool>* stop = nullptr;      // set (e.g. by Ctrl-C): checkpoint and return
+  // > 0: pause once the run (across resumes) has trained this long or this many iterations,
+  // checkpointed, with its model folder as it stands; --resume continues it. The plan stays the
+  // whole budget's, so a paused and continued run takes its learning-rate steps where an
+  // uninterrupted one would (a sweep's rungs).
+  Every stop_at{0, 0};
 };
 
 struct TrainResult {
-  std::string outcome;  // "finished", "budget" (stopped on time), "interrupted", "aborted"
+  // "finished", "budget" (stopped on time), "interrupted", "aborted", "paused" (at stop_at)
+  std::string outcome;
   int iterations = 0, planned = 0;
   double avg_loss = 0, best_map = -1, test_map = -1, elapsed_s = 0;
   std::string message;  // one line for people: what happened and where the model is
