@@ -19,6 +19,7 @@ add_executable(xyolo
   train.cpp
   anchors.cpp
   export.cpp
+  sweep.cpp
 )
 target_link_libraries(xyolo PRIVATE xyolo_dataset xyolo_infer xyolo_train CLI11::CLI11 OpenCV::core_imgproc_imgcodecs)
 target_compile_options(xyolo PRIVATE -Wall -Wextra)

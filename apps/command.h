@@ -27,5 +27,6 @@ void add_loss_check(CLI::App& app, Run& run);
 void add_train(CLI::App& app, Run& run);
 void add_anchors(CLI::App& app, Run& run);  // anchors and init-cfg
 void add_export(CLI::App& app, Run& run);
+void add_sweep(CLI::App& app, Run& run);
 
 }  // namespace xyolo::apps

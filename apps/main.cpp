@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
                    xyolo::apps::add_info, xyolo::apps::add_detect, xyolo::apps::add_eval,
                    xyolo::apps::add_bench, xyolo::apps::add_augment, xyolo::apps::add_anchors,
                    xyolo::apps::add_train, xyolo::apps::add_loss_check, xyolo::apps::add_export,
-                   xyolo::apps::add_retrain, xyolo::apps::add_report})
+                   xyolo::apps::add_retrain, xyolo::apps::add_report, xyolo::apps::add_sweep})
     add(app, run);
   try {
     app.parse(argc, argv);

@@ -22,25 +22,6 @@ namespace fs = std::filesystem;
 
 namespace xyolo::apps {
 
-double parse_duration(const std::string& text, const std::string& option) {
-  static const std::regex form(
-      R"(^\s*(?:(\d+(?:\.\d+)?)h)?\s*(?:(\d+(?:\.\d+)?)m)?\s*(?:(\d+(?:\.\d+)?)s?)?\s*$)");
-  std::smatch m;
-  if (text.empty() || !std::regex_match(text, m, form) ||
-      (!m[1].matched && !m[2].matched && !m[3].matched))
-    throw std::invalid_argument(option + " " + text +
-                                ": expected a duration such as 45m, 1h30m, 90s");
-  const auto part = [&](int i) { return m[i].matched ? std::stod(m[i].str()) : 0.0; };
-  return part(1) * 3600 + part(2) * 60 + part(3);
-}
-
-train::Every parse_every(const std::string& text, const std::string& option) {
-  static const std::regex iterations(R"(^\s*(\d+)\s*it\s*$)");
-  std::smatch m;
-  if (std::regex_match(text, m, iterations)) return {0, std::stoi(m[1].str())};
-  return {parse_duration(text, option), 0};
-}
-
 train::Criteria parse_criteria(const std::string& text) {
   train::Criteria c;
   for (const std::string& item : CLI::detail::split(text, ',')) {

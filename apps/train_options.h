@@ -6,15 +6,13 @@
 #include <atomic>
 #include "xyolo/train/loss_curve.h"
 
+#include "xyolo/train/durations.h"
 #include "xyolo/train/trainer.h"
 
 namespace xyolo::apps {
 
-// "45m", "1h30m", "90s", "2700" (seconds). Throws std::invalid_argument naming the option.
-double parse_duration(const std::string& text, const std::string& option);
-
-// A duration, or "N it" / "Nit" iterations.
-train::Every parse_every(const std::string& text, const std::string& option);
+using train::parse_duration;
+using train::parse_every;
 
 // "burn-in=L1,final=L2" over the paper's defaults (burn-in=6, final=1.5).
 train::Criteria parse_criteria(const std::string& text);

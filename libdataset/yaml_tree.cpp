@@ -255,4 +255,10 @@ nlohmann::json parse_yaml_config(const std::string& text, const std::string& fil
                    "at " + yaml_path_text(path) + ": " + message);
 }
 
+int yaml_line(const std::string& text, const std::string& file,
+              const std::vector<std::string>& path) {
+  const YamlNode root = parse_yaml(text, file);
+  return yaml_line_of_path(&root, path);
+}
+
 }  // namespace xyolo::dataset

@@ -9,6 +9,8 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "xyolo/dataset/schema.h"
+
 namespace xyolo::dataset {
 
 struct YamlNode {
@@ -44,10 +46,6 @@ int yaml_line_of_path(const YamlNode* root, const std::vector<std::string>& path
 // "images.a.png.width", or "the document" for the root.
 std::string yaml_path_text(const std::vector<std::string>& path);
 
-// A YAML config file (a map of sections) as JSON, validated against `schema_name`. The first
-// problem throws InputError at its line; an unknown key is named, with the schema to read.
-// `what` names the file's kind for the error when the document is not a map.
-nlohmann::json parse_yaml_config(const std::string& text, const std::string& file,
-                                 const std::string& schema_name, const std::string& what);
+// parse_yaml_config and yaml_line: public, in schema.h.
 
 }  // namespace xyolo::dataset

@@ -21,6 +21,11 @@ add_library(xyolo_train STATIC
   family.cpp
   scoring.cpp
   report.cpp
+  durations.cpp
+  html.cpp
+  sweep.cpp
+  sweep_runner.cpp
+  sweep_report.cpp
 )
 find_package(OpenSSL REQUIRED)  # base64 of the report's inline pictures (EVP_EncodeBlock)
 find_package(Ceres REQUIRED)  # learning-curve fits of the early-abort check

@@ -1,0 +1,297 @@
+// The sweep's space, its trials and their cfgs, and the successive-halving step. Running the
+// trials is sweep_runner.cpp; the report is sweep_report.cpp.
+#include "xyolo/train/sweep.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "xyolo/dataset/error.h"
+#include "xyolo/dataset/schema.h"
+#include "xyolo/train/durations.h"
+#include "xyolo/train/family.h"
+
+namespace fs = std::filesystem;
+
+namespace xyolo::train {
+
+namespace {
+
+std::string value_text(const nlohmann::json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "1" : "0";  // xnor=1, flip=0
+  return v.dump();                                       // 200, 0.001
+}
+
+// "320x256" -> {320, 256}; false unless both are positive multiples of 32 (the YOLO heads' stride).
+bool parse_input(const std::string& text, int& width, int& height) {
+  char x = 0, rest = 0;
+  std::istringstream in(text);
+  if (!(in >> width >> x >> height) || (x != 'x' && x != 'X') || (in >> rest)) return false;
+  return width >= 32 && height >= 32 && width % 32 == 0 && height % 32 == 0;
+}
+
+// A cfg parameter's address: "learning_rate" -> net/-1/learning_rate, "yolo.iou_loss" ->
+// yolo/-1/iou_loss, "convolutional.3.filters" -> convolutional/3/filters.
+struct CfgAddress {
+  std::string section;
+  int index = -1;
+  std::string key;
+};
+
+bool parse_address(const std::string& name, CfgAddress& a) {
+  std::vector<std::string> parts;
+  std::stringstream in(name);
+  for (std::string part; std::getline(in, part, '.');) parts.push_back(part);
+  if (parts.empty() || std::any_of(parts.begin(), parts.end(), [](auto& p) { return p.empty(); }))
+    return false;
+  if (parts.size() == 1) a = {"net", -1, parts[0]};
+  if (parts.size() == 2) a = {parts[0], -1, parts[1]};
+  if (parts.size() == 3) {
+    if (!std::all_of(parts[1].begin(), parts[1].end(), ::isdigit)) return false;
+    a = {parts[0], std::stoi(parts[1]), parts[2]};
+  }
+  return parts.size() <= 3;
+}
+
+}  // namespace
+
+std::string Trial::label() const {
+  std::string text;
+  for (const auto& [name, value] : values) text += (text.empty() ? "" : " ") + name + "=" + value;
+  return text;
+}
+
+SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
+  const nlohmann::json j = dataset::parse_yaml_config(
+      text, file, "sweep-space.schema.json",
+      "a sweep space is a map (budget or iterations, rungs, keep, parameters, ...)");
+  const auto at = [&](const std::vector<std::string>& path) {
+    return dataset::SourceLocation{file, dataset::yaml_line(text, file, path)};
+  };
+  SweepSpace s;
+  s.file = file;
+  if (j.contains("budget") == j.contains("iterations"))
+    throw dataset::InputError(at({}), "give each trial's budget (e.g. budget: 15m) or iterations");
+  if (j.contains("budget")) {
+    try {
+      s.budget_s = parse_duration(j["budget"].get<std::string>(), "budget");
+    } catch (const std::invalid_argument& e) {
+      throw dataset::InputError(at({"budget"}), e.what());
+    }
+  }
+  s.iterations = j.value("iterations", 0);
+  s.rungs = j.value("rungs", s.rungs);
+  s.keep = j.value("keep", s.keep);
+  s.search = j.value("search", s.search);
+  s.trials = j.value("trials", 0);
+  s.seed = j.value("seed", s.seed);
+  s.network = j.value("network", default_member().name);
+  s.from_scratch = j.value("from_scratch", false);
+  s.criteria = j.value("criteria", std::string());
+  if (j.contains("criteria") && j.contains("criteria_from"))
+    throw dataset::InputError(at({"criteria_from"}), "give criteria or criteria_from, not both");
+  if (j.contains("criteria_from")) {
+    fs::path reference = j["criteria_from"].get<std::string>();
+    if (reference.is_relative()) reference = fs::path(file).parent_path() / reference;
+    if (!fs::exists(reference))
+      throw dataset::InputError(at({"criteria_from"}),
+                                reference.string() + " does not exist (a run folder or a log)");
+    s.criteria_from = fs::absolute(reference).lexically_normal().string();
+  }
+  if (!is_family_member(s.network))
+    throw dataset::InputError(
+        at({"network"}),
+        "'" + s.network + "' is not a network of the family (" + family_names() + ")");
+  if (s.search == "random" && s.trials == 0)
+    throw dataset::InputError(at({"search"}), "a random search needs trials: N");
+  if (s.iterations > 0 && s.rungs > s.iterations)
+    throw dataset::InputError(at({"rungs"}), "more rungs than iterations");
+  for (const auto& [name, values] : j["parameters"].items()) {
+    const int line = dataset::yaml_line(text, file, {"parameters", name});
+    std::vector<std::string> texts;
+    for (const auto& v : values) texts.push_back(value_text(v));
+    for (const std::string& v : texts) {
+      int w = 0, h = 0;
+      CfgAddress address;
+      if (name == "network" && !is_family_member(v))
+        throw dataset::InputError({file, line},
+                                  "network '" + v + "' is not one of " + family_names());
+      if (name == "input" && !parse_input(v, w, h))
+        throw dataset::InputError(
+            {file, line}, "input '" + v + "': expected WxH, both multiples of 32 (e.g. 320x256)");
+      if (name != "network" && name != "input" && name != "augment" &&
+          !parse_address(name, address))
+        throw dataset::InputError({file, line},
+                                  "parameter '" + name +
+                                      "': expected network, input, augment, KEY, SECTION.KEY "
+                                      "or SECTION.N.KEY");
+    }
+    s.parameters.emplace_back(name, texts);
+    s.parameter_lines.push_back(line);
+  }
+  // In the file's order (a JSON object sorts its keys): the grid varies the last one fastest.
+  std::vector<size_t> order(s.parameters.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(),
+            [&](size_t a, size_t b) { return s.parameter_lines[a] < s.parameter_lines[b]; });
+  SweepSpace sorted = s;
+  for (size_t k = 0; k < order.size(); ++k) {
+    sorted.parameters[k] = s.parameters[order[k]];
+    sorted.parameter_lines[k] = s.parameter_lines[order[k]];
+  }
+  return sorted;
+}
+
+SweepSpace read_sweep_space(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw dataset::InputError({path, 0}, "cannot read the space file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_sweep_space(text.str(), path);
+}
+
+std::vector<Trial> sample_trials(const SweepSpace& space) {
+  // The grid, last parameter fastest; a random search takes a seeded shuffle of it (distinct
+  // trials), or independent draws when the grid is too large to list.
+  double combinations = 1;
+  for (const auto& [name, values] : space.parameters) combinations *= double(values.size());
+  const auto combination = [&](uint64_t n) {
+    Trial t;
+    std::vector<std::pair<std::string, std::string>> values(space.parameters.size());
+    for (size_t k = space.parameters.size(); k-- > 0;) {
+      const auto& choices = space.parameters[k].second;
+      values[k] = {space.parameters[k].first, choices[n % choices.size()]};
+      n /= choices.size();
+    }
+    t.values = values;
+    return t;
+  };
+  std::vector<uint64_t> picks;
+  std::mt19937_64 rng(space.seed);
+  if (space.search == "grid" || combinations <= 1e6) {
+    picks.resize(size_t(combinations));
+    std::iota(picks.begin(), picks.end(), 0);
+    if (space.search == "random") {
+      std::shuffle(picks.begin(), picks.end(), rng);
+      picks.resize(std::min(picks.size(), size_t(space.trials)));
+    }
+  } else {
+    for (int k = 0; k < space.trials; ++k) picks.push_back(rng() % uint64_t(combinations));
+  }
+  std::vector<Trial> trials;
+  for (uint64_t n : picks) {
+    trials.push_back(combination(n));
+    trials.back().id = int(trials.size()) - 1;
+  }
+  return trials;
+}
+
+int set_cfg_key(std::string& cfg, const std::string& section, int index, const std::string& key,
+                const std::string& value) {
+  std::vector<std::string> lines;
+  std::stringstream in(cfg);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  const auto trimmed = [](const std::string& s) {
+    const size_t a = s.find_first_not_of(" \t\r"), b = s.find_last_not_of(" \t\r");
+    return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+  };
+  const auto names_section = [&](const std::string& header) {
+    const std::string name = header.substr(1, header.size() - 2);
+    return name == section || (section == "net" && name == "network");
+  };
+  // Each matching section's header line and its key line (or -1), in order.
+  std::vector<std::pair<size_t, long>> found;
+  bool inside = false;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const std::string line = trimmed(lines[i]);
+    if (!line.empty() && line.front() == '[' && line.back() == ']') {
+      inside = names_section(line);
+      if (inside) found.push_back({i, -1});
+    } else if (inside && line.compare(0, key.size(), key) == 0 &&
+               trimmed(line.substr(key.size())).compare(0, 1, "=") == 0) {
+      found.back().second = long(i);
+    }
+  }
+  int changed = 0;
+  for (size_t n = found.size(); n-- > 0;) {  // from the end, so that insertions keep indices
+    if (index >= 0 && int(n) != index) continue;
+    if (found[n].second >= 0)
+      lines[size_t(found[n].second)] = key + "=" + value;
+    else
+      lines.insert(lines.begin() + long(found[n].first) + 1, key + "=" + value);
+    ++changed;
+  }
+  std::string out;
+  for (const std::string& line : lines) out += line + "\n";
+  cfg = out;
+  return changed;
+}
+
+TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes) {
+  TrialSetup setup;
+  setup.network = space.network;
+  setup.augment = kDefaultAugment;
+  XyoloCfgOptions o;
+  o.classes = classes;
+  for (const auto& [name, value] : trial.values) {
+    if (name == "network") setup.network = value;
+    if (name == "input") parse_input(value, o.width, o.height);
+    if (name == "augment") setup.augment = value;
+  }
+  setup.cfg_text = member_cfg(family_member(setup.network), o);
+  for (size_t k = 0; k < trial.values.size(); ++k) {
+    const auto& [name, value] = trial.values[k];
+    CfgAddress a;
+    if (name == "network" || name == "input" || name == "augment" || !parse_address(name, a))
+      continue;
+    if (set_cfg_key(setup.cfg_text, a.section, a.index, a.key, value) == 0) {
+      const auto line = std::find_if(space.parameters.begin(), space.parameters.end(),
+                                     [&](auto& p) { return p.first == name; }) -
+                        space.parameters.begin();
+      throw dataset::InputError(
+          {space.file, space.parameter_lines[size_t(line)]},
+          "parameter '" + name + "': " + setup.network + "'s cfg has no [" + a.section + "]" +
+              (a.index >= 0 ? " number " + std::to_string(a.index) + " (counted from 0)" : ""));
+    }
+  }
+  return setup;
+}
+
+std::vector<int> promote(const std::vector<TrialResult>& ran, double keep) {
+  std::vector<const TrialResult*> eligible;
+  for (const TrialResult& r : ran)
+    if ((r.status == "paused" || r.status == "finished") && r.verdict != "abort")
+      eligible.push_back(&r);
+  std::sort(eligible.begin(), eligible.end(), [](const TrialResult* a, const TrialResult* b) {
+    return a->validation_map > b->validation_map ||
+           (a->validation_map == b->validation_map && a->id < b->id);
+  });
+  const size_t wanted = std::max<size_t>(1, size_t(std::ceil(keep * double(ran.size()) - 1e-9)));
+  std::vector<int> ids;
+  for (size_t k = 0; k < eligible.size() && k < wanted; ++k) ids.push_back(eligible[k]->id);
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+void mark_pareto_front(std::vector<TrialResult>& results) {
+  const auto measured = [](const TrialResult& r) {
+    return r.validation_map >= 0 && r.latency_ms > 0;
+  };
+  for (TrialResult& a : results) {
+    a.pareto = measured(a);
+    for (const TrialResult& b : results)
+      if (&a != &b && measured(a) && measured(b) && b.validation_map >= a.validation_map &&
+          b.latency_ms <= a.latency_ms &&
+          (b.validation_map > a.validation_map || b.latency_ms < a.latency_ms))
+        a.pareto = false;
+  }
+}
+
+}  // namespace xyolo::train

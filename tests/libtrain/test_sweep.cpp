@@ -1,0 +1,143 @@
+// The sweep's pieces (issue 18): its space file and errors, the trials it samples, their cfgs,
+// and the successive-halving and Pareto decisions. Running trials: tests/apps/test_sweep.cpp.
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+#include "xyolo/dataset/error.h"
+#include "xyolo/train/sweep.h"
+
+using namespace xyolo::train;
+using xyolo::testing::message_of;
+
+namespace {
+
+const char* const kSpace =
+    "iterations: 30\n"
+    "rungs: 3\n"
+    "parameters:\n"
+    "  input: [256x256, 320x256]\n"
+    "  learning_rate: [0.001, 0.01, 0.1]\n"
+    "  convolutional.0.filters: [2, 4]\n";
+
+std::string error_of(const std::string& text) {
+  return message_of<xyolo::dataset::InputError>([&] { parse_sweep_space(text, "space.yaml"); });
+}
+
+TrialResult result(int id, const std::string& status, double map, const std::string& verdict = "") {
+  TrialResult r;
+  r.id = id, r.status = status, r.validation_map = map, r.verdict = verdict;
+  return r;
+}
+
+}  // namespace
+
+TEST(SweepSpace, ReadsItsKeysAndDefaults) {
+  const SweepSpace s = parse_sweep_space(kSpace, "space.yaml");
+  EXPECT_EQ(s.iterations, 30);
+  EXPECT_EQ(s.rungs, 3);
+  EXPECT_DOUBLE_EQ(s.keep, .5);
+  EXPECT_EQ(s.search, "grid");
+  ASSERT_EQ(s.parameters.size(), 3u);
+  EXPECT_EQ(s.parameters[1].first, "learning_rate");
+  EXPECT_EQ(s.parameters[1].second, (std::vector<std::string>{"0.001", "0.01", "0.1"}));
+  EXPECT_EQ(s.parameter_lines[2], 6);
+  EXPECT_DOUBLE_EQ(parse_sweep_space("budget: 15m\nparameters:\n  burn_in: [200]\n", "s").budget_s,
+                   900);
+}
+
+TEST(SweepSpace, EveryMistakeIsOneLineAtItsLine) {
+  EXPECT_EQ(error_of("iterations: 30\nparameters:\n  input: [256x256, 300x200]\n"),
+            "space.yaml:3: input '300x200': expected WxH, both multiples of 32 (e.g. 320x256)");
+  EXPECT_EQ(
+      error_of("iterations: 30\nrung: 3\nparameters:\n  burn_in: [1]\n"),
+      "space.yaml:2: at rung: unknown key 'rung' (known keys: schemas/sweep-space.schema.json)");
+  EXPECT_EQ(error_of("budget: 15m\niterations: 30\nparameters:\n  burn_in: [1]\n"),
+            "space.yaml:1: give each trial's budget (e.g. budget: 15m) or iterations");
+  EXPECT_EQ(error_of("budget: soon\nparameters:\n  burn_in: [1]\n"),
+            "space.yaml:1: budget soon: expected a duration such as 45m, 1h30m, 90s");
+  EXPECT_NE(error_of("iterations: 9\nparameters:\n  network: [xyolo-huge]\n")
+                .find("space.yaml:3: network 'xyolo-huge' is not one of"),
+            std::string::npos);
+  EXPECT_EQ(error_of("iterations: 9\nsearch: random\nparameters:\n  burn_in: [1, 2]\n"),
+            "space.yaml:2: a random search needs trials: N");
+  EXPECT_EQ(error_of("iterations: 9\nparameters:\n  convolutional.x.filters: [1]\n"),
+            "space.yaml:3: parameter 'convolutional.x.filters': expected network, input, augment, "
+            "KEY, SECTION.KEY or SECTION.N.KEY");
+  EXPECT_EQ(error_of("iterations: 9\nparameters:\n  burn_in: []\n").rfind("space.yaml:3: ", 0), 0u);
+}
+
+TEST(SweepTrials, TheGridVariesTheLastParameterFastestAndRandomDrawsAreDistinct) {
+  SweepSpace s = parse_sweep_space(kSpace, "space.yaml");
+  const std::vector<Trial> grid = sample_trials(s);
+  ASSERT_EQ(grid.size(), 12u);
+  EXPECT_EQ(grid[0].label(), "input=256x256 learning_rate=0.001 convolutional.0.filters=2");
+  EXPECT_EQ(grid[1].label(), "input=256x256 learning_rate=0.001 convolutional.0.filters=4");
+  EXPECT_EQ(grid[11].label(), "input=320x256 learning_rate=0.1 convolutional.0.filters=4");
+  EXPECT_EQ(grid[11].id, 11);
+  s.search = "random", s.trials = 5;
+  const std::vector<Trial> drawn = sample_trials(s);
+  ASSERT_EQ(drawn.size(), 5u);
+  std::set<std::string> labels;
+  for (const Trial& t : drawn) labels.insert(t.label());
+  EXPECT_EQ(labels.size(), 5u) << "no trial twice";
+  EXPECT_EQ(sample_trials(s)[3].label(), drawn[3].label()) << "the same seed, the same draws";
+  s.trials = 40;
+  EXPECT_EQ(sample_trials(s).size(), 12u) << "no more trials than combinations";
+}
+
+TEST(SweepTrials, CfgKeysAreSetInTheirSections) {
+  std::string cfg =
+      "[net]\nwidth=256\n\n[convolutional]\nfilters=2\n\n[convolutional]\n"
+      "filters=4\n\n[yolo]\nclasses=2\n";
+  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 1, "filters", "8"), 1);
+  EXPECT_EQ(set_cfg_key(cfg, "yolo", -1, "iou_loss", "ciou"), 1) << "added where missing";
+  EXPECT_EQ(set_cfg_key(cfg, "net", -1, "width", "320"), 1);
+  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 2, "filters", "8"), 0) << "there is no third";
+  EXPECT_EQ(cfg,
+            "[net]\nwidth=320\n\n[convolutional]\nfilters=2\n\n[convolutional]\nfilters=8\n\n"
+            "[yolo]\niou_loss=ciou\nclasses=2\n");
+}
+
+TEST(SweepTrials, ATrialsCfgHasItsValues) {
+  const SweepSpace s = parse_sweep_space(kSpace, "space.yaml");
+  const Trial t = sample_trials(s)[9];  // 320x256, 0.01, filters 4
+  const TrialSetup setup = trial_setup(s, t, 3);
+  EXPECT_NE(setup.cfg_text.find("width=320"), std::string::npos);
+  EXPECT_NE(setup.cfg_text.find("height=256"), std::string::npos);
+  EXPECT_NE(setup.cfg_text.find("learning_rate=0.01\n"), std::string::npos);
+  EXPECT_NE(setup.cfg_text.find("classes=3"), std::string::npos);
+  const size_t conv = setup.cfg_text.find("[convolutional]");
+  EXPECT_EQ(setup.cfg_text.find("filters=", conv), setup.cfg_text.find("filters=4", conv));
+  EXPECT_EQ(setup.augment, "light");
+  const SweepSpace bad =
+      parse_sweep_space("iterations: 9\nparameters:\n  convolutional.99.filters: [8]\n", "b.yaml");
+  EXPECT_NE(message_of<xyolo::dataset::InputError>([&] {
+              trial_setup(bad, sample_trials(bad)[0], 2);
+            }).rfind("b.yaml:3: parameter 'convolutional.99.filters': ", 0),
+            std::string::npos);
+}
+
+TEST(SweepDecisions, PromotionSkipsAbortsAndKeepsTheBestShare) {
+  const std::vector<TrialResult> ran = {
+      result(0, "paused", .30),          result(1, "paused", .50), result(2, "aborted", .90),
+      result(3, "paused", .80, "abort"), result(4, "failed", .99), result(5, "paused", .50)};
+  EXPECT_EQ(promote(ran, .5), (std::vector<int>{0, 1, 5})) << "3 of 6, never an aborted one";
+  EXPECT_EQ(promote(ran, .2), (std::vector<int>{1, 5})) << "ceil(1.2): 2, the two at .50";
+  EXPECT_EQ(promote(ran, .1), (std::vector<int>{1})) << "a tie goes to the lower id";
+  EXPECT_EQ(promote(ran, .01), (std::vector<int>{1})) << "at least one";
+  EXPECT_TRUE(promote({result(0, "aborted", .5)}, .5).empty());
+}
+
+TEST(SweepDecisions, TheParetoFrontIsWhatNothingBeats) {
+  std::vector<TrialResult> r = {result(0, "finished", .5), result(1, "finished", .6),
+                                result(2, "finished", .4), result(3, "finished", .7)};
+  const double ms[] = {1, 2, 3, 4};
+  for (size_t k = 0; k < r.size(); ++k) r[k].latency_ms = ms[k];
+  mark_pareto_front(r);
+  EXPECT_TRUE(r[0].pareto);
+  EXPECT_TRUE(r[1].pareto);
+  EXPECT_FALSE(r[2].pareto) << "slower and worse than 0 and 1";
+  EXPECT_TRUE(r[3].pareto);
+}
