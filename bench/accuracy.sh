@@ -3,6 +3,9 @@
 # by recording session, so that a gain can be told from noise (fold means and ranges).
 #   bash bench/accuracy.sh [--budget 5m] [--threads 1] [--jobs 2] [--folds 1,2,3,4]
 #                          [--out DIR] [--seed S] RECIPE...
+#   bash bench/accuracy.sh --make-fold K [--out DIR]   only makes fold K's B + V dataset (train:
+#                          B + V, test: T, convert's defaults) and prints its folder
+#                          (bench/sweep_fold.sh sweeps on it)
 # RECIPE: a file of bench/recipes/ (or a path), lines of
 #   cfg: examples/xyolo.cfg             a cfg (default: none, xyolo train's own choice)
 #   cfg: init-cfg --size 320x416        or one made by `xyolo init-cfg` from the fold's dataset
@@ -27,7 +30,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 x=${XYOLO:-$root/build/apps/xyolo}
-budget=5m threads=1 jobs=2 folds=1,2,3,4 out=$root/out/accuracy seed=1
+budget=5m threads=1 jobs=2 folds=1,2,3,4 out=$root/out/accuracy seed=1 make_fold_only=
 while [ $# -gt 0 ]; do
   case $1 in
     --budget) budget=$2; shift 2 ;;
@@ -36,11 +39,12 @@ while [ $# -gt 0 ]; do
     --folds) folds=$2; shift 2 ;;
     --out) out=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
+    --make-fold) make_fold_only=$2; shift 2 ;;
     -*) echo "accuracy.sh: unknown option $1" >&2; exit 2 ;;
     *) break ;;
   esac
 done
-[ $# -gt 0 ] || { sed -n '2,/^set /{/^set /!p}' "$0" >&2; exit 2; }  # the header above
+[ $# -gt 0 ] || [ -n "$make_fold_only" ] || { sed -n '2,/^set /{/^set /!p}' "$0" >&2; exit 2; }  # the header above
 shared=$root/../shared/data
 # The shipped bases saw every session, the test sessions too: a fold's run never starts from them
 # (a recipe's `base:` trains the fold's own base instead).
@@ -124,6 +128,14 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   rm "$dir.tmp/all.txt"
   mv "$dir.tmp" "$dir"
 }
+
+if [ -n "$make_fold_only" ]; then
+  data=$(data_folder "")
+  ensure_data "$data" "" > /dev/null
+  make_fold "$make_fold_only" bv "$data/fold$make_fold_only-bv"
+  echo "$data/fold$make_fold_only-bv"
+  exit 0
+fi
 
 # recipe_value FILE KEY: the value of "KEY:" (empty when absent).
 recipe_value() { sed -n "s/^$2:[[:space:]]*//p" "$1" | head -1; }

@@ -95,8 +95,9 @@ std::string trial_script(const SweepOptions& o, const SweepSpace& s, const Sweep
                                     std::to_string(s.seed),
                                     "--augment",
                                     setup.augment};
-  if (s.iterations > 0)
-    start.insert(start.end(), {"--iterations", std::to_string(s.iterations)});
+  if (s.iterations > 0)  // evaluated at fixed iterations, a twelfth apart: the same on any machine
+    start.insert(start.end(), {"--iterations", std::to_string(s.iterations), "--eval-every",
+                               std::to_string(std::max(1, s.iterations / 12)) + "it"});
   else
     start.insert(start.end(), {"--budget", std::to_string(int(std::lround(s.budget_s))) + "s"});
   const fs::path base = fs::path(o.models_dir) / setup.network;
@@ -180,6 +181,7 @@ class Sweep {
   std::vector<std::vector<int>> rung_trials_;
   std::vector<std::vector<int>> promoted_;
   std::vector<double> trial_rung_seconds_;  // wall time of each trial-rung run here
+  int winner_ = -1;
   Clock::time_point last_shown_{};
 };
 
@@ -255,6 +257,7 @@ void Sweep::write_state() {
     if (r < promoted_.size()) rung["promoted"] = promoted_[r];
     j["rungs"].push_back(rung);
   }
+  j["winner"] = winner_ >= 0 ? nlohmann::json(winner_) : nlohmann::json(nullptr);
   dataset::write_file_atomically((p_.dir / "sweep.json").string(), j.dump(2) + "\n");
 }
 
@@ -502,6 +505,7 @@ SweepResult Sweep::run() {
                  ? result.seconds_spent / result.iterations_spent * result.iterations_full
                  : 0);
   write_leaderboard(result);
+  winner_ = result.winner;
   if (result.winner >= 0) {
     // The winner's model folder, copied beside and renamed into place.
     const fs::path winner = p_.dir / "winner", building = p_.dir / "winner.tmp";

@@ -20,6 +20,8 @@ packages=(
   clang-14 libclang-rt-14-dev libomp-14-dev
   # the retrain report opened in a headless browser (a test: it renders, every image loads)
   chromium
+  # xyolo sweep --executor slurm, tested on a single-node Slurm started on localhost
+  slurm-wlm
   # cross-compilation of libinfer for the Raspberry Pi, run under emulation
   g++-aarch64-linux-gnu g++-arm-linux-gnueabihf qemu-user
 )

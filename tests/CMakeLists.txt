@@ -55,6 +55,7 @@ xyolo_test(test_apps
   apps/test_loss_check.cpp
   apps/test_train_command.cpp
   apps/test_retrain.cpp
+  apps/test_sweep.cpp
 )
 target_link_libraries(test_apps PRIVATE xyolo_dataset xyolo_infer_test_support)
 target_compile_definitions(test_apps PRIVATE XYOLO_EXAMPLE_BINARY="$<TARGET_FILE:xyolo_detect_example>")
