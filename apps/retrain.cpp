@@ -395,6 +395,9 @@ void add_retrain(CLI::App& app, Run& run) {
   CLI::App* s = app.add_subcommand(
       "retrain", "convert, train, score and report in one command inside one time budget");
   add_export_options(*s, c->input, false);
+  // One seed for the whole run: the split's, and training's initialisation, order and augmentation.
+  s->get_option("--seed")->description(
+      "seed of the split and of training (initialisation, order, augmentation)");
   s->add_option("-o,--out", c->out, "the run folder (must not exist, unless --resume)")->required();
   s->add_option("--budget", c->budget, "wall-clock time for the whole command")
       ->capture_default_str();

@@ -254,6 +254,16 @@ TEST_F(Retrain, Kill9InTrainingThenResumeGivesTheUninterruptedReport) {
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(test_results(fs::path(killed) / "report.html"),
             test_results(fs::path(whole) / "report.html"));
+  EXPECT_EQ(read_text(fs::path(killed) / "model/model.weights"),
+            read_text(fs::path(whole) / "model/model.weights"))
+      << "the exported model too, byte for byte";
+  const auto dataset_section = [](const fs::path& report) {
+    const std::string html = read_text(report);
+    const size_t from = html.find("<h2>Dataset</h2>");
+    return html.substr(from, html.find("<img", from) - from);
+  };
+  EXPECT_EQ(dataset_section(fs::path(killed) / "report.html"),
+            dataset_section(fs::path(whole) / "report.html"));
 }
 
 // What a kill at the other stages leaves: no dataset (the conversion is built beside and renamed),
