@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "xyolo/dataset/readers.h"
 #include "xyolo/dataset/scene.h"
 #include "xyolo/dataset/shapes.h"
 #include "xyolo/dataset/synth.h"
@@ -13,8 +14,8 @@ namespace xyolo::apps {
 
 struct SynthOptions {
   dataset::SynthOptions synth;
-  std::string out, scene, ball;
-  double ball_diameter = 0;
+  std::string out, scene, ball, repaint, images;
+  double ball_diameter = 0, fov = 67;
   std::string size = "416x320";
   bool size_given = false, quiet = false;
 };
@@ -24,6 +25,22 @@ static int run_synth(SynthOptions o) {
       o.synth.width < 32 || o.synth.height < 32)
     throw std::invalid_argument("--size " + o.size + ": expected WxH of at least 32x32");
   o.synth.progress = o.quiet ? nullptr : &std::cerr;
+  if (!o.repaint.empty()) {  // real frames, their balls painted over by the new ball
+    if (!o.scene.empty()) throw std::invalid_argument("give --scene or --repaint, not both");
+    dataset::ReadOptions read;
+    read.images_dir = o.images;
+    dataset::RepaintOptions repaint;
+    repaint.ball_mesh = o.ball;
+    if (o.ball_diameter > 0) repaint.ball_diameter = o.ball_diameter;
+    repaint.horizontal_fov_deg = o.fov;
+    const dataset::BallRepainter renderer(dataset::read_export(o.repaint, read), repaint);
+    if (!o.quiet)
+      std::cerr << "synth: " << renderer.paintable_balls() << " labelled balls to paint over\n";
+    dataset::write_synthetic_export(o.out, o.synth, renderer);
+    std::cout << "wrote " << o.synth.count << " repainted frames: " << o.out
+              << "/annotations.yaml with images in " << o.out << "/images\n";
+    return 0;
+  }
   const bool mesh = !o.scene.empty() || !o.ball.empty() || o.ball_diameter > 0;
   dataset::SceneConfig scene;
   if (!o.scene.empty()) scene = dataset::read_scene_config(o.scene);
@@ -53,6 +70,12 @@ void add_synth(CLI::App& app, Run& run) {
                 "examples/scenes/humanoid.yaml)");
   c->add_option("--ball", o->ball,
                 "a ball mesh (OBJ, glTF, STL, PLY, FBX) in 3-D scenes, scaled to --ball-diameter");
+  c->add_option("--repaint", o->repaint,
+                "an ImageTagger export (with --images): its frames, each labelled ball painted "
+                "over by the ball mesh (--ball), the other labels kept");
+  c->add_option("--images", o->images, "the folder of --repaint's images");
+  c->add_option("--fov", o->fov, "--repaint: the frames' horizontal field of view, degrees")
+      ->capture_default_str();
   c->add_option("--ball-diameter", o->ball_diameter,
                 "the ball's diameter in metres (default: the scene's, 0.15)");
   c->add_option("--size", o->size, "image size WxH (3-D scenes: the camera's, default 640x480)")

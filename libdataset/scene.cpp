@@ -243,6 +243,17 @@ void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
   }
 }
 
+// Meshes come in any unit: a file's mesh scaled to the size the scene gives.
+Mesh fitted(const std::string& path, const cv::Matx44d& turn, double size, bool by_height) {
+  Mesh mesh = load_mesh(path);
+  try {
+    fit_to_size(mesh, turn, size, by_height);
+  } catch (const std::invalid_argument& e) {
+    throw InputError({path, 0}, e.what());
+  }
+  return mesh;
+}
+
 Point clamped(const cv::Point2d& p, const CameraProfile& camera) {
   return {std::clamp(p.x, 0.0, double(camera.width)), std::clamp(p.y, 0.0, double(camera.height))};
 }
@@ -251,17 +262,6 @@ Point clamped(const cv::Point2d& p, const CameraProfile& camera) {
 
 MeshSceneRenderer::MeshSceneRenderer(SceneConfig config) : config_(std::move(config)) {
   validate(config_);
-  // Meshes come in any unit: scaled to the size the scene gives.
-  const auto fitted = [](const std::string& path, const cv::Matx44d& turn, double size,
-                         bool by_height) {
-    Mesh mesh = load_mesh(path);
-    try {
-      fit_to_size(mesh, turn, size, by_height);
-    } catch (const std::invalid_argument& e) {
-      throw InputError({path, 0}, e.what());
-    }
-    return mesh;
-  };
   ball_ = config_.ball_mesh.empty()
               ? make_football(config_.ball_diameter)
               : fitted(config_.ball_mesh, cv::Matx44d::eye(), config_.ball_diameter, false);
@@ -492,6 +492,127 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
     scene.annotations.push_back(a);
     if (truth) truth->objects.push_back(label);
   }
+  return scene;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Real frames with a new ball
+
+namespace {
+
+// A ball's box that can be painted over: in the image, not concealed, at least 4 px, clear of the
+// border (a cut box says nothing of the ball's size or centre). Unknown sizes (0) do not cut.
+bool paintable_box(const Annotation& a, int width, int height, cv::Rect2d& box) {
+  if (a.type != "ball" || !a.in_image || a.concealed || a.vector.size() < 2) return false;
+  const double x1 = std::min(a.vector[0].x, a.vector[1].x),
+               x2 = std::max(a.vector[0].x, a.vector[1].x);
+  const double y1 = std::min(a.vector[0].y, a.vector[1].y),
+               y2 = std::max(a.vector[0].y, a.vector[1].y);
+  box = cv::Rect2d(x1, y1, x2 - x1, y2 - y1);
+  const bool inside =
+      x1 > 1 && y1 > 1 && (width <= 0 || x2 < width - 1) && (height <= 0 || y2 < height - 1);
+  return box.width >= 4 && box.height >= 4 && inside;
+}
+
+}  // namespace
+
+BallRepainter::BallRepainter(Export frames, RepaintOptions options)
+    : frames_(std::move(frames)), options_(std::move(options)) {
+  if (!(options_.ball_diameter > 0))
+    throw std::invalid_argument("the ball's diameter must be positive");
+  if (!(options_.horizontal_fov_deg > 10 && options_.horizontal_fov_deg < 170))
+    throw std::invalid_argument("the field of view must lie between 10 and 170 degrees");
+  if (!(options_.cover >= 1 && options_.cover <= 2))
+    throw std::invalid_argument("cover: 1 to 2 times the old ball's box");
+  ball_ = options_.ball_mesh.empty()
+              ? make_football(options_.ball_diameter)
+              : fitted(options_.ball_mesh, cv::Matx44d::eye(), options_.ball_diameter, false);
+  std::vector<ImageEntry> kept;
+  for (ImageEntry& e : frames_.images) {
+    size_t balls = 0;
+    cv::Rect2d box;
+    for (const Annotation& a : e.annotations) balls += paintable_box(a, e.width, e.height, box);
+    if (balls == 0) continue;
+    paintable_ += balls;
+    kept.push_back(std::move(e));
+  }
+  frames_.images = std::move(kept);
+  if (frames_.images.empty())
+    throw InputError({frames_.path, 0},
+                     "no labelled ball to paint over (concealed balls, balls under 4 px and balls "
+                     "cut by the border are left as they are)");
+}
+
+Scene BallRepainter::render(std::mt19937_64& rng) const {
+  const ImageEntry& e = frames_.images[rng() % frames_.images.size()];
+  const std::string path =
+      e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
+  const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
+  if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
+  const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, 0, 0};
+  const double f = camera.focal_px();
+  const CameraPose pose;  // at the origin: the world is the camera's axes (x right, y down)
+  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
+  frame.copyTo(target.colour);
+  const cv::Rect image(0, 0, frame.cols, frame.rows);
+  Scene scene;
+  int id = kFirstLabelled;
+  for (const Annotation& a : e.annotations) {
+    cv::Rect2d box;
+    if (!paintable_box(a, frame.cols, frame.rows, box)) {
+      scene.annotations.push_back(a);
+      continue;
+    }
+    // The ball's centre on the ray through the box's centre, at the distance where it spans
+    // `cover` x the box's larger side: f x D / distance pixels near the axis, then corrected once
+    // by its measured outline (off the axis a sphere looks larger).
+    const cv::Point2d centre(box.x + box.width / 2, box.y + box.height / 2);
+    const cv::Vec3d ray = cv::normalize(
+        cv::Vec3d((centre.x - camera.width / 2.0) / f, (centre.y - camera.height / 2.0) / f, 1));
+    const double wanted = options_.cover * std::max(box.width, box.height);
+    const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+    const cv::Matx44d turn = rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin))));
+    double distance = f * options_.ball_diameter / wanted;
+    const cv::Rect measured =
+        screen_bounds(ball_, translation(ray * distance) * turn, camera, pose);
+    if (measured.width > 0) distance *= double(measured.width) / wanted;
+    const cv::Matx44d to_world = translation(ray * distance) * turn;
+    // A sun somewhere above (camera y points down), light as in the mesh scenes.
+    const double elevation = radians(uniform(rng, 25, 80)), azimuth = uniform(rng, 0, 2 * CV_PI);
+    Light light;
+    light.towards_sun = {std::cos(elevation) * std::cos(azimuth), -std::sin(elevation),
+                         std::cos(elevation) * std::sin(azimuth)};
+    light.ambient = uniform(rng, 0.3, 0.55);
+    light.sun = (1 - light.ambient) * uniform(rng, 0.85, 1.15);
+    draw_mesh(ball_, to_world, id, camera, pose, light, target);
+    const cv::Rect bounds = screen_bounds(ball_, to_world, camera, pose) & image;
+    const cv::Mat mine = bounds.empty() ? cv::Mat() : cv::Mat(target.ids(bounds) == id);
+    if (mine.empty() || cv::countNonZero(mine) == 0) {
+      scene.annotations.push_back(a);
+      continue;
+    }
+    // The frame's exposure there: the new ball's mean brought to the old ball's (the ellipse in
+    // its box), within 0.6-1.6x, so that a ball in shade stays in shade.
+    cv::Mat old_ball = cv::Mat::zeros(frame.size(), CV_8U);
+    cv::ellipse(old_ball, cv::RotatedRect(centre, box.size(), 0), 255, cv::FILLED);
+    const cv::Scalar old_mean = cv::mean(frame, old_ball),
+                     new_mean = cv::mean(target.colour(bounds), mine);
+    const double old_level = (old_mean[0] + old_mean[1] + old_mean[2]) / 3,
+                 new_level = (new_mean[0] + new_mean[1] + new_mean[2]) / 3;
+    const double gain = std::clamp(old_level / std::max(1.0, new_level), 0.6, 1.6);
+    cv::Mat lit;
+    target.colour(bounds).convertTo(lit, -1, gain);
+    lit.copyTo(target.colour(bounds), mine);
+    const cv::Rect tight = cv::boundingRect(mine) + bounds.tl();
+    Annotation painted = a;
+    painted.vector = {{double(tight.x), double(tight.y)},
+                      {double(tight.x + tight.width), double(tight.y + tight.height)}};
+    painted.blurred = false;  // drawn sharp, whatever the old ball was
+    scene.annotations.push_back(painted);
+    ++id;
+  }
+  smooth_object_edges(target);
+  scene.image = target.colour;
   return scene;
 }
 

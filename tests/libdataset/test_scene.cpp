@@ -320,3 +320,65 @@ TEST(SceneExport, MeshScenesAreAnImageTaggerExportWithAPreview) {
   EXPECT_EQ(read_text(dir.path() / "synth/annotations.yaml"),
             read_text(dir.path() / "again/annotations.yaml"));
 }
+
+// Real frames with a new ball: a frame with a grey disc labelled as a ball (and one concealed, one
+// cut by the border, one goal post). The free ball is painted over where it was, at the cover's
+// size; the others and every pixel away from the ball are left as they were.
+TEST(Repaint, TheNewBallTakesTheOldBallsPlaceAndTheRestStays) {
+  TempDir dir;
+  cv::Mat frame(300, 400, CV_8UC3, cv::Scalar(40, 140, 40));
+  cv::circle(frame, {200, 150}, 20, cv::Scalar(200, 200, 200), cv::FILLED);
+  cv::imwrite(dir.str("frame.png"), frame);
+  write_text(dir.path() / "export.yaml",
+             "images:\n  frame.png:\n    width: 400\n    height: 300\n    annotations:\n"
+             "    - {type: ball, in_image: true, blurred: true, concealed: false, "
+             "vector: [[180, 130], [220, 170]]}\n"
+             "    - {type: ball, in_image: true, blurred: false, concealed: true, "
+             "vector: [[40, 40], [60, 60]]}\n"
+             "    - {type: ball, in_image: true, blurred: false, concealed: false, "
+             "vector: [[380, 100], [400, 120]]}\n"
+             "    - {type: goalpost, in_image: true, blurred: false, concealed: false, "
+             "vector: [[300, 200], [310, 200], [310, 120], [300, 120]]}\n");
+  xyolo::dataset::ReadOptions read;
+  read.images_dir = dir.str();
+  const xyolo::dataset::Export frames = xyolo::dataset::read_export(dir.str("export.yaml"), read);
+  const xyolo::dataset::BallRepainter repainter(frames, {});
+  EXPECT_EQ(repainter.paintable_balls(), 1u) << "not the concealed one, nor the one at the border";
+  std::mt19937_64 rng(3);
+  const xyolo::dataset::Scene scene = repainter.render(rng);
+  ASSERT_EQ(scene.annotations.size(), 4u);
+  const auto& painted = scene.annotations[0];
+  ASSERT_EQ(painted.vector.size(), 2u);
+  const double w = painted.vector[1].x - painted.vector[0].x,
+               h = painted.vector[1].y - painted.vector[0].y;
+  EXPECT_NEAR(w, 1.1 * 40, 2) << "the cover's size";
+  EXPECT_NEAR(h, 1.1 * 40, 2);
+  EXPECT_NEAR((painted.vector[0].x + painted.vector[1].x) / 2, 200, 1.5) << "where the old one was";
+  EXPECT_NEAR((painted.vector[0].y + painted.vector[1].y) / 2, 150, 1.5);
+  EXPECT_FALSE(painted.blurred) << "drawn sharp";
+  for (size_t k = 1; k < 4; ++k)
+    EXPECT_EQ(scene.annotations[k].vector, frames.images[0].annotations[k].vector) << k;
+  // The old disc is covered, and the frame away from the new ball is untouched.
+  cv::Mat changed;
+  cv::absdiff(scene.image, frame, changed);
+  cv::Mat outside = cv::Mat::ones(frame.size(), CV_8U) * 255;
+  cv::rectangle(outside, {176, 126, 48, 48}, 0, cv::FILLED);
+  cv::Mat grey;
+  cv::cvtColor(changed, grey, cv::COLOR_BGR2GRAY);
+  cv::Mat changed_outside;
+  cv::bitwise_and(grey > 0, outside, changed_outside);
+  EXPECT_EQ(cv::countNonZero(changed_outside), 0);
+  EXPECT_GT(cv::countNonZero(grey(cv::Rect(180, 130, 40, 40)) > 30), 200) << "the ball is new";
+  std::mt19937_64 again(3);
+  EXPECT_EQ(cv::norm(repainter.render(again).image, scene.image, cv::NORM_INF), 0)
+      << "the same seed, the same frame";
+  // An export with no ball to paint is one error naming it.
+  write_text(dir.path() / "none.yaml",
+             "images:\n  frame.png:\n    width: 400\n    height: 300\n    annotations:\n"
+             "    - {type: goalpost, in_image: false}\n");
+  EXPECT_NE(message_of<xyolo::dataset::InputError>([&] {
+              xyolo::dataset::BallRepainter(xyolo::dataset::read_export(dir.str("none.yaml"), read),
+                                            {});
+            }).find("none.yaml: no labelled ball to paint over"),
+            std::string::npos);
+}

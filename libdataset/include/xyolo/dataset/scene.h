@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "xyolo/dataset/annotation.h"
 #include "xyolo/dataset/raster.h"
 #include "xyolo/dataset/shapes.h"
 #include "xyolo/dataset/synth.h"
@@ -89,6 +90,34 @@ class MeshSceneRenderer : public SceneRenderer {
   std::vector<Mesh> fields_;  // a few grass colours
   std::vector<std::string> backgrounds_;
   cv::Mat noise_;  // N(0, 1) per channel, a little larger than the image
+};
+
+// Real frames with a new ball (a ball design before it is photographed): every labelled ball of
+// an export, unless it is concealed or cut by the frame's border, is painted over by the ball
+// mesh at the same place and size, turned at random, lit by a random sun and matched to the
+// frame's brightness there. Its label becomes the painted ball's exact box; every other label is
+// kept as it was. The frame is picked at random; the old balls that are left stay labelled.
+struct RepaintOptions {
+  std::string ball_mesh;  // empty: the generated football
+  double ball_diameter = 0.15;
+  double horizontal_fov_deg =
+      67;              // the frames' camera (robocup_ml's, scripts/estimate-camera-profile.py)
+  double cover = 1.1;  // the new ball's size over the old box, so that no rim shows
+};
+
+class BallRepainter : public SceneRenderer {
+ public:
+  // Frames: an export's images (names relative to images_dir) with their annotations.
+  BallRepainter(Export frames, RepaintOptions options);
+  Scene render(std::mt19937_64& rng) const override;
+  // The balls of the export that can be painted over (for the command's summary and tests).
+  size_t paintable_balls() const { return paintable_; }
+
+ private:
+  Export frames_;
+  RepaintOptions options_;
+  Mesh ball_;
+  size_t paintable_ = 0;
 };
 
 }  // namespace xyolo::dataset
