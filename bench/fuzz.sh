@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fuzzes every parser with libFuzzer (tests/fuzz/): the ImageTagger line and YAML exports, Darknet
-# datasets (obj.data, obj.names, lists, labels), cfg, weights, model.json, loss logs and the
-# augmentation config. The libraries are built with clang-14 under ASan and UBSan into BUILD.
+# datasets (obj.data, obj.names, lists, labels), cfg, weights, model.json, loss logs, the
+# augmentation config, the mesh scenes' config and the sweep's space file. The libraries are built with clang-14 under ASan and UBSan into BUILD.
 # Seeds: tests/fuzz/corpus/TARGET, plus the exports of ../shared/data where present (copied into
 # BUILD, never into the repository). Prints, per target, the executions, the coverage (edges) and
 # what was found; a finding's input is kept in BUILD/findings/. Exit status 1 on a finding.
@@ -24,7 +24,7 @@ while [ $# -gt 0 ]; do
 done
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(imagetagger_lines imagetagger_yaml darknet_dataset cfg weights
-  loss_log augment_config model_manifest)
+  loss_log augment_config model_manifest scene_config sweep_space)
 command -v clang++-14 > /dev/null || { echo "fuzz.sh: clang++-14 is absent (bash scripts/setup.sh installs it)" >&2; exit 77; }
 
 sanitizers="-fsanitize=address,undefined,fuzzer-no-link -fno-sanitize-recover=undefined"

@@ -54,7 +54,8 @@ bool parse_address(const std::string& name, CfgAddress& a) {
   if (parts.size() == 1) a = {"net", -1, parts[0]};
   if (parts.size() == 2) a = {parts[0], -1, parts[1]};
   if (parts.size() == 3) {
-    if (!std::all_of(parts[1].begin(), parts[1].end(), ::isdigit)) return false;
+    if (parts[1].size() > 6 || !std::all_of(parts[1].begin(), parts[1].end(), ::isdigit))
+      return false;
     a = {parts[0], std::stoi(parts[1]), parts[2]};
   }
   return parts.size() <= 3;
@@ -247,7 +248,8 @@ TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes)
   }
   setup.cfg_text = member_cfg(family_member(setup.network), o);
   for (size_t k = 0; k < trial.values.size(); ++k) {
-    const auto& [name, value] = trial.values[k];
+    const std::string& name = trial.values[k].first;  // not a structured binding: lambdas
+    const std::string& value = trial.values[k].second;  // capture it only from C++20 on
     CfgAddress a;
     if (name == "network" || name == "input" || name == "augment" || !parse_address(name, a))
       continue;

@@ -24,6 +24,10 @@ xyolo_fuzz_target(fuzz_loss_log fuzz_loss_log.cpp)
 target_link_libraries(fuzz_loss_log PRIVATE xyolo_train)
 xyolo_fuzz_target(fuzz_augment_config fuzz_augment_config.cpp)
 target_link_libraries(fuzz_augment_config PRIVATE xyolo_dataset)
+xyolo_fuzz_target(fuzz_scene_config fuzz_scene_config.cpp)
+target_link_libraries(fuzz_scene_config PRIVATE xyolo_dataset)
+xyolo_fuzz_target(fuzz_sweep_space fuzz_sweep_space.cpp)
+target_link_libraries(fuzz_sweep_space PRIVATE xyolo_train)
 # The manifest reader lives in the command (apps/model_files.cpp); its source is built in here.
 xyolo_fuzz_target(fuzz_model_manifest fuzz_model_manifest.cpp
   ${PROJECT_SOURCE_DIR}/apps/model_files.cpp)
