@@ -1,12 +1,16 @@
 #!/bin/bash
 # The early-abort verdict at a third of each finished run's time against its outcome.
-#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2] [--at F] [--svg FILE] RUN_DIR...
+#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2 | --own-criteria] [--at F]
+#                                      [--svg FILE] RUN_DIR...
 # For each RUN_DIR (an `xyolo train` output folder): the rows of loss.csv with elapsed_s up to a
 # third of the run's, `xyolo loss-check --json` on them (run.json beside them), and the outcome of
 # the whole run (average loss at the end of burn-in below L1 and at the end below L2; the paper's
 # 6 and 1.5 by default). --at F judges at that fraction of the time instead of a third. Prints
 # the prediction, its error, error / sigma and the verdict, then how many successes and failures
-# were aborted, and the root mean square of error / sigma. --svg draws each run's prediction and
+# were aborted, and the root mean square of error / sigma, and issue 18's restated goal: no wrong
+# verdict (no success aborted, no failure continued), and every failure ending more than 0.2 above
+# its criterion stopped by the verdict. --own-criteria judges each run by the criteria its run.json
+# records (a run trained with --early-abort and --criteria-from, a sweep's trial). --svg draws each run's prediction and
 # interval against its final loss, coloured by verdict, with the criterion on both axes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -17,6 +21,7 @@ svg=""
 while [ $# -gt 0 ]; do
   case $1 in
     --criteria) criteria=$2; shift 2 ;;
+    --own-criteria) criteria=own; shift ;;
     --at) at=$2; shift 2 ;;
     --svg) svg=$2; shift 2 ;;
     *) break ;;
@@ -25,24 +30,35 @@ done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for run in "$@"; do
-  [ -f "$run/run.json" ] && [ -f "$run/loss.csv" ] || { echo "$run: no run.json/loss.csv, skipped" >&2; continue; }
-  total=$(tail -n 1 "$run/loss.csv" | cut -d, -f7)
+  # loss.csv, or loss.csv.gz as bench/data/early-abort-runs/ keeps them
+  n=$((${n:-0} + 1)) full=$work/full-$n.csv
+  if [ -f "$run/loss.csv" ]; then cp "$run/loss.csv" "$full"; elif [ -f "$run/loss.csv.gz" ]; then zcat "$run/loss.csv.gz" > "$full"; fi
+  [ -f "$run/run.json" ] && [ -f "$full" ] || { echo "$run: no run.json/loss.csv, skipped" >&2; continue; }
+  total=$(tail -n 1 "$full" | cut -d, -f7)
   cp "$run/run.json" "$work/run.json"
-  awk -F, -v t="$total" -v at="$at" 'NR == 1 || $7 <= t * at' "$run/loss.csv" > "$work/loss.csv"
-  json=$($x loss-check "$work/loss.csv" --json --criteria "$criteria" 2>&1) || true
-  printf '%s\t%s\n' "$run" "$json"
+  awk -F, -v t="$total" -v at="$at" 'NR == 1 || $7 <= t * at' "$full" > "$work/loss.csv"
+  own=$criteria
+  if [ "$criteria" = own ]; then
+    own=$(python3 -c "import json,sys; e=json.load(open(sys.argv[1])).get('early_abort'); print(f\"burn-in={e['burn_in']},final={e['final']}\" if e else 'burn-in=6,final=1.5')" "$run/run.json")
+  fi
+  json=$($x loss-check "$work/loss.csv" --json --criteria "$own" 2>&1) || true
+  printf '%s\t%s\t%s\t%s\n' "$run" "$full" "$own" "$json"
 done > "$work/verdicts.tsv"
 python3 - "$criteria" "$work/verdicts.tsv" "$svg" "$at" <<'PY'
 import csv, json, math, os, sys
-criteria = dict(kv.split("=") for kv in sys.argv[1].split(","))
-burn_in_limit, final_limit = float(criteria["burn-in"]), float(criteria["final"])
+def limits(text):
+    c = dict(kv.split("=") for kv in text.split(","))
+    return float(c["burn-in"]), float(c["final"])
+burn_in_limit, final_limit = limits(sys.argv[1]) if sys.argv[1] != "own" else (6.0, 1.5)
+big_failures = [0, 0]  # failures ending more than 0.2 above their criterion, and those stopped
 print(f"{'run':<32} {'final':>7} {'outcome':<8} {'predicted [95%]':>26} {'error':>7} {'z':>6}  verdict")
 counts = {"success": [0, 0, 0], "failure": [0, 0, 0]}  # runs, aborted, continued
 zs = []
 points = []  # (final, low, mid, high or None, verdict) for the picture
 for line in open(sys.argv[2]):
-    run, text = line.rstrip("\n").split("\t", 1)
-    rows = list(csv.DictReader(open(f"{run}/loss.csv")))
+    run, full, own, text = line.rstrip("\n").split("\t", 3)
+    burn_in_limit, final_limit = limits(own)
+    rows = list(csv.DictReader(open(full)))
     burn_in = json.load(open(f"{run}/run.json")).get("burn_in", 0)
     at_burn_in = [float(r["avg_loss"]) for r in rows if int(r["iteration"]) <= burn_in]
     final = float(rows[-1]["avg_loss"])
@@ -56,6 +72,9 @@ for line in open(sys.argv[2]):
     counts[outcome][0] += 1
     counts[outcome][1] += v["verdict"] == "abort"
     counts[outcome][2] += v["verdict"] == "continue"
+    if final > final_limit + 0.2:
+        big_failures[0] += 1
+        big_failures[1] += v["verdict"] == "abort"
     low, mid, high = v["predicted_final_loss"] or (0, 0, 0)  # null: a rule decided
     if high > low:
         sigma = (high - low) / 3.92
@@ -69,6 +88,9 @@ for line in open(sys.argv[2]):
           f"{v['reason'][:60] if high <= low or 'mAP' in v['reason'] else ''}")
 s, f = counts["success"], counts["failure"]
 print(f"successes: {s[0]}, aborted {s[1]}, continued {s[2]}; failures: {f[0]}, aborted {f[1]}")
+print(f"restated goal: wrong verdicts {s[1] + f[2]} (successes aborted {s[1]}, failures continued "
+      f"{f[2]}; goal 0); failures ending > 0.2 above their criterion: {big_failures[0]}, stopped "
+      f"by the verdict {big_failures[1]} (goal: all)")
 if zs:
     rms = math.sqrt(sum(z * z for z in zs) / len(zs))
     print(f"error / sigma over {len(zs)} predictions: root mean square {rms:.2f}, "
