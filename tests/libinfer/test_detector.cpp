@@ -25,6 +25,13 @@ float logit(float p) {
   return std::log(p / (1 - p));
 }
 
+// xYOLO with random weights: every anchor passes 0.25, the decoding's worst case.
+Detector random_xyolo_detector() {
+  Network net = Network::from_cfg(parse_cfg(xyolo::testing::xyolo_cfg_text(true), "x.cfg"));
+  xyolo::testing::randomize(net, 5);
+  return Detector(std::move(net));
+}
+
 }  // namespace
 
 TEST(Decode, DarknetsBoxFormulaAndThreshold) {
@@ -188,9 +195,7 @@ TEST(PrepareInput, NetworkSizedIsExactAndLetterboxRoundTrips) {
 // The robot's form of detect: packed RGB, RGBA and padded rows give the same boxes; frames it
 // cannot use give a status, no boxes and no exception; `out` keeps its buffer between frames.
 TEST(DetectFrame, LayoutsStatusesAndNoThrow) {
-  Network net = Network::from_cfg(parse_cfg(xyolo::testing::xyolo_cfg_text(true), "x.cfg"));
-  xyolo::testing::randomize(net, 5);
-  Detector detector(std::move(net));
+  Detector detector = random_xyolo_detector();
   const int w = 300, h = 200;
   std::mt19937 rng(3);
   std::vector<uint8_t> rgb(size_t(w) * h * 3), rgba(size_t(w) * h * 4),
@@ -291,9 +296,7 @@ void operator delete[](void* p, size_t, std::align_val_t) noexcept {
 }
 
 TEST(DetectFrame, AllocatesNothingPerFrameOnceTheCallersBufferHasGrown) {
-  Network net = Network::from_cfg(parse_cfg(xyolo::testing::xyolo_cfg_text(true), "x.cfg"));
-  xyolo::testing::randomize(net, 5);
-  Detector detector(std::move(net));
+  Detector detector = random_xyolo_detector();
   const int w = 320, h = 240;
   std::mt19937 rng(9);
   std::vector<std::vector<uint8_t>> frames(3, std::vector<uint8_t>(size_t(w) * h * 3));
