@@ -170,6 +170,8 @@ class Sweep {
   TrialResult read_result(int id, int rung) const;
   void measure(TrialResult& r) const;
   void write_leaderboard(const SweepResult& result) const;
+  SweepResult tally(const std::map<int, TrialResult>& latest) const;
+  void publish(SweepResult& result, const std::string& message);
   void show(const std::string& line, bool final = false);
   double eta(int rung, size_t left_in_rung) const;
 
@@ -311,7 +313,11 @@ bool Sweep::run_local(const std::vector<std::pair<int, fs::path>>& scripts, int 
     while (!interrupted && next < scripts.size() &&
            running.size() < size_t(std::max(1, o_.parallel))) {
       const pid_t pid = spawn({"bash", scripts[next].second.string()});
-      running[pid] = {scripts[next].first, Clock::now()};
+      const int id = scripts[next].first;
+      running[pid] = {id, Clock::now()};
+      show("rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs) + ": trial " +
+               id_text(id) + " (" + trials_[size_t(id)].label() + ") started",
+           true);
       ++next;
     }
     if (interrupted && running.empty()) break;
@@ -447,10 +453,39 @@ void Sweep::write_leaderboard(const SweepResult& result) const {
   dataset::write_file_atomically((p_.dir / "leaderboard.csv").string(), csv.str());
 }
 
-SweepResult Sweep::run() {
-  open();
+// The figures of every trial as far as it has run: latency and size for those with a model, the
+// Pareto front, the compute spent against every trial to its full budget.
+SweepResult Sweep::tally(const std::map<int, TrialResult>& latest) const {
   SweepResult result;
   result.trials = trials_;
+  result.winner = winner_;
+  for (auto [id, r] : latest) {
+    measure(r);
+    result.results.push_back(r);
+    result.seconds_spent += r.seconds, result.iterations_spent += r.iterations;
+  }
+  mark_pareto_front(result.results);
+  const double n = double(trials_.size());
+  result.iterations_full = space_.iterations > 0 ? int(n) * space_.iterations : 0;
+  result.seconds_full =
+      space_.budget_s > 0
+          ? n * space_.budget_s
+          : (result.iterations_spent > 0
+                 ? result.seconds_spent / result.iterations_spent * result.iterations_full
+                 : 0);
+  return result;
+}
+
+// leaderboard.csv and report.html as they stand: after every rung, so that a long sweep can be
+// looked at while it runs.
+void Sweep::publish(SweepResult& result, const std::string& message) {
+  result.message = message;
+  write_leaderboard(result);
+  write_sweep_report(o_, space_, result);
+}
+
+SweepResult Sweep::run() {
+  open();
   std::map<int, TrialResult> latest;
   for (const Trial& t : trials_) latest[t.id] = read_result(t.id, 0);
   for (int rung = 0; rung < space_.rungs && size_t(rung) < rung_trials_.size(); ++rung) {
@@ -461,7 +496,8 @@ SweepResult Sweep::run() {
                                             : " to " + stop_at(space_, rung)),
          true);
     if (!run_rung(rung, ids)) {
-      result.message = "interrupted: continue with xyolo sweep --resume -o " + o_.out;
+      SweepResult result = tally(latest);
+      publish(result, "interrupted: continue with xyolo sweep --resume -o " + o_.out);
       return result;
     }
     std::vector<TrialResult> ran;
@@ -469,65 +505,50 @@ SweepResult Sweep::run() {
     if (rung + 1 < space_.rungs) {
       if (size_t(rung) >= promoted_.size()) promoted_.push_back(promote(ran, space_.keep));
       if (size_t(rung + 1) >= rung_trials_.size()) rung_trials_.push_back(promoted_[size_t(rung)]);
-      if (rung_trials_.back().empty()) break;  // every trial aborted or failed
     }
     write_state();
-    result.results.clear();
-    for (auto& [id, r] : latest) result.results.push_back(r);
-    write_leaderboard(result);
-  }
-  result.results.clear();
-  for (auto& [id, r] : latest) {
-    measure(r);
-    result.results.push_back(r);
-  }
-  mark_pareto_front(result.results);
-  // The winner: the best validation mAP among the trials that ran the last rung they reached.
-  for (const TrialResult& r : result.results) {
-    if (r.status != "finished" && r.status != "paused") continue;
-    if (result.winner < 0) {
-      result.winner = r.id;
-      continue;
+    if (rung + 1 < space_.rungs) {
+      SweepResult so_far = tally(latest);
+      publish(so_far, "rung " + std::to_string(rung + 1) + " of " + std::to_string(space_.rungs) +
+                          " done: " + std::to_string(rung_trials_.back().size()) +
+                          " trials promoted (the sweep is still running)");
     }
-    const TrialResult& best = result.results[size_t(result.winner)];
-    if (r.rung > best.rung || (r.rung == best.rung && r.validation_map > best.validation_map))
-      result.winner = r.id;
+    if (rung_trials_.back().empty()) break;  // every trial aborted or failed
   }
-  for (const TrialResult& r : result.results) {
-    result.seconds_spent += r.seconds, result.iterations_spent += r.iterations;
+  // The winner: the best validation mAP among the trials that ran the furthest.
+  int best = -1;
+  for (const auto& [id, r] : latest) {
+    if (r.status != "finished" && r.status != "paused") continue;
+    const TrialResult* b = best < 0 ? nullptr : &latest.at(best);
+    if (!b || r.rung > b->rung || (r.rung == b->rung && r.validation_map > b->validation_map))
+      best = id;
   }
-  const double n = double(trials_.size());
-  result.iterations_full = space_.iterations > 0 ? int(n) * space_.iterations : 0;
-  result.seconds_full =
-      space_.budget_s > 0
-          ? n * space_.budget_s
-          : (result.iterations_spent > 0
-                 ? result.seconds_spent / result.iterations_spent * result.iterations_full
-                 : 0);
-  write_leaderboard(result);
-  winner_ = result.winner;
-  if (result.winner >= 0) {
+  winner_ = best;
+  if (winner_ >= 0) {
     // The winner's model folder, copied beside and renamed into place.
     const fs::path winner = p_.dir / "winner", building = p_.dir / "winner.tmp";
     fs::remove_all(building);
-    fs::copy(p_.trial(result.winner) / "model", building, fs::copy_options::recursive);
+    fs::copy(p_.trial(winner_) / "model", building, fs::copy_options::recursive);
     fs::remove_all(winner);
     fs::rename(building, winner);
   }
   write_state();
+  SweepResult result = tally(latest);
   const double saved = result.seconds_full > 0 ? 1 - result.seconds_spent / result.seconds_full : 0;
-  result.message =
-      result.winner < 0
-          ? "no trial finished: every one aborted or failed; see " +
-                (p_.dir / "leaderboard.csv").string()
-          : "winner trial " + id_text(result.winner) + " (" +
-                trials_[size_t(result.winner)].label() + "): validation mAP@0.5 " +
-                pct(std::max(0.0, result.results[size_t(result.winner)].validation_map)) + "; " +
-                std::to_string(trials_.size()) + " trials in " +
-                duration_text(result.seconds_spent) + " of training, " + pct(saved) +
-                " less than every trial to its full budget; model in " +
-                (p_.dir / "winner").string() + ", report in " + (p_.dir / "report.html").string();
-  write_sweep_report(o_, space_, result);
+  const TrialResult* w = winner_ >= 0 ? &result.results[size_t(winner_)] : nullptr;
+  publish(result, !w ? "no trial finished: every one aborted or failed; see " +
+                           (p_.dir / "leaderboard.csv").string()
+                     : "winner trial " + id_text(winner_) + " (" +
+                           trials_[size_t(winner_)].label() + "): validation mAP@0.5 " +
+                           pct(std::max(0.0, w->validation_map)) +
+                           (w->status == "finished" ? ""
+                                                    : " (it did not run its whole budget: no trial "
+                                                      "was left to promote)") +
+                           "; " + std::to_string(trials_.size()) + " trials in " +
+                           duration_text(result.seconds_spent) + " of training, " + pct(saved) +
+                           " less than every trial to its full budget; model in " +
+                           (p_.dir / "winner").string() + ", report in " +
+                           (p_.dir / "report.html").string());
   return result;
 }
 

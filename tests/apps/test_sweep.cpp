@@ -138,6 +138,8 @@ TEST_F(Sweep, ASweepKilledMidwayResumesToTheSameLeaderboard) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const int done_before = count_statuses(out / "jobs/rung-0");
   EXPECT_EQ(done_before, 4) << "rung 0 was done";
+  EXPECT_NE(read_text(out / "report.html").find("rung 1 of 3 done"), std::string::npos)
+      << "the report as it stood after the first rung";
   const CommandResult resumed = run_xyolo("sweep --resume -o " + out.string() + " --threads 1");
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_EQ(resumed.output.find("rung 1/3: trial"), std::string::npos)
