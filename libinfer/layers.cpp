@@ -294,6 +294,12 @@ RouteLayer::RouteLayer(const CfgSection& s, int index) {
              std::to_string(index) + ")");
     sources.push_back(source);
   }
+  groups = s.get_int("groups", 1);
+  group_id = s.get_int("group_id", 0);
+  if (groups < 1) s.fail("groups must be at least 1");
+  if (group_id < 0 || group_id >= groups)
+    s.fail("group_id=" + std::to_string(group_id) + " must lie in 0 .. " +
+           std::to_string(groups - 1) + " (groups=" + std::to_string(groups) + ")");
 }
 
 void RouteLayer::plan(const std::vector<Shape>& inputs) {
@@ -303,21 +309,27 @@ void RouteLayer::plan(const std::vector<Shape>& inputs) {
       throw ModelError(cfg_file, cfg_line,
                        "[route] joins " + shape_text(inputs[0]) + " and " + shape_text(s) +
                            ": widths and heights must match");
-    channels += s.c;
+    if (s.c % groups != 0)
+      throw ModelError(cfg_file, cfg_line,
+                       "[route] groups=" + std::to_string(groups) + " does not divide the " +
+                           std::to_string(s.c) + " channels of " + shape_text(s));
+    channels += s.c / groups;
   }
   out_shape = output_shape(*this, channels, inputs[0].h, inputs[0].w);
 }
 
 void RouteLayer::forward(const std::vector<const float*>& in, float* out) const {
-  for (size_t k = 0; k < in.size(); ++k) {
-    std::memcpy(out, in[k], sizeof(float) * in_shapes[k].size());
-    out += in_shapes[k].size();
+  for (size_t k = 0; k < in.size(); ++k) {  // channels are planes: a slice of them is contiguous
+    const size_t part = in_shapes[k].size() / size_t(groups);
+    std::memcpy(out, in[k] + part * size_t(group_id), sizeof(float) * part);
+    out += part;
   }
 }
 
 std::string RouteLayer::summary() const {
   std::string text = "route";
   for (int s : sources) text += " " + std::to_string(s);
+  if (groups > 1) text += " part " + std::to_string(group_id + 1) + "/" + std::to_string(groups);
   return text;
 }
 

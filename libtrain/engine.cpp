@@ -110,12 +110,12 @@ void Engine::forward_layer(size_t i, const float* images) {
                                                           pool->size, pool->stride, pool->padding);
   } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
     upsample_forward(s.output.data(), input_of(i, 0, images), batch_, in, up->stride, up->scale);
-  } else if (dynamic_cast<RouteLayer*>(&layer)) {
+  } else if (auto* route = dynamic_cast<RouteLayer*>(&layer)) {
     std::vector<const float*> parts;
     std::vector<size_t> sizes;
     for (size_t k = 0; k < layer.sources.size(); ++k)
       parts.push_back(input_of(i, k, images)), sizes.push_back(layer.in_shapes[k].size());
-    route_forward(s.output.data(), parts, sizes, batch_);
+    route_forward(s.output.data(), parts, sizes, batch_, route->groups, route->group_id);
   } else if (auto* yolo = dynamic_cast<YoloLayer*>(&layer)) {
     const float* x = input_of(i, 0, images);
     for (int b = 0; b < batch_; ++b)
@@ -178,12 +178,12 @@ void Engine::backward_layer(size_t i, const float* images) {
   } else if (auto* up = dynamic_cast<UpsampleLayer*>(&layer)) {
     if (float* d_in = input_gradient_of(i, 0))
       upsample_backward(d_in, s.d_output.data(), batch_, in, up->stride, up->scale);
-  } else if (dynamic_cast<RouteLayer*>(&layer)) {
+  } else if (auto* route = dynamic_cast<RouteLayer*>(&layer)) {
     std::vector<float*> parts;
     std::vector<size_t> sizes;
     for (size_t k = 0; k < layer.sources.size(); ++k)
       parts.push_back(input_gradient_of(i, k)), sizes.push_back(layer.in_shapes[k].size());
-    route_backward(parts, s.d_output.data(), sizes, batch_);
+    route_backward(parts, s.d_output.data(), sizes, batch_, route->groups, route->group_id);
   }
   // [yolo]: its input gradient was added by the loss.
 }

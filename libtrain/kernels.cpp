@@ -245,21 +245,26 @@ void upsample_backward(float* d_in, const float* d_out, int batch, Shape s, int 
 }
 
 void route_forward(float* out, const std::vector<const float*>& parts,
-                   const std::vector<size_t>& sizes, int batch) {
+                   const std::vector<size_t>& sizes, int batch, int groups, int group_id) {
   for (int n = 0; n < batch; ++n)
     for (size_t k = 0; k < parts.size(); ++k) {
-      std::memcpy(out, parts[k] + size_t(n) * sizes[k], sizeof(float) * sizes[k]);
-      out += sizes[k];
+      const size_t part = sizes[k] / size_t(groups);
+      std::memcpy(out, parts[k] + size_t(n) * sizes[k] + part * size_t(group_id),
+                  sizeof(float) * part);
+      out += part;
     }
 }
 
 void route_backward(const std::vector<float*>& d_parts, const float* d_out,
-                    const std::vector<size_t>& sizes, int batch) {
+                    const std::vector<size_t>& sizes, int batch, int groups, int group_id) {
   for (int n = 0; n < batch; ++n)
     for (size_t k = 0; k < d_parts.size(); ++k) {
-      float* d = d_parts[k] + size_t(n) * sizes[k];
-      for (size_t i = 0; i < sizes[k]; ++i) d[i] += d_out[i];
-      d_out += sizes[k];
+      const size_t part = sizes[k] / size_t(groups);
+      if (d_parts[k]) {  // a source that needs no gradient (the input image) has none
+        float* d = d_parts[k] + size_t(n) * sizes[k] + part * size_t(group_id);
+        for (size_t i = 0; i < part; ++i) d[i] += d_out[i];
+      }
+      d_out += part;
     }
 }
 

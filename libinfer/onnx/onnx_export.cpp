@@ -315,9 +315,16 @@ OnnxGraph export_onnx(const Network& net, const std::string& path, const OnnxOpt
       out = maxpool(g, *pool, in[0], hint);
     else if (auto* up = dynamic_cast<const UpsampleLayer*>(&layer))
       out = upsample(g, *up, in[0], hint);
-    else if (dynamic_cast<const RouteLayer*>(&layer))
-      out = in.size() == 1 ? in[0] : concat(g, in, 1, hint);
-    else if (auto* yolo = dynamic_cast<const YoloLayer*>(&layer)) {
+    else if (auto* route = dynamic_cast<const RouteLayer*>(&layer)) {
+      std::vector<std::string> parts = in;
+      if (route->groups > 1)  // each input's group_id-th channel slice (AlexeyAB's groups)
+        for (size_t k = 0; k < parts.size(); ++k) {
+          const int64_t c = layer.in_shapes[k].c / route->groups;
+          parts[k] = slice(g, in[k], c * route->group_id, c * (route->group_id + 1), 1,
+                           hint + "_part" + std::to_string(k));
+        }
+      out = parts.size() == 1 ? parts[0] : concat(g, parts, 1, hint);
+    } else if (auto* yolo = dynamic_cast<const YoloLayer*>(&layer)) {
       out = yolo_head(g, *yolo, in[0], hint);
       if (options.decode) {
         candidates.push_back(decode_head(g, *yolo, out, o.width, o.height, hint));

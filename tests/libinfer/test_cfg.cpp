@@ -210,3 +210,22 @@ TEST(Weights, RoundTripIsByteIdenticalAndMismatchesAreErrors) {
   EXPECT_EQ(again.header().minor, 1);
   EXPECT_EQ(again.header().seen, 12u);
 }
+
+TEST(Cfg, RouteGroupsAreCheckedAtTheirLine) {
+  const auto error = [](const std::string& route) {
+    return message_of<ModelError>([&] {
+      Network::from_cfg(
+          parse_cfg("[net]\nwidth=32\nheight=32\nchannels=3\n\n[convolutional]\n"
+                    "filters=6\nsize=1\nstride=1\npad=0\nactivation=linear\n\n" +
+                        route,
+                    "g.cfg"));
+    });
+  };
+  EXPECT_NE(error("[route]\nlayers=-1\ngroups=2\ngroup_id=2\n").find("g.cfg:"), std::string::npos);
+  EXPECT_NE(error("[route]\nlayers=-1\ngroups=2\ngroup_id=2\n")
+                .find("group_id=2 must lie in 0 .. 1 (groups=2)"),
+            std::string::npos);
+  EXPECT_NE(error("[route]\nlayers=-1\ngroups=4\n").find("groups=4 does not divide the 6 channels"),
+            std::string::npos);
+  EXPECT_EQ(error("[route]\nlayers=-1\ngroups=3\ngroup_id=2\n"), "no error");
+}

@@ -110,3 +110,46 @@ TEST(GoldenOpenCV, XyoloFloatEveryLayer) {
   ours.save_weights(dir.str("model.weights"));
   expect_same_as_opencv(dir.str("model.cfg"), dir.str("model.weights"), 9, 1e-5, 1e-4);
 }
+
+// AlexeyAB's [route] groups/group_id (yolov4-tiny's CSP blocks): a route that keeps the second
+// half of a layer's channels, then one that joins it with the whole layer. Every convolution
+// after them equals OpenCV's, whose Darknet importer has the same keys.
+TEST(GoldenOpenCV, RouteGroupsTakeTheirChannelSlice) {
+  TempDir dir{"xyolo-golden-cv-groups"};
+  write_text(dir.path() / "groups.cfg",
+             "[net]\nwidth=32\nheight=32\nchannels=3\n\n"
+             "[convolutional]\nbatch_normalize=1\nfilters=8\nsize=3\nstride=1\npad=1\n"
+             "activation=leaky\n\n"
+             "[route]\nlayers=-1\ngroups=2\ngroup_id=1\n\n"
+             "[convolutional]\nbatch_normalize=1\nfilters=6\nsize=3\nstride=1\npad=1\n"
+             "activation=leaky\n\n"
+             "[route]\nlayers=-1,-3\n\n"
+             "[convolutional]\nfilters=5\nsize=1\nstride=1\npad=1\nactivation=linear\n");
+  Network ours = Network::from_cfg_file(dir.str("groups.cfg"));
+  ASSERT_EQ(ours.layers()[1]->out_shape.c, 4) << "half of 8 channels";
+  ASSERT_EQ(ours.layers()[3]->out_shape.c, 14) << "6 + 8";
+  randomize(ours, 17);
+  ours.save_weights(dir.str("groups.weights"));
+  std::vector<float> image = random_image(ours.input_shape(), 3);
+  ours.forward(image.data());
+  // The slice itself: channels 4..7 of layer 0.
+  const size_t plane = 32 * 32;
+  for (size_t k = 0; k < 4 * plane; ++k)
+    ASSERT_EQ(ours.output(1)[k], ours.output(0)[4 * plane + k]) << k;
+  cv::dnn::Net net = cv::dnn::readNetFromDarknet(dir.str("groups.cfg"), dir.str("groups.weights"));
+  net.setPreferableBackend(cv::dnn::DNN_BACKEND_OPENCV);
+  const int shape[] = {1, 3, 32, 32};
+  net.setInput(cv::Mat(4, shape, CV_32F, image.data()));
+  const std::vector<std::string> names = {opencv_name(*ours.layers()[2], 2),
+                                          opencv_name(*ours.layers()[4], 4)};
+  std::vector<cv::Mat> outputs;
+  net.forward(outputs, names);
+  for (size_t k = 0; k < 2; ++k) {
+    const size_t layer = k == 0 ? 2 : 4;
+    ASSERT_EQ(outputs[k].total(), ours.layers()[layer]->out_shape.size()) << names[k];
+    const Mismatch m =
+        compare(ours.output(layer), outputs[k].ptr<float>(), outputs[k].total(), 1e-5, 1e-4);
+    EXPECT_LE(m.worst, 1.0) << names[k] << " at " << m.index << ": ours " << m.ours << ", opencv "
+                            << m.reference;
+  }
+}

@@ -183,6 +183,21 @@ TEST(OnnxExport, ScaleXYHeads) {
   expect_heads_match(net, random_image(net.input_shape(), 14), dir.str("model.onnx"));
 }
 
+// AlexeyAB's [route] groups (yolov4-tiny's CSP blocks) become a Slice of the channels.
+TEST(OnnxExport, RouteGroupsHeads) {
+  TempDir dir{"xyolo-onnx-groups"};
+  Network net = random_network(
+      "[net]\nwidth=32\nheight=32\nchannels=3\n"
+      "[convolutional]\nbatch_normalize=1\nfilters=8\nsize=3\nstride=2\npad=1\nactivation=leaky\n"
+      "[route]\nlayers=-1\ngroups=2\ngroup_id=1\n"
+      "[convolutional]\nbatch_normalize=1\nfilters=6\nsize=3\nstride=1\npad=1\nactivation=leaky\n"
+      "[route]\nlayers=-1,-3\n"
+      "[convolutional]\nsize=1\nstride=1\nfilters=14\nactivation=linear\n"
+      "[yolo]\nmask=0,1\nanchors=4,6, 9,9\nclasses=2\nnum=2\n",
+      dir, 38);
+  expect_heads_match(net, random_image(net.input_shape(), 15), dir.str("model.onnx"));
+}
+
 // yolov3-tiny as a team would otherwise pick it, and the candidate members of the family (three
 // heads, nine anchors, wider layers).
 TEST(OnnxExport, YoloV3TinyAndTheCandidateMembers) {

@@ -180,4 +180,22 @@ TEST(Gradients, MaxPoolUpsampleRoute) {
   route_backward({d_a.data(), d_b.data()}, rr.data(), {6, 4}, 2);
   expect_gradient("route a", a, d_a, route_loss);
   expect_gradient("route b", b, d_b, route_loss);
+
+  // AlexeyAB's groups=2, group_id=1: the second half of each part; the first half gets no gradient.
+  const std::vector<float> rg = random_vector(10, rng);
+  auto group_loss = [&] {
+    std::vector<float> out(10);
+    route_forward(out.data(), {a.data(), b.data()}, {6, 4}, 2, 2, 1);
+    return dot(out, rg);
+  };
+  std::vector<float> g_a(a.size(), 0.f), g_b(b.size(), 0.f);
+  route_backward({g_a.data(), g_b.data()}, rg.data(), {6, 4}, 2, 2, 1);
+  expect_gradient("route group a", a, g_a, group_loss);
+  expect_gradient("route group b", b, g_b, group_loss);
+  EXPECT_EQ(g_a[0], 0.f) << "channel slice 0 of image 0 is not routed";
+  std::vector<float> first(10);
+  route_forward(first.data(), {a.data(), b.data()}, {6, 4}, 2, 2, 1);
+  EXPECT_EQ(first[0], a[3]) << "image 0: a's second half first";
+  EXPECT_EQ(first[3], b[2]) << "then b's";
+  EXPECT_EQ(first[5], a[6 + 3]) << "image 1";
 }

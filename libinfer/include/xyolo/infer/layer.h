@@ -111,10 +111,13 @@ class UpsampleLayer : public Layer {
   float scale = 1;
 };
 
-// Channel concatenation of earlier layers (negative indices count back from this layer).
+// Channel concatenation of earlier layers (negative indices count back from this layer). With
+// AlexeyAB's groups=G and group_id=K (yolov4-tiny), each input contributes only its K-th of G equal
+// channel slices.
 class RouteLayer : public Layer {
  public:
   RouteLayer(const CfgSection& section, int index);
+  int groups = 1, group_id = 0;
   const char* type() const override { return "route"; }
   void plan(const std::vector<Shape>& inputs) override;
   void forward(const std::vector<const float*>& in, float* out) const override;

@@ -78,10 +78,14 @@ void upsample_forward(float* out, const float* in, int batch, Shape in_shape, in
 void upsample_backward(float* d_in, const float* d_out, int batch, Shape in_shape, int stride,
                        float scale);
 
-// Route: channel concatenation of parts per batch item, and its backward (the split).
+// Route: channel concatenation of parts per batch item (each part its group_id-th of `groups`
+// equal channel slices, AlexeyAB's [route] groups), and its backward (the split, added into the
+// parts' gradients; a null part gradient is skipped).
 void route_forward(float* out, const std::vector<const float*>& parts,
-                   const std::vector<size_t>& part_sizes, int batch);
+                   const std::vector<size_t>& part_sizes, int batch, int groups = 1,
+                   int group_id = 0);
 void route_backward(const std::vector<float*>& d_parts, const float* d_out,
-                    const std::vector<size_t>& part_sizes, int batch);
+                    const std::vector<size_t>& part_sizes, int batch, int groups = 1,
+                    int group_id = 0);
 
 }  // namespace xyolo::train
