@@ -215,24 +215,26 @@ void Sweep::open() {
     if (o_.dataset.empty() || o_.space_file.empty())
       throw std::invalid_argument("a sweep needs a dataset and a space file");
     space_ = read_sweep_space(o_.space_file);
-    fs::create_directories(p_.dir);
-    fs::copy_file(o_.space_file, p_.dir / "space.yaml.tmp", fs::copy_options::overwrite_existing);
-    fs::rename(p_.dir / "space.yaml.tmp", p_.dir / "space.yaml");
   }
   if (o_.executor != "local" && o_.executor != "slurm")
     throw std::invalid_argument("--executor " + o_.executor + ": local or slurm");
+  // Every trial's cfg is made before anything is written: a bad parameter leaves no folder.
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
   const int classes = int(dataset::class_names_of(dataset::read_darknet(o_.dataset, read)).size());
   trials_ = sample_trials(space_);
+  for (const Trial& t : trials_) setups_.push_back(trial_setup(space_, t, classes));
+  if (!o_.resume) {
+    fs::create_directories(p_.dir);
+    fs::copy_file(o_.space_file, p_.dir / "space.yaml.tmp", fs::copy_options::overwrite_existing);
+    fs::rename(p_.dir / "space.yaml.tmp", p_.dir / "space.yaml");
+  }
   fs::create_directories(p_.dir / "cfgs");
   fs::create_directories(p_.dir / "trials");
   fs::create_directories(p_.dir / "logs");
-  for (const Trial& t : trials_) {
-    setups_.push_back(trial_setup(space_, t, classes));
+  for (const Trial& t : trials_)
     if (!fs::exists(p_.cfg(t.id)))
-      dataset::write_file_atomically(p_.cfg(t.id).string(), setups_.back().cfg_text);
-  }
+      dataset::write_file_atomically(p_.cfg(t.id).string(), setups_[size_t(t.id)].cfg_text);
   if (rung_trials_.empty()) {
     rung_trials_.emplace_back();
     for (const Trial& t : trials_) rung_trials_[0].push_back(t.id);

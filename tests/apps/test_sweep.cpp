@@ -3,6 +3,7 @@
 // a sweep killed with -9 and resumed, and the same sweep through a single-node Slurm started here.
 #include <signal.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -198,4 +199,19 @@ TEST_F(Sweep, ThroughSlurmTheLeaderboardEqualsTheLocalOne) {
   EXPECT_TRUE(fs::exists(dir_->path() / "slurm/jobs/rung-0/array.sh"));
   EXPECT_EQ(repeatable_rows(dir_->path() / "slurm/leaderboard.csv"),
             repeatable_rows(dir_->path() / "straight/leaderboard.csv"));
+}
+
+// A parameter the network's cfg cannot take is one error line at its line of the space file, and
+// the sweep folder is not created.
+TEST_F(Sweep, ABadParameterIsOneLineAndLeavesNoFolder) {
+  write_text(dir_->path() / "bad.yaml",
+             "iterations: 12\nparameters:\n  learning_rate: [0.01]\n  convolutional.40.filters: "
+             "[8]\n");
+  const CommandResult r = run_xyolo("sweep " + data_ + " --space " + dir_->str("bad.yaml") +
+                                    " -o " + dir_->str("bad-sweep"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("bad.yaml:4: parameter 'convolutional.40.filters': "), std::string::npos)
+      << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "bad-sweep"));
 }
