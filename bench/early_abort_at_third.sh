@@ -34,6 +34,13 @@ for run in "$@"; do
   n=$((${n:-0} + 1)) full=$work/full-$n.csv
   if [ -f "$run/loss.csv" ]; then cp "$run/loss.csv" "$full"; elif [ -f "$run/loss.csv.gz" ]; then zcat "$run/loss.csv.gz" > "$full"; fi
   [ -f "$run/run.json" ] && [ -f "$full" ] || { echo "$run: no run.json/loss.csv, skipped" >&2; continue; }
+  # Only runs that ran their whole plan have an outcome: a paused or aborted one is skipped.
+  last=$(tail -n 1 "$full" | cut -d, -f1)
+  planned=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1])).get('planned_iterations', 0))" "$run/run.json")
+  if [ "$planned" -gt 0 ] && [ "$last" -lt $((planned * 98 / 100)) ]; then
+    echo "$run: stopped at $last of $planned iterations (paused or aborted): no outcome, skipped" >&2
+    continue
+  fi
   total=$(tail -n 1 "$full" | cut -d, -f7)
   cp "$run/run.json" "$work/run.json"
   awk -F, -v t="$total" -v at="$at" 'NR == 1 || $7 <= t * at' "$full" > "$work/loss.csv"

@@ -248,7 +248,7 @@ TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes)
   }
   setup.cfg_text = member_cfg(family_member(setup.network), o);
   for (size_t k = 0; k < trial.values.size(); ++k) {
-    const std::string& name = trial.values[k].first;  // not a structured binding: lambdas
+    const std::string& name = trial.values[k].first;    // not a structured binding: lambdas
     const std::string& value = trial.values[k].second;  // capture it only from C++20 on
     CfgAddress a;
     if (name == "network" || name == "input" || name == "augment" || !parse_address(name, a))
@@ -283,8 +283,10 @@ std::vector<int> promote(const std::vector<TrialResult>& ran, double keep) {
 }
 
 void mark_pareto_front(std::vector<TrialResult>& results) {
+  // An aborted or failed trial's mAP is that of a run stopped early: not on the front.
   const auto measured = [](const TrialResult& r) {
-    return r.validation_map >= 0 && r.latency_ms > 0;
+    return r.validation_map >= 0 && r.latency_ms > 0 && r.status != "aborted" &&
+           r.status != "failed";
   };
   for (TrialResult& a : results) {
     a.pareto = measured(a);

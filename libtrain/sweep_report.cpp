@@ -37,14 +37,18 @@ struct Plot {
     if (!(y1 > y0)) y1 = y0 + 1;
     image = cv::Mat(height, width, CV_8UC3, cv::Scalar(255, 255, 255));
   }
+  bool log_y = false;  // y0 > 0: a loss falls over decades, and the ends differ by a few percent
+  double fy(double y) const { return log_y ? std::log10(std::max(y, 1e-9)) : y; }
   cv::Point at(double x, double y) const {
     return {left + int((x - x0) / (x1 - x0) * (width - left - right)),
-            height - bottom - int((y - y0) / (y1 - y0) * (height - top - bottom))};
+            height - bottom - int((fy(y) - fy(y0)) / (fy(y1) - fy(y0)) * (height - top - bottom))};
   }
   void axes(const std::string& title, const std::string& x_label, const std::string& y_label) {
     cv::rectangle(image, at(x0, y1), at(x1, y0), kAxis, 1);
     for (int k = 0; k <= 4; ++k) {
-      const double x = x0 + (x1 - x0) * k / 4, y = y0 + (y1 - y0) * k / 4;
+      const double x = x0 + (x1 - x0) * k / 4,
+                   y = log_y ? std::pow(10, fy(y0) + (fy(y1) - fy(y0)) * k / 4)
+                             : y0 + (y1 - y0) * k / 4;
       cv::putText(image, fixed(x, x1 - x0 < 10 ? 2 : 0), at(x, y0) + cv::Point(-12, 18),
                   cv::FONT_HERSHEY_SIMPLEX, .4, kAxis, 1, cv::LINE_AA);
       cv::putText(image, fixed(y, y1 - y0 < 10 ? 2 : 0), at(x0, y) + cv::Point(-60, 4),
@@ -60,35 +64,39 @@ struct Plot {
 // Every trial's average loss over the iterations of the whole plan, and where its latest verdict
 // put the final loss (a bar from low to high at the planned end, a tick at the middle).
 cv::Mat loss_curves(const fs::path& dir, const SweepResult& result, int last_rung) {
-  double top = 0;
+  // A log axis from below the lowest end to a few times the highest end: the first iterations'
+  // losses (in the hundreds) are cut off, the ends (a few percent apart) stay apart.
+  double low = 1e300, high = 0;
   int planned = 1;
   std::vector<std::pair<const TrialResult*, LossRows>> curves;
   for (const TrialResult& r : result.results) {
     char id[16];
     std::snprintf(id, sizeof id, "%03d", r.id);
     LossRows rows = read_loss_csv(dir / "trials" / id / "loss.csv");
-    for (size_t k = rows.avg_loss.size() / 10; k < rows.avg_loss.size(); ++k)
-      top = std::max(top, rows.avg_loss[k]);  // the first tenth's high start would flatten all
+    if (!rows.avg_loss.empty())
+      low = std::min(low, rows.avg_loss.back()), high = std::max(high, rows.avg_loss.back());
     const nlohmann::json verdict = read_json(dir / "trials" / id / "verdict.json");
     if (!verdict.is_null()) planned = std::max(planned, verdict.value("planned", 1));
     if (!rows.iterations.empty()) planned = std::max(planned, rows.iterations.back());
     curves.push_back({&r, std::move(rows)});
   }
-  Plot plot(0, planned, 0, top > 0 ? top * 1.1 : 1);
-  plot.axes("average loss of every trial; bars: the verdict's predicted final loss", "iteration",
-            "avg loss");
+  if (!(high > 0)) low = .1, high = 1;
+  Plot plot(0, planned * 1.08, .7 * low, 4 * high);  // room for the bars right of the ends
+  plot.log_y = true;
+  plot.axes("average loss of every trial (log scale); bars: the verdict's predicted final loss",
+            "iteration", "avg loss");
   for (const auto& [r, rows] : curves) {
     const cv::Scalar colour = colour_of(*r, result.winner, last_rung);
     std::vector<cv::Point> line;
     for (size_t k = 0; k < rows.iterations.size(); ++k)
-      line.push_back(plot.at(rows.iterations[k], std::min(rows.avg_loss[k], plot.y1)));
+      line.push_back(plot.at(rows.iterations[k], std::clamp(rows.avg_loss[k], plot.y0, plot.y1)));
     cv::polylines(plot.image, line, false, colour, r->id == result.winner ? 2 : 1, cv::LINE_AA);
     char id[16];
     std::snprintf(id, sizeof id, "%03d", r->id);
     const nlohmann::json verdict = read_json(dir / "trials" / id / "verdict.json");
     if (verdict.is_null() || !verdict["predicted_final_loss"].is_array()) continue;
     const auto band = verdict["predicted_final_loss"].get<std::vector<double>>();
-    const int x = plot.at(verdict.value("planned", planned), 0).x - 4 - 3 * (r->id % 5);
+    const int x = plot.at(verdict.value("planned", planned), 1).x + 6 + 4 * (r->id % 8);
     cv::line(plot.image, {x, plot.at(0, std::min(band[0], plot.y1)).y},
              {x, plot.at(0, std::min(band[2], plot.y1)).y}, colour, 2);
     cv::circle(plot.image, {x, plot.at(0, std::min(band[1], plot.y1)).y}, 3, colour, -1);
@@ -140,13 +148,7 @@ void write_sweep_report(const SweepOptions& o, const SweepSpace& space, const Sw
   std::ostringstream html;
   html << html_head("xyolo sweep");
   const double saved = result.seconds_full > 0 ? 1 - result.seconds_spent / result.seconds_full : 0;
-  html << "<p class=\"deploy\">" << escape(result.message.empty() ? "" : result.message)
-       << "</p>\n";
-  if (result.winner >= 0)
-    html << "<p class=\"deploy\">winner: trial " << result.winner << ", "
-         << escape(result.trials[size_t(result.winner)].label()) << ", validation mAP@0.5 "
-         << pct(std::max(0.0, result.results[size_t(result.winner)].validation_map))
-         << "; its model folder is winner/</p>\n";
+  html << "<p class=\"deploy\">" << escape(result.message) << "</p>\n";
   html << "<h2>Compute</h2>\n<table><tr><th>trials</th><th>rungs</th><th>keep</th><th>budget a "
           "trial</th><th>training spent</th><th>every trial to its budget</th><th>saved</th></tr>"
        << "<tr><td>" << result.trials.size() << "</td><td>" << space.rungs << "</td><td>"

@@ -140,4 +140,9 @@ TEST(SweepDecisions, TheParetoFrontIsWhatNothingBeats) {
   EXPECT_TRUE(r[1].pareto);
   EXPECT_FALSE(r[2].pareto) << "slower and worse than 0 and 1";
   EXPECT_TRUE(r[3].pareto);
+  r.push_back(result(4, "aborted", .9));
+  r.back().latency_ms = .5;
+  mark_pareto_front(r);
+  EXPECT_FALSE(r[4].pareto) << "an aborted trial's mAP is of a run stopped early";
+  EXPECT_TRUE(r[0].pareto) << "and it dominates no one";
 }

@@ -98,7 +98,8 @@ struct TrialResult {
 // failed, best validation mAP first (ties by id), the top ceil(keep x ran) of them (at least 1).
 std::vector<int> promote(const std::vector<TrialResult>& ran, double keep);
 
-// Marks the trials not dominated in (validation mAP up, latency down).
+// Marks the trials not dominated in (validation mAP up, latency down), among those not aborted
+// and not failed.
 void mark_pareto_front(std::vector<TrialResult>& results);
 
 struct SweepOptions {
