@@ -63,6 +63,12 @@ bool parse_address(const std::string& name, CfgAddress& a) {
 
 }  // namespace
 
+std::string SweepSpace::criteria_from_for(const std::string& network) const {
+  for (const std::string& key : {network, std::string()})
+    if (const auto it = criteria_from.find(key); it != criteria_from.end()) return it->second;
+  return "";
+}
+
 std::string Trial::label() const {
   std::string text;
   for (const auto& [name, value] : values) text += (text.empty() ? "" : " ") + name + "=" + value;
@@ -98,13 +104,23 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
   s.criteria = j.value("criteria", std::string());
   if (j.contains("criteria") && j.contains("criteria_from"))
     throw dataset::InputError(at({"criteria_from"}), "give criteria or criteria_from, not both");
-  if (j.contains("criteria_from")) {
-    fs::path reference = j["criteria_from"].get<std::string>();
-    if (reference.is_relative()) reference = fs::path(file).parent_path() / reference;
-    if (!fs::exists(reference))
-      throw dataset::InputError(at({"criteria_from"}),
-                                reference.string() + " does not exist (a run folder or a log)");
-    s.criteria_from = fs::absolute(reference).lexically_normal().string();
+  if (j.contains("criteria_from")) {  // one path, or {network: path}
+    nlohmann::json references = j["criteria_from"];
+    if (references.is_string()) references = {{"", references}};
+    for (const auto& [network, path] : references.items()) {
+      std::vector<std::string> where = {"criteria_from"};
+      if (!network.empty()) where.push_back(network);
+      if (!network.empty() && !is_family_member(network))
+        throw dataset::InputError(at(where), "criteria_from: '" + network +
+                                                 "' is not a network of the family (" +
+                                                 family_names() + ")");
+      fs::path reference = path.get<std::string>();
+      if (reference.is_relative()) reference = fs::path(file).parent_path() / reference;
+      if (!fs::exists(reference))
+        throw dataset::InputError(at(where),
+                                  reference.string() + " does not exist (a run folder or a log)");
+      s.criteria_from[network] = fs::absolute(reference).lexically_normal().string();
+    }
   }
   if (!is_family_member(s.network))
     throw dataset::InputError(

@@ -83,7 +83,8 @@ std::string trial_script(const SweepOptions& o, const SweepSpace& s, const Sweep
   if (!stop.empty()) common.insert(common.end(), {"--stop-at", stop});
   common.insert(common.end(), {"--early-abort", "--threads", std::to_string(o.threads), "--quiet"});
   if (!s.criteria.empty()) common.insert(common.end(), {"--criteria", s.criteria});
-  if (!s.criteria_from.empty()) common.insert(common.end(), {"--criteria-from", s.criteria_from});
+  if (const std::string reference = s.criteria_from_for(setup.network); !reference.empty())
+    common.insert(common.end(), {"--criteria-from", reference});
   std::vector<std::string> start = {o.xyolo,
                                     "train",
                                     absolute(o.dataset),
@@ -202,7 +203,11 @@ void Sweep::open() {
     o_.threads = j.value("threads", o_.threads);
     o_.space_file = (p_.dir / "space.yaml").string();
     space_ = read_sweep_space(o_.space_file);
-    space_.criteria_from = j.value("criteria_from", space_.criteria_from);
+    if (j.contains("criteria_from"))  // absolute, as resolved beside the original space file
+      space_.criteria_from =
+          j["criteria_from"].is_string()  // a sweep of session 11's first build
+              ? std::map<std::string, std::string>{{"", j["criteria_from"].get<std::string>()}}
+              : j["criteria_from"].get<std::map<std::string, std::string>>();
     for (const auto& rung : j["rungs"]) {
       rung_trials_.push_back(rung["trials"].get<std::vector<int>>());
       if (rung.contains("promoted")) promoted_.push_back(rung["promoted"].get<std::vector<int>>());
@@ -250,7 +255,7 @@ void Sweep::write_state() {
                       {"threads", o_.threads},
                       {"trials", nlohmann::json::array()},
                       {"rungs", nlohmann::json::array()}};
-  if (!space_.criteria_from.empty()) j["criteria_from"] = space_.criteria_from;
+  if (!space_.criteria_from.empty()) j["criteria_from"] = space_.criteria_from;  // {network: path}
   for (const Trial& t : trials_) {
     nlohmann::json values = nlohmann::json::object();
     for (const auto& [name, value] : t.values) values[name] = value;

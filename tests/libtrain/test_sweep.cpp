@@ -146,3 +146,28 @@ TEST(SweepDecisions, TheParetoFrontIsWhatNothingBeats) {
   EXPECT_FALSE(r[4].pareto) << "an aborted trial's mAP is of a run stopped early";
   EXPECT_TRUE(r[0].pareto) << "and it dominates no one";
 }
+
+TEST(SweepSpace, CriteriaComeFromAReferencePerNetwork) {
+  xyolo::testing::TempDir dir;
+  xyolo::testing::write_text(dir.path() / "ref-float/loss.csv", "iteration\n");
+  xyolo::testing::write_text(dir.path() / "ref-any/loss.csv", "iteration\n");
+  const std::string space =
+      "iterations: 9\ncriteria_from:\n  xyolo-float: ref-float\n"
+      "parameters:\n  network: [xyolo-float, xyolo-paper]\n";
+  xyolo::testing::write_text(dir.path() / "s.yaml", space);
+  const SweepSpace s = read_sweep_space(dir.str("s.yaml"));
+  EXPECT_EQ(s.criteria_from_for("xyolo-float"), (dir.path() / "ref-float").string());
+  EXPECT_EQ(s.criteria_from_for("xyolo-paper"), "") << "no reference: the paper's criteria";
+  xyolo::testing::write_text(
+      dir.path() / "t.yaml",
+      "iterations: 9\ncriteria_from: ref-any\nparameters:\n  burn_in: [1]\n");
+  EXPECT_EQ(read_sweep_space(dir.str("t.yaml")).criteria_from_for("xyolo-paper"),
+            (dir.path() / "ref-any").string());
+  xyolo::testing::write_text(dir.path() / "u.yaml",
+                             "iterations: 9\ncriteria_from:\n  xyolo-huge: ref-any\n"
+                             "parameters:\n  burn_in: [1]\n");
+  EXPECT_NE(message_of<xyolo::dataset::InputError>([&] {
+              read_sweep_space(dir.str("u.yaml"));
+            }).find("u.yaml:3: criteria_from: 'xyolo-huge' is not a network"),
+            std::string::npos);
+}

@@ -21,6 +21,7 @@
 #include <atomic>
 #include <cstdint>
 #include <iosfwd>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -47,7 +48,11 @@ struct SweepSpace {
   std::string network;          // the default member when no parameter names one
   bool from_scratch = false;    // do not start from the members' shipped bases
   std::string criteria;         // early-abort criteria "burn-in=L1,final=L2", or
-  std::string criteria_from;    // a reference run of the same recipe
+  // Reference runs of the same recipe, by network ("" for every network): a member's loss scale
+  // is its own (xyolo-paper ends its burn-in higher than xyolo-float).
+  std::map<std::string, std::string> criteria_from;
+  // The reference for a trial of `network`: its own, else the one for every network, else "".
+  std::string criteria_from_for(const std::string& network) const;
   std::vector<std::pair<std::string, std::vector<std::string>>> parameters;  // in file order
   std::vector<int> parameter_lines;
 };
