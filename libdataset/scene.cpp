@@ -593,9 +593,15 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
     }
     // The frame's exposure there: the new ball's mean brought to the old ball's (the ellipse in
     // its box), within 0.6-1.6x, so that a ball in shade stays in shade.
-    cv::Mat old_ball = cv::Mat::zeros(frame.size(), CV_8U);
-    cv::ellipse(old_ball, cv::RotatedRect(centre, box.size(), 0), 255, cv::FILLED);
-    const cv::Scalar old_mean = cv::mean(frame, old_ball),
+    // Drawn in the box's pixels only, shifted by whole pixels: the same ellipse as in the frame.
+    const cv::Rect around =
+        cv::Rect(cv::Point(int(box.x) - 1, int(box.y) - 1),
+                 cv::Point(int(box.x + box.width) + 2, int(box.y + box.height) + 2)) &
+        image;
+    cv::Mat old_ball = cv::Mat::zeros(around.size(), CV_8U);
+    cv::ellipse(old_ball, cv::RotatedRect(centre - cv::Point2d(around.tl()), box.size(), 0), 255,
+                cv::FILLED);
+    const cv::Scalar old_mean = cv::mean(frame(around), old_ball),
                      new_mean = cv::mean(target.colour(bounds), mine);
     const double old_level = (old_mean[0] + old_mean[1] + old_mean[2]) / 3,
                  new_level = (new_mean[0] + new_mean[1] + new_mean[2]) / 3;

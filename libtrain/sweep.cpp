@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -35,6 +36,11 @@ bool parse_input(const std::string& text, int& width, int& height) {
   std::istringstream in(text);
   if (!(in >> width >> x >> height) || (x != 'x' && x != 'X') || (in >> rest)) return false;
   return width >= 32 && height >= 32 && width % 32 == 0 && height % 32 == 0;
+}
+
+// network, input and augment choose what xyolo train is given; every other name is a cfg key.
+bool is_train_option(const std::string& name) {
+  return name == "network" || name == "input" || name == "augment";
 }
 
 // A cfg parameter's address: "learning_rate" -> net/-1/learning_rate, "yolo.iou_loss" ->
@@ -130,6 +136,13 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
     throw dataset::InputError(at({"search"}), "a random search needs trials: N");
   if (s.iterations > 0 && s.rungs > s.iterations)
     throw dataset::InputError(at({"rungs"}), "more rungs than iterations");
+  // In the file's order (a JSON object sorts its keys): the grid varies the last one fastest.
+  struct Parameter {
+    int line;
+    std::string name;
+    std::vector<std::string> values;
+  };
+  std::vector<Parameter> parameters;
   for (const auto& [name, values] : j["parameters"].items()) {
     const int line = dataset::yaml_line(text, file, {"parameters", name});
     std::vector<std::string> texts;
@@ -143,27 +156,21 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
       if (name == "input" && !parse_input(v, w, h))
         throw dataset::InputError(
             {file, line}, "input '" + v + "': expected WxH, both multiples of 32 (e.g. 320x256)");
-      if (name != "network" && name != "input" && name != "augment" &&
-          !parse_address(name, address))
+      if (!is_train_option(name) && !parse_address(name, address))
         throw dataset::InputError({file, line},
                                   "parameter '" + name +
                                       "': expected network, input, augment, KEY, SECTION.KEY "
                                       "or SECTION.N.KEY");
     }
-    s.parameters.emplace_back(name, texts);
-    s.parameter_lines.push_back(line);
+    parameters.push_back({line, name, texts});
   }
-  // In the file's order (a JSON object sorts its keys): the grid varies the last one fastest.
-  std::vector<size_t> order(s.parameters.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(),
-            [&](size_t a, size_t b) { return s.parameter_lines[a] < s.parameter_lines[b]; });
-  SweepSpace sorted = s;
-  for (size_t k = 0; k < order.size(); ++k) {
-    sorted.parameters[k] = s.parameters[order[k]];
-    sorted.parameter_lines[k] = s.parameter_lines[order[k]];
+  std::sort(parameters.begin(), parameters.end(),
+            [](const Parameter& a, const Parameter& b) { return a.line < b.line; });
+  for (Parameter& p : parameters) {
+    s.parameters.emplace_back(p.name, std::move(p.values));
+    s.parameter_lines.push_back(p.line);
   }
-  return sorted;
+  return s;
 }
 
 SweepSpace read_sweep_space(const std::string& path) {
@@ -267,8 +274,7 @@ TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes)
     const std::string& name = trial.values[k].first;    // not a structured binding: lambdas
     const std::string& value = trial.values[k].second;  // capture it only from C++20 on
     CfgAddress a;
-    if (name == "network" || name == "input" || name == "augment" || !parse_address(name, a))
-      continue;
+    if (is_train_option(name) || !parse_address(name, a)) continue;
     if (set_cfg_key(setup.cfg_text, a.section, a.index, a.key, value) == 0) {
       const auto line = std::find_if(space.parameters.begin(), space.parameters.end(),
                                      [&](auto& p) { return p.first == name; }) -
@@ -296,6 +302,21 @@ std::vector<int> promote(const std::vector<TrialResult>& ran, double keep) {
   for (size_t k = 0; k < eligible.size() && k < wanted; ++k) ids.push_back(eligible[k]->id);
   std::sort(ids.begin(), ids.end());
   return ids;
+}
+
+std::string trial_name(int id) {
+  char text[16];
+  std::snprintf(text, sizeof text, "%03d", id);
+  return text;
+}
+
+std::vector<const TrialResult*> leaderboard_order(const std::vector<TrialResult>& results) {
+  std::vector<const TrialResult*> order;
+  for (const TrialResult& r : results) order.push_back(&r);
+  std::stable_sort(order.begin(), order.end(), [](const TrialResult* a, const TrialResult* b) {
+    return a->rung != b->rung ? a->rung > b->rung : a->validation_map > b->validation_map;
+  });
+  return order;
 }
 
 void mark_pareto_front(std::vector<TrialResult>& results) {

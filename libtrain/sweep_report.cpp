@@ -68,32 +68,32 @@ cv::Mat loss_curves(const fs::path& dir, const SweepResult& result, int last_run
   // losses (in the hundreds) are cut off, the ends (a few percent apart) stay apart.
   double low = 1e300, high = 0;
   int planned = 1;
-  std::vector<std::pair<const TrialResult*, LossRows>> curves;
+  struct Curve {
+    const TrialResult* trial;
+    LossRows rows;
+    nlohmann::json verdict;
+  };
+  std::vector<Curve> curves;
   for (const TrialResult& r : result.results) {
-    char id[16];
-    std::snprintf(id, sizeof id, "%03d", r.id);
-    LossRows rows = read_loss_csv(dir / "trials" / id / "loss.csv");
-    if (!rows.avg_loss.empty())
-      low = std::min(low, rows.avg_loss.back()), high = std::max(high, rows.avg_loss.back());
-    const nlohmann::json verdict = read_json(dir / "trials" / id / "verdict.json");
-    if (!verdict.is_null()) planned = std::max(planned, verdict.value("planned", 1));
-    if (!rows.iterations.empty()) planned = std::max(planned, rows.iterations.back());
-    curves.push_back({&r, std::move(rows)});
+    const fs::path folder = dir / "trials" / trial_name(r.id);
+    Curve c{&r, read_loss_csv(folder / "loss.csv"), read_json(folder / "verdict.json")};
+    if (!c.rows.avg_loss.empty())
+      low = std::min(low, c.rows.avg_loss.back()), high = std::max(high, c.rows.avg_loss.back());
+    if (!c.verdict.is_null()) planned = std::max(planned, c.verdict.value("planned", 1));
+    if (!c.rows.iterations.empty()) planned = std::max(planned, c.rows.iterations.back());
+    curves.push_back(std::move(c));
   }
   if (!(high > 0)) low = .1, high = 1;
   Plot plot(0, planned * 1.08, .7 * low, 4 * high);  // room for the bars right of the ends
   plot.log_y = true;
   plot.axes("average loss of every trial (log scale); bars: the verdict's predicted final loss",
             "iteration", "avg loss");
-  for (const auto& [r, rows] : curves) {
+  for (const auto& [r, rows, verdict] : curves) {
     const cv::Scalar colour = colour_of(*r, result.winner, last_rung);
     std::vector<cv::Point> line;
     for (size_t k = 0; k < rows.iterations.size(); ++k)
       line.push_back(plot.at(rows.iterations[k], std::clamp(rows.avg_loss[k], plot.y0, plot.y1)));
     cv::polylines(plot.image, line, false, colour, r->id == result.winner ? 2 : 1, cv::LINE_AA);
-    char id[16];
-    std::snprintf(id, sizeof id, "%03d", r->id);
-    const nlohmann::json verdict = read_json(dir / "trials" / id / "verdict.json");
     if (verdict.is_null() || !verdict["predicted_final_loss"].is_array()) continue;
     const auto band = verdict["predicted_final_loss"].get<std::vector<double>>();
     const int x = plot.at(verdict.value("planned", planned), 1).x + 6 + 4 * (r->id % 8);
@@ -131,10 +131,8 @@ cv::Mat map_against(const SweepResult& result, int last_rung, bool latency) {
     const cv::Point p = plot.at(x_of(r), 100 * r.validation_map);
     const cv::Scalar colour = colour_of(r, result.winner, last_rung);
     cv::circle(plot.image, p, r.pareto && latency ? 6 : 4, colour, -1, cv::LINE_AA);
-    char id[16];
-    std::snprintf(id, sizeof id, "%03d", r.id);
-    cv::putText(plot.image, id, p + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, .38, colour, 1,
-                cv::LINE_AA);
+    cv::putText(plot.image, trial_name(r.id), p + cv::Point(6, -6), cv::FONT_HERSHEY_SIMPLEX, .38,
+                colour, 1, cv::LINE_AA);
   }
   return plot.image;
 }
@@ -147,7 +145,6 @@ void write_sweep_report(const SweepOptions& o, const SweepSpace& space, const Sw
   for (const TrialResult& r : result.results) last_rung = std::max(last_rung, r.rung);
   std::ostringstream html;
   html << html_head("xyolo sweep");
-  const double saved = result.seconds_full > 0 ? 1 - result.seconds_spent / result.seconds_full : 0;
   html << "<p class=\"deploy\">" << escape(result.message) << "</p>\n";
   html << "<h2>Compute</h2>\n<table><tr><th>trials</th><th>rungs</th><th>keep</th><th>budget a "
           "trial</th><th>training spent</th><th>every trial to its budget</th><th>saved</th></tr>"
@@ -158,18 +155,13 @@ void write_sweep_report(const SweepOptions& o, const SweepSpace& space, const Sw
        << "</td><td>" << fixed(result.seconds_spent / 60, 1) << " min (" << result.iterations_spent
        << " it)</td><td>" << fixed(result.seconds_full / 60, 1) << " min"
        << (result.iterations_full > 0 ? " (" + std::to_string(result.iterations_full) + " it)" : "")
-       << "</td><td>" << pct(saved) << "</td></tr></table>\n";
+       << "</td><td>" << pct(result.saved()) << "</td></tr></table>\n";
   html << "<h2>Leaderboard</h2>\n<table><tr><th>trial</th>";
   for (const auto& [name, values] : space.parameters) html << "<th>" << escape(name) << "</th>";
   html
       << "<th>rung</th><th>status</th><th>verdict</th><th>validation mAP</th><th>test "
          "mAP</th><th>iterations</th><th>train s</th><th>ms</th><th>KiB</th><th>Pareto</th></tr>\n";
-  std::vector<const TrialResult*> order;
-  for (const TrialResult& r : result.results) order.push_back(&r);
-  std::stable_sort(order.begin(), order.end(), [](auto* a, auto* b) {
-    return a->rung != b->rung ? a->rung > b->rung : a->validation_map > b->validation_map;
-  });
-  for (const TrialResult* r : order) {
+  for (const TrialResult* r : leaderboard_order(result.results)) {
     html << "<tr><td>" << r->id << (r->id == result.winner ? " (winner)" : "") << "</td>";
     for (const auto& [name, value] : result.trials[size_t(r->id)].values)
       html << "<td>" << escape(value) << "</td>";

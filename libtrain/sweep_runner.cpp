@@ -1,6 +1,5 @@
 // Running a sweep: each rung's trials as shell scripts (the same for both executors), run here or
 // as a Slurm array job, then read back from the trials' folders, promoted, and written down.
-#include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,7 +13,6 @@
 #include <map>
 #include <ostream>
 #include <random>
-#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -25,6 +23,7 @@
 #include "xyolo/dataset/readers.h"
 #include "xyolo/dataset/schema.h"
 #include "xyolo/infer/detector.h"
+#include "xyolo/train/durations.h"
 #include "xyolo/train/sweep.h"
 
 extern char** environ;
@@ -43,12 +42,6 @@ std::string quoted(const std::string& text) {  // for bash: '...' with ' as '\''
   return out + "'";
 }
 
-std::string id_text(int id) {
-  char text[16];
-  std::snprintf(text, sizeof text, "%03d", id);
-  return text;
-}
-
 std::string absolute(const std::string& path) {
   return fs::absolute(path).lexically_normal().string();
 }
@@ -56,13 +49,13 @@ std::string absolute(const std::string& path) {
 // Where everything of a sweep lives (see sweep.h).
 struct SweepPaths {
   fs::path dir;
-  fs::path trial(int id) const { return dir / "trials" / id_text(id); }
-  fs::path cfg(int id) const { return dir / "cfgs" / (id_text(id) + ".cfg"); }
+  fs::path trial(int id) const { return dir / "trials" / trial_name(id); }
+  fs::path cfg(int id) const { return dir / "cfgs" / (trial_name(id) + ".cfg"); }
   fs::path jobs(int rung) const { return dir / "jobs" / ("rung-" + std::to_string(rung)); }
-  fs::path script(int rung, int id) const { return jobs(rung) / (id_text(id) + ".sh"); }
-  fs::path status(int rung, int id) const { return jobs(rung) / (id_text(id) + ".status"); }
+  fs::path script(int rung, int id) const { return jobs(rung) / (trial_name(id) + ".sh"); }
+  fs::path status(int rung, int id) const { return jobs(rung) / (trial_name(id) + ".status"); }
   fs::path log(int rung, int id) const {
-    return dir / "logs" / (id_text(id) + ".rung-" + std::to_string(rung) + ".log");
+    return dir / "logs" / (trial_name(id) + ".rung-" + std::to_string(rung) + ".log");
   }
 };
 
@@ -112,7 +105,7 @@ std::string trial_script(const SweepOptions& o, const SweepSpace& s, const Sweep
     return text;
   };
   const std::string status = p.status(rung, t.id).string();
-  return "#!/bin/bash\n# xyolo sweep: trial " + id_text(t.id) + " (" + t.label() + ") to rung " +
+  return "#!/bin/bash\n# xyolo sweep: trial " + trial_name(t.id) + " (" + t.label() + ") to rung " +
          std::to_string(rung) + "\nset -u\nif [ -f " + quoted(p.trial(t.id) / "run.json") +
          " ]; then\n  " + line(resume, common) + "\nelse\n  " + line(start, common) + "\nfi > " +
          quoted(p.log(rung, t.id).string()) +
@@ -139,21 +132,16 @@ pid_t spawn(const std::vector<std::string>& argv) {
   return pid;
 }
 
-// Exit code, or 128 + the signal.
+// A waitpid status as the shell gives it: the exit code, or 128 + the signal.
+int exit_code(int status) {
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
 int wait_for(pid_t pid) {
   int status = 0;
   while (waitpid(pid, &status, 0) < 0)
     if (errno != EINTR) return 255;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-}
-
-std::string duration_text(double s) {
-  char text[32];
-  if (s >= 3600)
-    std::snprintf(text, sizeof text, "%dh%02dm", int(s / 3600), int(std::fmod(s, 3600) / 60));
-  else
-    std::snprintf(text, sizeof text, "%dm%02ds", int(s / 60), int(std::fmod(s, 60)));
-  return text;
+  return exit_code(status);
 }
 
 class Sweep {
@@ -173,7 +161,8 @@ class Sweep {
   void write_leaderboard(const SweepResult& result) const;
   SweepResult tally(const std::map<int, TrialResult>& latest) const;
   void publish(SweepResult& result, const std::string& message);
-  void show(const std::string& line, bool final = false);
+  void show(const std::string& line) const;
+  std::string rung_text(int rung) const;  // "rung 2/3"
   double eta(int rung, size_t left_in_rung) const;
 
   SweepOptions o_;
@@ -185,7 +174,6 @@ class Sweep {
   std::vector<std::vector<int>> promoted_;
   std::vector<double> trial_rung_seconds_;  // wall time of each trial-rung run here
   int winner_ = -1;
-  Clock::time_point last_shown_{};
 };
 
 void Sweep::open() {
@@ -270,11 +258,13 @@ void Sweep::write_state() {
   dataset::write_file_atomically((p_.dir / "sweep.json").string(), j.dump(2) + "\n");
 }
 
-void Sweep::show(const std::string& line, bool final) {
-  if (!o_.progress) return;
-  if (!final && Clock::now() - last_shown_ < std::chrono::seconds(1)) return;
-  last_shown_ = Clock::now();
-  *o_.progress << "sweep: " << line << "\n" << std::flush;
+// One line per event (a trial started or ended, a rung begun): minutes apart, never throttled.
+void Sweep::show(const std::string& line) const {
+  if (o_.progress) *o_.progress << "sweep: " << line << "\n" << std::flush;
+}
+
+std::string Sweep::rung_text(int rung) const {
+  return "rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs);
 }
 
 // What is left: this rung's trials, then each later rung's promoted share, at the mean wall
@@ -322,9 +312,8 @@ bool Sweep::run_local(const std::vector<std::pair<int, fs::path>>& scripts, int 
       const pid_t pid = spawn({"bash", scripts[next].second.string()});
       const int id = scripts[next].first;
       running[pid] = {id, Clock::now()};
-      show("rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs) + ": trial " +
-               id_text(id) + " (" + trials_[size_t(id)].label() + ") started",
-           true);
+      show(rung_text(rung) + ": trial " + trial_name(id) + " (" + trials_[size_t(id)].label() +
+           ") started");
       ++next;
     }
     if (interrupted && running.empty()) break;
@@ -336,7 +325,7 @@ bool Sweep::run_local(const std::vector<std::pair<int, fs::path>>& scripts, int 
     }
     const auto it = running.find(pid);
     if (it == running.end()) continue;
-    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    const int code = exit_code(status);
     const auto [id, started] = it->second;
     running.erase(it);
     if (code >= 128 || (o_.stop && o_.stop->load())) {
@@ -346,14 +335,12 @@ bool Sweep::run_local(const std::vector<std::pair<int, fs::path>>& scripts, int 
     ++done;
     trial_rung_seconds_.push_back(std::chrono::duration<double>(Clock::now() - started).count());
     const double left = eta(rung, total - done);
-    show("rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs) + ": trial " +
-             id_text(id) + " " +
-             (code == 0   ? "done"
-              : code == 3 ? "aborted"
-                          : "failed") +
-             ", " + std::to_string(done) + " of " + std::to_string(total) + " trials" +
-             (left >= 0 ? ", ETA " + duration_text(left) : ""),
-         true);
+    show(rung_text(rung) + ": trial " + trial_name(id) + " " +
+         (code == 0   ? "done"
+          : code == 3 ? "aborted"
+                      : "failed") +
+         ", " + std::to_string(done) + " of " + std::to_string(total) + " trials" +
+         (left >= 0 ? ", ETA " + duration_text(left) : ""));
   }
   return !interrupted;
 }
@@ -376,17 +363,16 @@ bool Sweep::run_slurm(const std::vector<std::pair<int, fs::path>>& scripts, int 
   std::stringstream extra(o_.slurm_options);
   for (std::string word; extra >> word;) argv.push_back(word);
   argv.push_back(array.string());
-  show("rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs) + ": " +
-           std::to_string(scripts.size()) + " trials submitted to Slurm (sbatch --wait)",
-       true);
+  show(rung_text(rung) + ": " + std::to_string(scripts.size()) +
+       " trials submitted to Slurm (sbatch --wait)");
   const int code = wait_for(spawn(argv));
   if (o_.stop && o_.stop->load()) return false;
   for (const auto& [id, script] : scripts)
     if (!fs::exists(p_.status(rung, id)))
-      throw std::runtime_error("slurm: trial " + id_text(id) + " of rung " + std::to_string(rung) +
-                               " left no status (sbatch exited " + std::to_string(code) + "; see " +
-                               p_.log(rung, id).string() + " and " + (p_.dir / "logs").string() +
-                               "/slurm-rung-*.out)");
+      throw std::runtime_error("slurm: trial " + trial_name(id) + " of rung " +
+                               std::to_string(rung) + " left no status (sbatch exited " +
+                               std::to_string(code) + "; see " + p_.log(rung, id).string() +
+                               " and " + (p_.dir / "logs").string() + "/slurm-rung-*.out)");
   return true;
 }
 
@@ -437,20 +423,14 @@ void Sweep::measure(TrialResult& r) const {
 }
 
 void Sweep::write_leaderboard(const SweepResult& result) const {
-  std::vector<const TrialResult*> order;
-  for (const TrialResult& r : result.results) order.push_back(&r);
-  std::stable_sort(order.begin(), order.end(), [](const TrialResult* a, const TrialResult* b) {
-    if (a->rung != b->rung) return a->rung > b->rung;
-    return a->validation_map > b->validation_map;
-  });
   std::ostringstream csv;
   csv << "rank,trial";
   for (const auto& [name, values] : space_.parameters) csv << "," << name;
   csv << ",rung,status,verdict,validation_map50,test_map50,iterations,train_seconds,latency_ms,"
          "weights_bytes,pareto\n";
   int rank = 0;
-  for (const TrialResult* r : order) {
-    csv << ++rank << "," << id_text(r->id);
+  for (const TrialResult* r : leaderboard_order(result.results)) {
+    csv << ++rank << "," << trial_name(r->id);
     for (const auto& [name, value] : trials_[size_t(r->id)].values) csv << "," << value;
     csv << "," << r->rung + 1 << "," << r->status << "," << r->verdict << ","
         << fixed(r->validation_map, 4) << "," << fixed(r->test_map, 4) << "," << r->iterations
@@ -497,11 +477,8 @@ SweepResult Sweep::run() {
   for (const Trial& t : trials_) latest[t.id] = read_result(t.id, 0);
   for (int rung = 0; rung < space_.rungs && size_t(rung) < rung_trials_.size(); ++rung) {
     const std::vector<int> ids = rung_trials_[size_t(rung)];
-    show("rung " + std::to_string(rung + 1) + "/" + std::to_string(space_.rungs) + ": " +
-             std::to_string(ids.size()) + " trials" +
-             (stop_at(space_, rung).empty() ? " to the full budget"
-                                            : " to " + stop_at(space_, rung)),
-         true);
+    show(rung_text(rung) + ": " + std::to_string(ids.size()) + " trials" +
+         (stop_at(space_, rung).empty() ? " to the full budget" : " to " + stop_at(space_, rung)));
     if (!run_rung(rung, ids)) {
       SweepResult result = tally(latest);
       publish(result, "interrupted: continue with xyolo sweep --resume -o " + o_.out);
@@ -541,21 +518,20 @@ SweepResult Sweep::run() {
   }
   write_state();
   SweepResult result = tally(latest);
-  const double saved = result.seconds_full > 0 ? 1 - result.seconds_spent / result.seconds_full : 0;
   const TrialResult* w = winner_ >= 0 ? &result.results[size_t(winner_)] : nullptr;
-  publish(result, !w ? "no trial finished: every one aborted or failed; see " +
-                           (p_.dir / "leaderboard.csv").string()
-                     : "winner trial " + id_text(winner_) + " (" +
-                           trials_[size_t(winner_)].label() + "): validation mAP@0.5 " +
-                           pct(std::max(0.0, w->validation_map)) +
-                           (w->status == "finished" ? ""
-                                                    : " (it did not run its whole budget: no trial "
-                                                      "was left to promote)") +
-                           "; " + std::to_string(trials_.size()) + " trials in " +
-                           duration_text(result.seconds_spent) + " of training, " + pct(saved) +
-                           " less than every trial to its full budget; model in " +
-                           (p_.dir / "winner").string() + ", report in " +
-                           (p_.dir / "report.html").string());
+  publish(result,
+          !w ? "no trial finished: every one aborted or failed; see " +
+                   (p_.dir / "leaderboard.csv").string()
+             : "winner trial " + trial_name(winner_) + " (" + trials_[size_t(winner_)].label() +
+                   "): validation mAP@0.5 " + pct(std::max(0.0, w->validation_map)) +
+                   (w->status == "finished" ? ""
+                                            : " (it did not run its whole budget: no trial "
+                                              "was left to promote)") +
+                   "; " + std::to_string(trials_.size()) + " trials in " +
+                   duration_text(result.seconds_spent) + " of training, " + pct(result.saved()) +
+                   " less than every trial to its full budget; model in " +
+                   (p_.dir / "winner").string() + ", report in " +
+                   (p_.dir / "report.html").string());
   return result;
 }
 

@@ -22,6 +22,7 @@
 #include "xyolo/dataset/schema.h"
 #include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/charts.h"
+#include "xyolo/train/durations.h"
 #include "xyolo/train/checkpoint.h"
 #include "xyolo/train/engine.h"
 #include "xyolo/train/fast_kernels.h"
@@ -76,16 +77,6 @@ nlohmann::json read_run_json(const fs::path& path) {
 
 double seconds_since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
-std::string duration_text(double seconds) {
-  const int s = int(std::max(0.0, seconds) + .5);
-  char text[32];
-  if (s >= 3600)
-    std::snprintf(text, sizeof text, "%dh%02dm", s / 3600, s / 60 % 60);
-  else
-    std::snprintf(text, sizeof text, "%dm%02ds", s / 60, s % 60);
-  return text;
 }
 
 double mean(const std::vector<double>& v) {

@@ -13,4 +13,7 @@ double parse_duration(const std::string& text, const std::string& option);
 // A duration, or "N it" / "Nit" iterations.
 Every parse_every(const std::string& text, const std::string& option);
 
+// For progress lines and messages: "12m05s", or "1h07m" from an hour on.
+std::string duration_text(double seconds);
+
 }  // namespace xyolo::train

@@ -103,6 +103,12 @@ struct TrialResult {
 // failed, best validation mAP first (ties by id), the top ceil(keep x ran) of them (at least 1).
 std::vector<int> promote(const std::vector<TrialResult>& ran, double keep);
 
+// A trial's name in the sweep folder: "003" (trials/003/, cfgs/003.cfg, jobs/rung-R/003.sh).
+std::string trial_name(int id);
+
+// The leaderboard's order: the furthest rung first, then the best validation mAP.
+std::vector<const TrialResult*> leaderboard_order(const std::vector<TrialResult>& results);
+
 // Marks the trials not dominated in (validation mAP up, latency down), among those not aborted
 // and not failed.
 void mark_pareto_front(std::vector<TrialResult>& results);
@@ -129,6 +135,8 @@ struct SweepResult {
   int winner = -1;
   double seconds_spent = 0, seconds_full = 0;  // training time; every trial to its full budget
   int iterations_spent = 0, iterations_full = 0;
+  // The share of seconds_full not spent (0 without a full figure).
+  double saved() const { return seconds_full > 0 ? 1 - seconds_spent / seconds_full : 0; }
   std::string message;
 };
 
