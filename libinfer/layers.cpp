@@ -346,14 +346,27 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   random = s.get_int("random", 0);
   scale_x_y = s.get_float("scale_x_y", 1);
   iou_thresh = s.get_float("iou_thresh", 1);
-  iou_normalizer = s.get_float("iou_normalizer", 1);
+  const std::string loss = s.get_string("iou_loss", "mse");
+  const std::pair<const char*, IouLoss> losses[] = {{"mse", IouLoss::mse},
+                                                    {"iou", IouLoss::iou},
+                                                    {"giou", IouLoss::giou},
+                                                    {"diou", IouLoss::diou},
+                                                    {"ciou", IouLoss::ciou}};
+  const auto known = std::find_if(std::begin(losses), std::end(losses),
+                                  [&](const auto& entry) { return loss == entry.first; });
+  if (known == std::end(losses))
+    s.fail("iou_loss=" + loss + " is not one of mse, iou, giou, diou, ciou");
+  iou_loss = known->second;
+  iou_normalizer = s.get_float("iou_normalizer", iou_loss == IouLoss::mse ? 1 : .75f);
   obj_normalizer = s.get_float("obj_normalizer", 1);
   cls_normalizer = s.get_float("cls_normalizer", 1);
-  if (s.get_string("iou_loss", "mse") != "mse")
-    s.fail("iou_loss=" + s.get_string("iou_loss", "mse") +
-           " is not supported (mse is; giou, diou and ciou are not yet)");
+  max_delta = s.get_float("max_delta", max_delta);
   if (!(scale_x_y >= 1)) s.fail("scale_x_y must be at least 1");
-  s.ignore({"max"});
+  if (!(max_delta > 0)) s.fail("max_delta must be positive");
+  const std::string nms = s.get_string("nms_kind", "default");
+  if (nms != "default" && nms != "greedynms")
+    s.fail("nms_kind=" + nms + " is not supported (default and greedynms are)");
+  s.ignore({"max", "beta_nms", "resize"});
   // Bounded so that the counts below cannot overflow; far above any detector's.
   if (total < 1 || total > 4096) s.fail("num must be 1 to 4096");
   if (classes < 1 || classes > 1 << 20) s.fail("classes must be 1 to 2^20");

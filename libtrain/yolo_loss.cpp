@@ -19,6 +19,68 @@ float darknet_iou(float ax, float ay, float aw, float ah, float bx, float by, fl
   return intersection / (aw * ah + bw * bh - intersection);
 }
 
+Box iou_loss_direction(const Box& p, const Box& t, infer::IouLoss loss) {
+  using infer::IouLoss;
+  // Edges: top, bottom, left, right of the prediction and of the truth.
+  const float p_top = p.y - p.h / 2, p_bot = p.y + p.h / 2, p_left = p.x - p.w / 2,
+              p_right = p.x + p.w / 2;
+  const float t_top = t.y - t.h / 2, t_bot = t.y + t.h / 2, t_left = t.x - t.w / 2,
+              t_right = t.x + t.w / 2;
+  const float inter_h = std::min(p_bot, t_bot) - std::max(p_top, t_top);
+  const float inter_w = std::min(p_right, t_right) - std::max(p_left, t_left);
+  const float inter = inter_w * inter_h;
+  const float uni =
+      (p_bot - p_top) * (p_right - p_left) + (t_bot - t_top) * (t_right - t_left) - inter;
+  const bool apart = inter_w <= 0 || inter_h <= 0;
+  // Derivatives by the prediction's edges, in the order top, bottom, left, right.
+  const float d_inter[4] = {p_top > t_top ? -inter_w : 0, p_bot < t_bot ? inter_w : 0,
+                            p_left > t_left ? -inter_h : 0, p_right < t_right ? inter_h : 0};
+  const float d_area[4] = {-p.w, p.w, -p.h, p.h};
+  float d_union[4], d_iou[4];
+  for (int e = 0; e < 4; ++e) {
+    d_union[e] = d_area[e] - d_inter[e];
+    d_iou[e] = uni > 0 ? (uni * d_inter[e] - inter * d_union[e]) / (uni * uni) : 0;
+  }
+  const float enclose_w = std::max(p_right, t_right) - std::min(p_left, t_left);
+  const float enclose_h = std::max(p_bot, t_bot) - std::min(p_top, t_top);
+  if (loss == IouLoss::giou) {
+    const float area = enclose_w * enclose_h;
+    const float d_enclose[4] = {p_top < t_top ? -enclose_w : 0, p_bot > t_bot ? enclose_w : 0,
+                                p_left < t_left ? -enclose_h : 0,
+                                p_right > t_right ? enclose_h : 0};
+    for (int e = 0; e < 4; ++e) {
+      // Division by a zero area gives NaN, which the caller zeroes, as AlexeyAB's fix_nan_inf.
+      const float term = (area * d_union[e] - uni * d_enclose[e]) / (area * area);
+      d_iou[e] = apart ? term : area > 0 ? d_iou[e] + term : d_iou[e];
+    }
+  }
+  Box d{d_iou[2] + d_iou[3], d_iou[0] + d_iou[1], d_iou[3] - d_iou[2], d_iou[1] - d_iou[0]};
+  if (loss != IouLoss::diou && loss != IouLoss::ciou) return d;
+  // The centre distance squared over the enclosing box's diagonal squared, and its derivatives:
+  // an enclosing edge moves with the prediction only where the prediction's edge is outside.
+  const float dist = (p.x - t.x) * (p.x - t.x) + (p.y - t.y) * (p.y - t.y);
+  const float diag = enclose_w * enclose_w + enclose_h * enclose_h;
+  const float grow_x = float(p_right > t_right) - float(p_left < t_left);
+  const float grow_y = float(p_bot > t_bot) - float(p_top < t_top);
+  const float grow_w = .5f * (float(p_right > t_right) + float(p_left < t_left));
+  const float grow_h = .5f * (float(p_bot > t_bot) + float(p_top < t_top));
+  Box dd{(2 * (t.x - p.x) * diag - 2 * enclose_w * grow_x * dist) / (diag * diag),
+         (2 * (t.y - p.y) * diag - 2 * enclose_h * grow_y * dist) / (diag * diag),
+         2 * enclose_w * grow_w * dist / (diag * diag),
+         2 * enclose_h * grow_h * dist / (diag * diag)};
+  if (loss == IouLoss::ciou) {
+    const double pi2 = M_PI * M_PI;
+    const float angle = float(std::atan(t.w / t.h) - std::atan(p.w / p.h));
+    const float aspect = float(4 / pi2) * angle * angle;
+    const float alpha = aspect / (1 - inter / uni + aspect + 1e-6f);
+    dd.w += alpha * float(8 / pi2) * angle * p.h;
+    dd.h += alpha * float(-8 / pi2) * angle * p.w;
+  }
+  if (apart) return dd;
+  if (diag > 0) d = {d.x + dd.x, d.y + dd.y, d.w + dd.w, d.h + dd.h};
+  return d;
+}
+
 YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
                     const std::vector<std::vector<TruthBox>>& truths, int net_w, int net_h,
                     float* d_input) {
@@ -46,11 +108,25 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
     const float pw = std::exp(output[at(b, n, 2, p)]) * l.anchors[2 * a] / net_w;
     const float ph = std::exp(output[at(b, n, 3, p)]) * l.anchors[2 * a + 1] / net_h;
     const float iou = darknet_iou(px, py, pw, ph, t.x, t.y, t.w, t.h);
-    const float targets[4] = {t.x * lw - i, t.y * lh - j, std::log(t.w * net_w / l.anchors[2 * a]),
-                              std::log(t.h * net_h / l.anchors[2 * a + 1])};
-    for (int e = 0; e < 4; ++e) {
-      const float d = scale * (targets[e] - output[at(b, n, e, p)]);
-      delta[at(b, n, e, p)] = accumulate ? delta[at(b, n, e, p)] + d : d;
+    if (l.iou_loss == infer::IouLoss::mse) {
+      const float targets[4] = {t.x * lw - i, t.y * lh - j,
+                                std::log(t.w * net_w / l.anchors[2 * a]),
+                                std::log(t.h * net_h / l.anchors[2 * a + 1])};
+      for (int e = 0; e < 4; ++e) {
+        const float d = scale * (targets[e] - output[at(b, n, e, p)]);
+        delta[at(b, n, e, p)] = accumulate ? delta[at(b, n, e, p)] + d : d;
+      }
+    } else {
+      // AlexeyAB's IoU losses: no 2 - w * h scale, w and h through exp, NaN and infinity zeroed,
+      // bounded by max_delta, and always added to what the cell has.
+      const Box d = iou_loss_direction({px, py, pw > 0 ? pw : 1, ph > 0 ? ph : 1},
+                                       {t.x, t.y, t.w, t.h}, l.iou_loss);
+      const float raw[4] = {d.x, d.y, d.w * std::exp(output[at(b, n, 2, p)]),
+                            d.h * std::exp(output[at(b, n, 3, p)])};
+      for (int e = 0; e < 4; ++e) {
+        const float v = raw[e] * l.iou_normalizer;
+        delta[at(b, n, e, p)] += std::isfinite(v) ? std::clamp(v, -l.max_delta, l.max_delta) : 0;
+      }
     }
     const size_t obj = at(b, n, 4, p);
     delta[obj] = l.obj_normalizer * (1 - output[obj]);

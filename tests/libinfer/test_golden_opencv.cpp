@@ -22,8 +22,10 @@ std::string opencv_name(const Layer& layer, size_t i) {
                                                   : "conv_" + index;
   if (dynamic_cast<const MaxpoolLayer*>(&layer)) return "pool_" + index;
   if (dynamic_cast<const UpsampleLayer*>(&layer)) return "upsample_" + index;
-  if (dynamic_cast<const RouteLayer*>(&layer))
-    return (layer.sources.size() > 1 ? "concat_" : "identity_") + index;
+  // A route with groups (a channel slice) is OpenCV's slice layer, under a name of its own; the
+  // convolution after it is compared instead.
+  if (auto* route = dynamic_cast<const RouteLayer*>(&layer))
+    return route->groups > 1 ? "" : (layer.sources.size() > 1 ? "concat_" : "identity_") + index;
   return "";
 }
 
@@ -152,4 +154,32 @@ TEST(GoldenOpenCV, RouteGroupsTakeTheirChannelSlice) {
     EXPECT_LE(m.worst, 1.0) << names[k] << " at " << m.index << ": ours " << m.ours << ", opencv "
                             << m.reference;
   }
+}
+
+// yolov4-tiny, AlexeyAB's cfg for 2 classes (examples/yolov4-tiny.cfg: [route] groups, scale_x_y,
+// iou_loss=ciou, iou_normalizer=0.07), trains with xyolo train (batch 8, 3 iterations: seconds),
+// and the cfg it exports gives OpenCV's every layer. Compared on random weights: after 3
+// iterations the batch-norm statistics are still near their start while the activations have
+// grown to 1e8, so single values lose digits to cancellation in either implementation (12% seen at
+// layer 5 with layer 4 equal). 20 layers deep, float sums differ by up to 1.2e-3 relative.
+TEST(GoldenOpenCV, Yolov4TinyTrainsWithCiouAndMatchesOpenCv) {
+  TempDir dir{"xyolo-golden-cv-v4tiny"};
+  ASSERT_FALSE(synthetic_dataset(dir, 16, 5).empty());
+  std::string cfg = read_text(source_dir() + "/examples/yolov4-tiny.cfg");
+  const size_t batch = cfg.find("\nbatch=64\n");
+  ASSERT_NE(batch, std::string::npos);
+  cfg.replace(batch, 10, "\nbatch=8\n");
+  write_text(dir.path() / "v4.cfg", cfg);
+  const CommandResult trained =
+      run_xyolo("train " + dir.str("data") + " --cfg " + dir.str("v4.cfg") + " -o " +
+                dir.str("run") + " --iterations 3 --eval-every 1000it --quiet");
+  ASSERT_EQ(trained.exit_code, 0) << trained.output;
+  const std::string loss = read_text(dir.str("run/loss.csv"));
+  EXPECT_EQ(loss.find("nan"), std::string::npos) << loss;
+  const std::string model_cfg = dir.str("run/model/model.cfg");
+  EXPECT_NE(read_text(model_cfg).find("iou_loss=ciou"), std::string::npos);
+  Network random = Network::from_cfg_file(model_cfg);
+  randomize(random, 41);
+  random.save_weights(dir.str("random.weights"));
+  expect_same_as_opencv(model_cfg, dir.str("random.weights"), 9, 1e-4, 2e-3);
 }

@@ -198,11 +198,11 @@ TEST(OnnxExport, RouteGroupsHeads) {
   expect_heads_match(net, random_image(net.input_shape(), 15), dir.str("model.onnx"));
 }
 
-// yolov3-tiny as a team would otherwise pick it, and the candidate members of the family (three
-// heads, nine anchors, wider layers).
+// yolov3-tiny and yolov4-tiny as a team would otherwise pick them, and the candidate members of
+// the family (three heads, nine anchors, wider layers).
 TEST(OnnxExport, YoloV3TinyAndTheCandidateMembers) {
-  for (const std::string name : {"yolov3-tiny.cfg", "yolov3-tiny-xnor.cfg", "xyolo-3head.cfg",
-                                 "xyolo-2x.cfg", "xyolo-2x-3head.cfg"}) {
+  for (const std::string name : {"yolov3-tiny.cfg", "yolov4-tiny.cfg", "yolov3-tiny-xnor.cfg",
+                                 "xyolo-3head.cfg", "xyolo-2x.cfg", "xyolo-2x-3head.cfg"}) {
     SCOPED_TRACE(name);
     TempDir dir{"xyolo-onnx-tiny"};
     Network net = random_network(example_cfg(name), dir, 34);

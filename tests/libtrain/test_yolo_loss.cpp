@@ -1,4 +1,5 @@
 // The YOLO layer's deltas against values computed by hand from Darknet's forward_yolo_layer.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -164,11 +165,159 @@ TEST(YoloLoss, AlexeyABsScaleXYInTheForward) {
   EXPECT_NEAR(out[4], .5f, 1e-6) << "y";
   EXPECT_FLOAT_EQ(out[2 * 4], .7f);
   EXPECT_NEAR(out[4 * 4], .5f, 1e-6) << "objectness is not scaled";
-  try {
-    layer_with("1", "iou_loss=ciou\n");
-    FAIL() << "iou_loss=ciou is not implemented and must be refused";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("iou_loss=ciou is not supported"), std::string::npos)
-        << e.what();
+}
+
+namespace {
+
+// The IoU losses' quantities from their papers' definitions, in double: IoU, GIoU, the centre
+// distance squared and the enclosing box's diagonal squared (DIoU's terms), CIoU's aspect term v.
+// For boxes apart, AlexeyAB's arithmetic takes the intersection as the product of the two
+// overlaps, negative or not: signed_iou and the union over the enclosing area with it.
+struct Overlap {
+  double iou, giou, dist, diag, aspect, signed_iou, signed_union_over_enclosing;
+};
+
+Overlap overlap_of(double px, double py, double pw, double ph, const Box& t) {
+  const double il = std::max(px - pw / 2, double(t.x - t.w / 2)),
+               ir = std::min(px + pw / 2, double(t.x + t.w / 2));
+  const double it = std::max(py - ph / 2, double(t.y - t.h / 2)),
+               ib = std::min(py + ph / 2, double(t.y + t.h / 2));
+  const double inter = std::max(0., ir - il) * std::max(0., ib - it);
+  const double uni = pw * ph + double(t.w) * t.h - inter;
+  const double signed_inter = (ir - il) * (ib - it);
+  const double signed_uni = pw * ph + double(t.w) * t.h - signed_inter;
+  const double cw =
+      std::max(px + pw / 2, double(t.x + t.w / 2)) - std::min(px - pw / 2, double(t.x - t.w / 2));
+  const double ch =
+      std::max(py + ph / 2, double(t.y + t.h / 2)) - std::min(py - ph / 2, double(t.y - t.h / 2));
+  const double angle = std::atan(double(t.w) / t.h) - std::atan(pw / ph);
+  return {inter / uni,
+          inter / uni - (cw * ch - uni) / (cw * ch),
+          (px - t.x) * (px - t.x) + (py - t.y) * (py - t.y),
+          cw * cw + ch * ch,
+          4 / (M_PI * M_PI) * angle * angle,
+          signed_inter / signed_uni,
+          signed_uni / (cw * ch)};
+}
+
+// Central differences of one quantity of overlap_of at the prediction p.
+Box numeric_gradient(const Box& p, const Box& truth, double Overlap::*quantity) {
+  const double e = 1e-5;
+  const auto f = [&](double x, double y, double w, double h) {
+    return overlap_of(x, y, w, h, truth).*quantity;
+  };
+  return {float((f(p.x + e, p.y, p.w, p.h) - f(p.x - e, p.y, p.w, p.h)) / (2 * e)),
+          float((f(p.x, p.y + e, p.w, p.h) - f(p.x, p.y - e, p.w, p.h)) / (2 * e)),
+          float((f(p.x, p.y, p.w + e, p.h) - f(p.x, p.y, p.w - e, p.h)) / (2 * e)),
+          float((f(p.x, p.y, p.w, p.h + e) - f(p.x, p.y, p.w, p.h - e)) / (2 * e))};
+}
+
+Box sum(const Box& a, const Box& b) {
+  return {a.x + b.x, a.y + b.y, a.w + b.w, a.h + b.h};
+}
+
+void expect_near(const Box& got, const Box& want, const std::string& what) {
+  const float tolerance = 2e-3f * std::max({1.f, std::abs(want.x), std::abs(want.y),
+                                            std::abs(want.w), std::abs(want.h)});
+  EXPECT_NEAR(got.x, want.x, tolerance) << what << ": x";
+  EXPECT_NEAR(got.y, want.y, tolerance) << what << ": y";
+  EXPECT_NEAR(got.w, want.w, tolerance) << what << ": w";
+  EXPECT_NEAR(got.h, want.h, tolerance) << what << ": h";
+}
+
+}  // namespace
+
+// AlexeyAB's dx_box_iou against the losses' definitions, differentiated numerically. Its x and y
+// parts are the derivatives of IoU and GIoU; its w and h parts twice theirs ("we do not divide by
+// 2"). DIoU's term -d/c (d the centre distance squared, c the enclosing diagonal squared) adds
+// -d'/c - d c'/c^2 to x and y, where the derivative has +d c'/c^2: AlexeyAB's sign, kept; to w
+// and h it adds the derivative, d c'/c^2. CIoU adds alpha v's derivative, alpha constant, without
+// the factor 1 / (w^2 + h^2), as in the CIoU paper. Boxes that overlap, with no edges level (where
+// the edges' subgradient and a central difference disagree), and boxes apart, where GIoU keeps
+// only its enclosing term, with AlexeyAB's signed intersection.
+TEST(YoloLoss, AlexeyABsIouLossDirectionsAgainstTheirDefinitions) {
+  const Box truth{.5f, .5f, .3f, .2f};
+  for (const Box& p : {Box{.55f, .46f, .25f, .31f}, Box{.42f, .57f, .4f, .15f},
+                       Box{.61f, .52f, .2f, .25f}, Box{.1f, .1f, .1f, .1f}}) {
+    const std::string at = "box at " + std::to_string(p.x) + ", " + std::to_string(p.y);
+    const Box iou = numeric_gradient(p, truth, &Overlap::iou);
+    const Box giou = numeric_gradient(p, truth, &Overlap::giou);
+    const Box dist = numeric_gradient(p, truth, &Overlap::dist);
+    const Box diag = numeric_gradient(p, truth, &Overlap::diag);
+    const Box aspect = numeric_gradient(p, truth, &Overlap::aspect);
+    const Overlap o = overlap_of(p.x, p.y, p.w, p.h, truth);
+    const float d = float(o.dist), c = float(o.diag);
+    const Box distance{-dist.x / c - d * diag.x / (c * c), -dist.y / c - d * diag.y / (c * c),
+                       d * diag.w / (c * c), d * diag.h / (c * c)};
+    const float alpha = float(o.aspect / (1 - o.signed_iou + o.aspect + 1e-6));
+    const float unscale = p.w * p.w + p.h * p.h;  // the factor the paper drops
+    const Box shape{0, 0, -alpha * unscale * aspect.w, -alpha * unscale * aspect.h};
+    const Box iou_part{iou.x, iou.y, 2 * iou.w, 2 * iou.h};
+    if (o.iou > 0) {
+      expect_near(iou_loss_direction(p, truth, IouLoss::iou), iou_part, "iou, " + at);
+      expect_near(iou_loss_direction(p, truth, IouLoss::giou),
+                  {giou.x, giou.y, 2 * giou.w, 2 * giou.h}, "giou, " + at);
+      expect_near(iou_loss_direction(p, truth, IouLoss::diou), sum(iou_part, distance),
+                  "diou, " + at);
+      expect_near(iou_loss_direction(p, truth, IouLoss::ciou), sum(sum(iou_part, distance), shape),
+                  "ciou, " + at);
+    } else {  // apart: only the extra terms
+      expect_near(iou_loss_direction(p, truth, IouLoss::diou), distance, "diou, " + at);
+      expect_near(iou_loss_direction(p, truth, IouLoss::ciou), sum(distance, shape), "ciou, " + at);
+      const Box q = numeric_gradient(p, truth, &Overlap::signed_union_over_enclosing);
+      const Box enclosing{q.x, q.y, 2 * q.w, 2 * q.h};
+      expect_near(iou_loss_direction(p, truth, IouLoss::giou), enclosing, "giou, " + at);
+      EXPECT_GT(iou_loss_direction(p, truth, IouLoss::diou).x, 0) << "towards the truth";
+    }
+  }
+}
+
+// In the layer, an IoU loss's box deltas are the direction above times iou_normalizer (no
+// 2 - w h scale), w and h through exp (AlexeyAB's delta_yolo_box), bounded by max_delta;
+// objectness and classes are as with mse.
+TEST(YoloLoss, AlexeyABsIouLossInTheLayer) {
+  const TruthBox truth{1, .3f, .3f, .4f, .6f};
+  const float raw_w = .2f;
+  const std::vector<float> out = output(1, raw_w);
+  // Cell (0, 0) of the 2x2 grid, anchor 1 (32 px of 64): the prediction of output().
+  const Box predicted{.5f / 2, .5f / 2, std::exp(raw_w) * .5f, std::exp(raw_w) * .5f};
+  const Box direction = iou_loss_direction(predicted, {.3f, .3f, .4f, .6f}, IouLoss::ciou);
+  for (const char* keys : {"iou_loss=ciou\niou_normalizer=.5\n",
+                           "iou_loss=ciou\niou_normalizer=.5\nmax_delta=.01\n"}) {
+    const YoloLayer l = layer_with("1", keys);
+    const float bound = l.max_delta;
+    std::vector<float> d(out.size(), 0.f);
+    yolo_loss(l, out.data(), 1, {{truth}}, 64, 64, d.data());
+    const auto expected = [&](float v) { return -std::clamp(.5f * v, -bound, bound); };
+    EXPECT_NEAR(at(d, 0, 0, 0), expected(direction.x), 1e-6) << keys;
+    EXPECT_NEAR(at(d, 0, 1, 0), expected(direction.y), 1e-6) << keys;
+    EXPECT_NEAR(at(d, 0, 2, 0), expected(direction.w * std::exp(raw_w)), 1e-6) << keys;
+    EXPECT_NEAR(at(d, 0, 3, 0), expected(direction.h * std::exp(raw_w)), 1e-6) << keys;
+    EXPECT_NEAR(at(d, 0, 4, 0), -(1 - .2f), 1e-6) << "objectness as with mse";
+    EXPECT_NEAR(at(d, 0, 6, 0), -.4f, 1e-6) << "class 1 as with mse";
+  }
+  EXPECT_GT(std::abs(.5f * direction.x), .01f) << "the second case's bound is exercised";
+}
+
+// The keys as a cfg gives them: AlexeyAB's iou_normalizer default (.75) only with an IoU loss,
+// and one error naming the key for what we do not have.
+TEST(YoloLoss, AlexeyABsIouLossKeys) {
+  EXPECT_EQ(layer_with("1", "").iou_loss, IouLoss::mse);
+  EXPECT_FLOAT_EQ(layer_with("1", "").iou_normalizer, 1);
+  EXPECT_EQ(layer_with("1", "iou_loss=giou\n").iou_loss, IouLoss::giou);
+  EXPECT_FLOAT_EQ(layer_with("1", "iou_loss=ciou\n").iou_normalizer, .75f);
+  EXPECT_FLOAT_EQ(layer_with("1", "iou_loss=ciou\niou_normalizer=.07\n").iou_normalizer, .07f);
+  layer_with("1", "nms_kind=greedynms\nbeta_nms=.6\nresize=1.5\n");  // yolov4-tiny's keys
+  for (const auto& [keys, message] :
+       {std::pair<const char*, const char*>{"iou_loss=siou\n", "iou_loss=siou is not one of"},
+        {"nms_kind=diounms\n", "nms_kind=diounms is not supported"},
+        {"max_delta=0\n", "max_delta must be positive"}}) {
+    try {
+      layer_with("1", keys);
+      ADD_FAILURE() << keys << " must be refused";
+    } catch (const std::exception& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("t.cfg:"), std::string::npos) << "names the file";
+    }
   }
 }

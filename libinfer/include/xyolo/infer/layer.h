@@ -130,8 +130,13 @@ class RouteLayer : public Layer {
 // layer whose shape has IoU > iou_thresh with a truth learns it too, deltas averaged),
 // iou_normalizer and obj_normalizer (factors on the box and objectness deltas), cls_normalizer
 // (read; as in AlexeyAB's darknet it changes nothing without counters_per_class, which we do not
-// read) and iou_loss (mse only). Where a key is absent, the original Darknet's loss applies: its
-// factors are 1, not AlexeyAB's iou_normalizer default of 0.75.
+// read), iou_loss (mse, iou, giou, diou, ciou) and max_delta (a bound on the IoU losses' box
+// deltas). Where a key is absent, the original Darknet's loss applies: its factors are 1, not
+// AlexeyAB's iou_normalizer default of 0.75, which applies only with an IoU loss (a key only
+// AlexeyAB's darknet has). nms_kind may be default or greedynms, which is our NMS (beta_nms
+// belongs to diounms); resize, AlexeyAB's scale jitter of the training images, is not applied.
+enum class IouLoss { mse, iou, giou, diou, ciou };
+
 class YoloLayer : public Layer {
  public:
   explicit YoloLayer(const CfgSection& section);
@@ -145,6 +150,8 @@ class YoloLayer : public Layer {
   float jitter = 0.2f, ignore_thresh = 0.5f, truth_thresh = 1;
   int random = 0;
   float scale_x_y = 1, iou_thresh = 1, iou_normalizer = 1, obj_normalizer = 1, cls_normalizer = 1;
+  IouLoss iou_loss = IouLoss::mse;
+  float max_delta = 3.4028235e38f;  // AlexeyAB's FLT_MAX: no bound
 };
 
 // The layer of a section type; throws ModelError listing the known types.

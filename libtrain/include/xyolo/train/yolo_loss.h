@@ -1,5 +1,6 @@
 // The YOLO v3 layer's loss and gradient exactly as the original Darknet computes them
-// (forward_yolo_layer, src/yolo_layer.c), on the layer's output after its logistic activations.
+// (forward_yolo_layer, src/yolo_layer.c), on the layer's output after its logistic activations;
+// AlexeyAB's keys (iou_thresh, the normalizers, iou_loss) as his darknet computes them.
 #pragma once
 
 #include <vector>
@@ -34,5 +35,22 @@ YoloStats yolo_loss(const infer::YoloLayer& layer, const float* output, int batc
 
 // Darknet's box_iou on centre/size boxes (no guard for empty boxes, as Darknet).
 float darknet_iou(float ax, float ay, float aw, float ah, float bx, float by, float bw, float bh);
+
+// A box by centre and size, normalised to the network input.
+struct Box {
+  float x = 0, y = 0, w = 0, h = 0;
+};
+
+// The direction in which an IoU loss (iou_loss=iou, giou, diou or ciou) moves the predicted box,
+// with AlexeyAB's arithmetic (dx_box_iou in src/box.c): the gradient of the IoU term through the
+// box's edges, whose w and h parts are twice the true derivative (its "we do not divide by 2");
+// GIoU's enclosing-area term; DIoU's and CIoU's centre-distance term over the enclosing diagonal,
+// whose x and y parts carry the diagonal's derivative with the opposite sign to the true one
+// (AlexeyAB's, kept so that his cfgs train as there); CIoU's aspect term as in the CIoU paper,
+// alpha held constant and the factor 1 / (w^2 + h^2) dropped. Where the boxes do not intersect,
+// GIoU, DIoU and CIoU keep only their extra terms, and the intersection is the product of the two
+// (negative) overlaps, as there. tests/libtrain/test_yolo_loss.cpp checks each part against the
+// losses' definitions, differentiated numerically.
+Box iou_loss_direction(const Box& predicted, const Box& truth, infer::IouLoss loss);
 
 }  // namespace xyolo::train
