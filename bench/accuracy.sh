@@ -10,6 +10,8 @@
 #   cfg: examples/xyolo.cfg             a cfg (default: none, xyolo train's own choice)
 #   cfg: init-cfg --size 320x416        or one made by `xyolo init-cfg` from the fold's dataset
 #   edit: learning_rate=0.01 burn_in=200   key=value lines of the cfg replaced (every section)
+#   edit: yolo.iou_loss=ciou               SECTION.KEY=VALUE: set in every [SECTION] (added where
+#                                          the key is missing)
 #   train: --augment examples/augment-light.yaml   more `xyolo train` flags
 #   base: RECIPE 15m   first train the fold's base: RECIPE on B + 2,000 synthetic scenes (seed
 #                      1001, as scripts/make-base-models.sh) for 15m; then `cfg: base` is the base's
@@ -166,7 +168,19 @@ train_run() {
   fi
   if [ -n "$edit" ]; then
     [ -n "$cfg_flag" ] || { "$x" init-cfg "$ds" -o "$dir/recipe.cfg" > /dev/null; cfg_flag="--cfg $dir/recipe.cfg"; }
-    for kv in $edit; do sed -i "s/^${kv%%=*}[[:space:]]*=.*/$kv/" "$dir/recipe.cfg"; done
+    for kv in $edit; do
+      local key=${kv%%=*} value=${kv#*=}
+      if [[ $key == *.* ]]; then  # SECTION.KEY: replaced within each [SECTION], or added to it
+        awk -v section="[${key%%.*}]" -v key="${key#*.}" -v value="$value" '
+          function flush() { if (inside && !done) print key "=" value; inside = 0 }
+          /^\[/ { flush(); inside = ($0 == section); done = 0 }
+          inside && $0 ~ "^" key "[[:space:]]*=" { print key "=" value; done = 1; next }
+          { print } END { flush() }' "$dir/recipe.cfg" > "$dir/recipe.cfg.tmp"
+        mv "$dir/recipe.cfg.tmp" "$dir/recipe.cfg"
+      else
+        sed -i "s/^${key}[[:space:]]*=.*/$kv/" "$dir/recipe.cfg"
+      fi
+    done
   fi
   local command="$x train $ds -o $dir/run $cfg_flag --budget $run_budget --threads $threads --seed $seed --quiet $flags"
   echo "$command" > "$dir/command.txt"
