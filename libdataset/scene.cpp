@@ -514,6 +514,48 @@ bool paintable_box(const Annotation& a, int width, int height, cv::Rect2d& box) 
   return box.width >= 4 && box.height >= 4 && inside;
 }
 
+// The old ball's motion blur: a blurred ball's box is the ball stretched along its motion, so its
+// shorter side is the ball and the rest the smear (only along x or y: a diagonal smear stretches
+// both sides and is not told from a larger ball). 0 where the box is round within 15%.
+int smear_length(const Annotation& a, const cv::Rect2d& box, bool& along_x) {
+  along_x = box.width >= box.height;
+  const double longer = std::max(box.width, box.height), shorter = std::min(box.width, box.height);
+  return a.blurred && longer >= 1.15 * shorter ? int(std::lround(longer - shorter)) : 0;
+}
+
+// The painted ball (ids == id in `tight`) smeared by a line of `length` pixels along one axis:
+// its colour weighted by its coverage and the coverage itself are blurred, then laid over what
+// was under it (the frame under the ball, the target elsewhere). The ball's ids are cleared, so
+// that the edge smoothing leaves the smear alone. Returns the smear's box as the old label was
+// drawn, around all of it: where the coverage is above 2% (at half, it would be the sharp ball's).
+cv::Rect smear_ball(RenderTarget& target, const cv::Mat& frame, const cv::Rect& tight, int id,
+                    bool along_x, int length) {
+  const cv::Rect region =
+      (along_x ? cv::Rect(tight.x - length, tight.y, tight.width + 2 * length, tight.height)
+               : cv::Rect(tight.x, tight.y - length, tight.width, tight.height + 2 * length)) &
+      cv::Rect(0, 0, frame.cols, frame.rows);
+  const cv::Mat ball_mask = target.ids(region) == id;
+  cv::Mat coverage, colour, under;
+  ball_mask.convertTo(coverage, CV_32F, 1 / 255.0);
+  target.colour(region).convertTo(colour, CV_32FC3);
+  target.colour(region).copyTo(under);
+  frame(region).copyTo(under, ball_mask);
+  under.convertTo(under, CV_32FC3);
+  cv::Mat coverage3;
+  cv::merge(std::vector<cv::Mat>(3, coverage), coverage3);
+  cv::Mat weighted = colour.mul(coverage3);
+  const cv::Mat line =
+      (along_x ? cv::Mat::ones(1, length, CV_32F) : cv::Mat::ones(length, 1, CV_32F)) /
+      double(length);
+  cv::filter2D(weighted, weighted, -1, line, {-1, -1}, 0, cv::BORDER_CONSTANT);
+  cv::filter2D(coverage, coverage, -1, line, {-1, -1}, 0, cv::BORDER_CONSTANT);
+  cv::merge(std::vector<cv::Mat>(3, coverage), coverage3);
+  const cv::Mat smeared = weighted + under.mul(cv::Scalar::all(1) - coverage3);
+  smeared.convertTo(target.colour(region), CV_8UC3);
+  target.ids(region).setTo(-1, ball_mask);
+  return cv::boundingRect(coverage > 0.02f) + region.tl();
+}
+
 }  // namespace
 
 BallRepainter::BallRepainter(Export frames, RepaintOptions options)
@@ -564,12 +606,16 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
       continue;
     }
     // The ball's centre on the ray through the box's centre, at the distance where it spans
-    // `cover` x the box's larger side: f x D / distance pixels near the axis, then corrected once
-    // by its measured outline (off the axis a sphere looks larger).
+    // `cover` x the box's larger side (its shorter one where the old ball was smeared, which the
+    // new one then is too): f x D / distance pixels near the axis, then corrected once by its
+    // measured outline (off the axis a sphere looks larger).
     const cv::Point2d centre(box.x + box.width / 2, box.y + box.height / 2);
     const cv::Vec3d ray = cv::normalize(
         cv::Vec3d((centre.x - camera.width / 2.0) / f, (centre.y - camera.height / 2.0) / f, 1));
-    const double wanted = options_.cover * std::max(box.width, box.height);
+    bool smear_along_x = true;
+    const int smear = smear_length(a, box, smear_along_x);
+    const double wanted = options_.cover * (smear > 0 ? std::min(box.width, box.height)
+                                                      : std::max(box.width, box.height));
     const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
     const cv::Matx44d turn = rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin))));
     double distance = f * options_.ball_diameter / wanted;
@@ -609,11 +655,12 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
     cv::Mat lit;
     target.colour(bounds).convertTo(lit, -1, gain);
     lit.copyTo(target.colour(bounds), mine);
-    const cv::Rect tight = cv::boundingRect(mine) + bounds.tl();
+    cv::Rect tight = cv::boundingRect(mine) + bounds.tl();
+    if (smear > 1) tight = smear_ball(target, frame, tight, id, smear_along_x, smear);
     Annotation painted = a;
     painted.vector = {{double(tight.x), double(tight.y)},
                       {double(tight.x + tight.width), double(tight.y + tight.height)}};
-    painted.blurred = false;  // drawn sharp, whatever the old ball was
+    painted.blurred = smear > 1;  // smeared as the old ball was, else drawn sharp
     scene.annotations.push_back(painted);
     ++id;
   }

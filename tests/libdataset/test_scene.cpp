@@ -382,3 +382,55 @@ TEST(Repaint, TheNewBallTakesTheOldBallsPlaceAndTheRestStays) {
             }).find("none.yaml: no labelled ball to paint over"),
             std::string::npos);
 }
+
+// A ball labelled blurred whose box is stretched (60 x 40: a 40 px ball smeared 20 px along x)
+// gets a 40 px ball (x 1.1) smeared by 20 px: its label spans the smear, it stays blurred, and
+// the ball is blurred along x. The same box labelled sharp is the control.
+TEST(Repaint, ASmearedBallGetsTheSameSmear) {
+  TempDir dir;
+  cv::Mat frame(300, 400, CV_8UC3, cv::Scalar(40, 140, 40));
+  cv::ellipse(frame, {{200, 150}, {60, 40}, 0}, cv::Scalar(200, 200, 200), cv::FILLED);
+  cv::imwrite(dir.str("frame.png"), frame);
+  xyolo::dataset::ReadOptions read;
+  read.images_dir = dir.str();
+  const auto repainter = [&](bool blurred) {
+    write_text(dir.path() / "export.yaml",
+               std::string("images:\n  frame.png:\n    width: 400\n    height: 300\n") +
+                   "    annotations:\n    - {type: ball, in_image: true, blurred: " +
+                   (blurred ? "true" : "false") +
+                   ", concealed: false, vector: [[170, 130], [230, 170]]}\n");
+    return xyolo::dataset::BallRepainter(xyolo::dataset::read_export(dir.str("export.yaml"), read),
+                                         {});
+  };
+  const xyolo::dataset::BallRepainter smeared = repainter(true), sharp = repainter(false);
+  // Inside the ball (clear of the old ball's outline, which shows at the smear's faded ends as in
+  // a real frame): how much the image changes along x against along y.
+  const auto x_over_y = [](const cv::Mat& image) {
+    cv::Mat grey, dx, dy;
+    cv::cvtColor(image(cv::Rect(188, 138, 24, 24)), grey, cv::COLOR_BGR2GRAY);
+    cv::Sobel(grey, dx, CV_32F, 1, 0);
+    cv::Sobel(grey, dy, CV_32F, 0, 1);
+    return cv::sum(cv::abs(dx))[0] / cv::sum(cv::abs(dy))[0];
+  };
+  double smeared_ratio = 0, sharp_ratio = 0;
+  for (uint64_t seed = 5; seed < 10; ++seed) {
+    std::mt19937_64 rng(seed), same(seed);
+    const xyolo::dataset::Scene scene = smeared.render(rng);
+    ASSERT_EQ(scene.annotations.size(), 1u);
+    const auto& painted = scene.annotations[0];
+    const double w = painted.vector[1].x - painted.vector[0].x,
+                 h = painted.vector[1].y - painted.vector[0].y;
+    EXPECT_NEAR(h, 1.1 * 40, 2) << "the ball is the box's shorter side; seed " << seed;
+    EXPECT_NEAR(w, 1.1 * 40 + 20, 3) << "and the smear its length; seed " << seed;
+    EXPECT_NEAR((painted.vector[0].x + painted.vector[1].x) / 2, 200, 1.5) << seed;
+    EXPECT_TRUE(painted.blurred);
+    const xyolo::dataset::Scene control = sharp.render(same);
+    EXPECT_FALSE(control.annotations[0].blurred);
+    EXPECT_NEAR(control.annotations[0].vector[1].x - control.annotations[0].vector[0].x, 1.1 * 60,
+                2)
+        << "a sharp ball covers the whole box";
+    smeared_ratio += x_over_y(scene.image) / 5;
+    sharp_ratio += x_over_y(control.image) / 5;
+  }
+  EXPECT_LT(smeared_ratio, 0.5 * sharp_ratio) << smeared_ratio << " against " << sharp_ratio;
+}
