@@ -516,11 +516,13 @@ bool paintable_box(const Annotation& a, int width, int height, cv::Rect2d& box) 
 
 // The old ball's motion blur: a blurred ball's box is the ball stretched along its motion, so its
 // shorter side is the ball and the rest the smear (only along x or y: a diagonal smear stretches
-// both sides and is not told from a larger ball). 0 where the box is round within 15%.
+// both sides and is not told from a larger ball). 0 where the box is round within 15%, or the
+// smear under 2 px (a 1-px line blurs nothing).
 int smear_length(const Annotation& a, const cv::Rect2d& box, bool& along_x) {
   along_x = box.width >= box.height;
   const double longer = std::max(box.width, box.height), shorter = std::min(box.width, box.height);
-  return a.blurred && longer >= 1.15 * shorter ? int(std::lround(longer - shorter)) : 0;
+  const int length = int(std::lround(longer - shorter));
+  return a.blurred && longer >= 1.15 * shorter && length >= 2 ? length : 0;
 }
 
 // The painted ball (ids == id in `tight`) smeared by a line of `length` pixels along one axis:
@@ -656,11 +658,11 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
     target.colour(bounds).convertTo(lit, -1, gain);
     lit.copyTo(target.colour(bounds), mine);
     cv::Rect tight = cv::boundingRect(mine) + bounds.tl();
-    if (smear > 1) tight = smear_ball(target, frame, tight, id, smear_along_x, smear);
+    if (smear > 0) tight = smear_ball(target, frame, tight, id, smear_along_x, smear);
     Annotation painted = a;
     painted.vector = {{double(tight.x), double(tight.y)},
                       {double(tight.x + tight.width), double(tight.y + tight.height)}};
-    painted.blurred = smear > 1;  // smeared as the old ball was, else drawn sharp
+    painted.blurred = smear > 0;  // smeared as the old ball was, else drawn sharp
     scene.annotations.push_back(painted);
     ++id;
   }
