@@ -19,6 +19,20 @@ float darknet_iou(float ax, float ay, float aw, float ah, float bx, float by, fl
   return intersection / (aw * ah + bw * bh - intersection);
 }
 
+namespace {
+
+// Darknet's box_giou: the IoU less the share of the enclosing box that neither box covers.
+float darknet_giou(float ax, float ay, float aw, float ah, float bx, float by, float bw, float bh) {
+  const float iou = darknet_iou(ax, ay, aw, ah, bx, by, bw, bh);
+  const float w = overlap(ax, aw, bx, bw), h = overlap(ay, ah, by, bh);
+  const float uni = aw * ah + bw * bh - (w < 0 || h < 0 ? 0 : w * h);
+  const float enclose = (std::max(ax + aw / 2, bx + bw / 2) - std::min(ax - aw / 2, bx - bw / 2)) *
+                        (std::max(ay + ah / 2, by + bh / 2) - std::min(ay - ah / 2, by - bh / 2));
+  return enclose > 0 ? iou - (enclose - uni) / enclose : iou;
+}
+
+}  // namespace
+
 Box iou_loss_direction(const Box& p, const Box& t, infer::IouLoss loss) {
   using infer::IouLoss;
   // Edges: top, bottom, left, right of the prediction and of the truth.
@@ -89,6 +103,7 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
   const size_t per_image = l.out_shape.size();
   std::vector<float> delta(per_image * size_t(batch), 0.f);
   YoloStats stats;
+  double box_loss = 0;  // with an IoU loss: the sum over learned truths of 1 - IoU (or 1 - GIoU)
   // entry e of anchor n at cell p of image b (Darknet's entry_index)
   const auto at = [&](int b, int n, int e, int p) {
     return size_t(b) * per_image + size_t(n * entries + e) * spatial + p;
@@ -117,6 +132,9 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
         delta[at(b, n, e, p)] = accumulate ? delta[at(b, n, e, p)] + d : d;
       }
     } else {
+      box_loss += 1 - (l.iou_loss == infer::IouLoss::giou
+                           ? darknet_giou(px, py, pw, ph, t.x, t.y, t.w, t.h)
+                           : iou);
       // AlexeyAB's IoU losses: no 2 - w * h scale, w and h through exp, NaN and infinity zeroed,
       // bounded by max_delta, and always added to what the cell has.
       const Box d = iou_loss_direction({px, py, pw > 0 ? pw : 1, ph > 0 ? ph : 1},
@@ -198,12 +216,20 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
     }
     if (accumulate) average_box_deltas(b);
   }
-  double cost = 0;
+  double cost = 0, box_cost = 0;
   for (size_t k = 0; k < delta.size(); ++k) {
     cost += double(delta[k]) * delta[k];
+    if (size_t(k % per_image / spatial % entries) < 4) box_cost += double(delta[k]) * delta[k];
     d_input[k] -= delta[k];  // the true gradient is -delta
   }
-  stats.cost = float(cost);
+  // With an IoU loss the box deltas are a direction, not an error: AlexeyAB's layer reports the
+  // mean IoU loss over the truths it learned, times iou_normalizer, and the squared deltas of
+  // objectness and classes, times obj_normalizer (as his yolo_layer.c does, show_details=1).
+  if (l.iou_loss == infer::IouLoss::mse)
+    stats.cost = float(cost);
+  else
+    stats.cost = float(l.iou_normalizer * box_loss / std::max(stats.count, 1) +
+                       l.obj_normalizer * (cost - box_cost));
   const float anchors_total = float(spatial * n_mask * batch);
   stats.avg_noobj /= anchors_total;
   if (stats.count > 0) {

@@ -287,7 +287,15 @@ TEST(YoloLoss, AlexeyABsIouLossInTheLayer) {
     const YoloLayer l = layer_with("1", keys);
     const float bound = l.max_delta;
     std::vector<float> d(out.size(), 0.f);
-    yolo_loss(l, out.data(), 1, {{truth}}, 64, 64, d.data());
+    const YoloStats stats = yolo_loss(l, out.data(), 1, {{truth}}, 64, 64, d.data());
+    // AlexeyAB's reported cost: iou_normalizer x (1 - IoU) for the one truth, plus the squared
+    // objectness and class deltas (entries 4-6 of every anchor at every cell).
+    double not_box = 0;
+    for (int cell = 0; cell < 4; ++cell)
+      for (int e = 4; e < 7; ++e) not_box += double(at(d, 0, e, cell)) * at(d, 0, e, cell);
+    const float iou = darknet_iou(predicted.x, predicted.y, predicted.w, predicted.h, .3f, .3f,
+                                  .4f, .6f);
+    EXPECT_NEAR(stats.cost, .5 * (1 - iou) + not_box, 1e-5) << keys;
     const auto expected = [&](float v) { return -std::clamp(.5f * v, -bound, bound); };
     EXPECT_NEAR(at(d, 0, 0, 0), expected(direction.x), 1e-6) << keys;
     EXPECT_NEAR(at(d, 0, 1, 0), expected(direction.y), 1e-6) << keys;
@@ -297,6 +305,23 @@ TEST(YoloLoss, AlexeyABsIouLossInTheLayer) {
     EXPECT_NEAR(at(d, 0, 6, 0), -.4f, 1e-6) << "class 1 as with mse";
   }
   EXPECT_GT(std::abs(.5f * direction.x), .01f) << "the second case's bound is exercised";
+  // GIoU's cost takes 1 - GIoU: the IoU less the enclosing box's uncovered share.
+  std::vector<float> d(out.size(), 0.f);
+  const YoloStats stats = yolo_loss(layer_with("1", "iou_loss=giou\n"), out.data(), 1, {{truth}},
+                                    64, 64, d.data());
+  double not_box = 0;
+  for (int cell = 0; cell < 4; ++cell)
+    for (int e = 4; e < 7; ++e) not_box += double(at(d, 0, e, cell)) * at(d, 0, e, cell);
+  const Box& p = predicted;
+  const float iou = darknet_iou(p.x, p.y, p.w, p.h, .3f, .3f, .4f, .6f);
+  const float inter = (std::min(p.x + p.w / 2, .5f) - std::max(p.x - p.w / 2, .1f)) *
+                      (std::min(p.y + p.h / 2, .6f) - std::max(p.y - p.h / 2, 0.f));
+  const float uni = p.w * p.h + .4f * .6f - inter;
+  const float enclose = (std::max(p.x + p.w / 2, .5f) - std::min(p.x - p.w / 2, .1f)) *
+                        (std::max(p.y + p.h / 2, .6f) - std::min(p.y - p.h / 2, 0.f));
+  EXPECT_NEAR(inter / uni, iou, 1e-6) << "the boxes as drawn";
+  EXPECT_GT(enclose, uni) << "the enclosing box adds area";
+  EXPECT_NEAR(stats.cost, .75 * (1 - (iou - (enclose - uni) / enclose)) + not_box, 1e-5);
 }
 
 // The keys as a cfg gives them: AlexeyAB's iou_normalizer default (.75) only with an IoU loss,

@@ -16,7 +16,10 @@ struct TruthBox {
 };
 
 struct YoloStats {
-  float cost = 0;  // sum of squared deltas over the batch (Darknet's *l.cost)
+  // Darknet's *l.cost: the sum of squared deltas over the batch. With an IoU loss, AlexeyAB's:
+  // iou_normalizer x the mean of 1 - IoU (1 - GIoU for giou) over the learned truths, plus
+  // obj_normalizer x the squared deltas of objectness and classes.
+  float cost = 0;
   float avg_iou = 0, recall50 = 0, recall75 = 0, avg_obj = 0, avg_noobj = 0, avg_cat = 0;
   int count = 0;  // truths this layer is responsible for
 };
