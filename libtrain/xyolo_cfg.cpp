@@ -47,12 +47,45 @@ int anchor_count(std::string_view cfg) {
   return 0;
 }
 
-std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value) {
-  std::istringstream in(cfg);
-  std::string text;
-  for (std::string line; std::getline(in, line);)
-    text += (trimmed_key(line) == key ? key + "=" + value : line) + "\n";
-  return text;
+int set_cfg_key(std::string& cfg, const std::string& section, int index, const std::string& key,
+                const std::string& value) {
+  std::vector<std::string> lines;
+  std::stringstream in(cfg);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  const auto trimmed = [](const std::string& s) {
+    const size_t a = s.find_first_not_of(" \t\r"), b = s.find_last_not_of(" \t\r");
+    return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+  };
+  const auto names_section = [&](const std::string& header) {
+    const std::string name = header.substr(1, header.size() - 2);
+    return name == section || (section == "net" && name == "network");
+  };
+  // Each matching section's header line and its key line (or -1), in order.
+  std::vector<std::pair<size_t, long>> found;
+  bool inside = false;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    const std::string line = trimmed(lines[i]);
+    if (!line.empty() && line.front() == '[' && line.back() == ']') {
+      inside = names_section(line);
+      if (inside) found.push_back({i, -1});
+    } else if (inside && line.compare(0, key.size(), key) == 0 &&
+               trimmed(line.substr(key.size())).compare(0, 1, "=") == 0) {
+      found.back().second = long(i);
+    }
+  }
+  int changed = 0;
+  for (size_t n = found.size(); n-- > 0;) {  // from the end, so that insertions keep indices
+    if (index >= 0 && int(n) != index) continue;
+    if (found[n].second >= 0)
+      lines[size_t(found[n].second)] = key + "=" + value;
+    else
+      lines.insert(lines.begin() + long(found[n].first) + 1, key + "=" + value);
+    ++changed;
+  }
+  std::string out;
+  for (const std::string& line : lines) out += line + "\n";
+  cfg = out;
+  return changed;
 }
 
 std::string xyolo_cfg(const XyoloCfgOptions& o) {

@@ -132,9 +132,9 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
         delta[at(b, n, e, p)] = accumulate ? delta[at(b, n, e, p)] + d : d;
       }
     } else {
-      box_loss += 1 - (l.iou_loss == infer::IouLoss::giou
-                           ? darknet_giou(px, py, pw, ph, t.x, t.y, t.w, t.h)
-                           : iou);
+      box_loss +=
+          1 - (l.iou_loss == infer::IouLoss::giou ? darknet_giou(px, py, pw, ph, t.x, t.y, t.w, t.h)
+                                                  : iou);
       // AlexeyAB's IoU losses: no 2 - w * h scale, w and h through exp, NaN and infinity zeroed,
       // bounded by max_delta, and always added to what the cell has.
       const Box d = iou_loss_direction({px, py, pw > 0 ? pw : 1, ph > 0 ? ph : 1},

@@ -41,6 +41,7 @@ TEST_F(TrainCommand, AnchorsAndInitCfg) {
   const std::string cfg = read_text(dir_->path() / "x.cfg");
   EXPECT_NE(cfg.find("width=128"), std::string::npos);
   EXPECT_NE(cfg.find("classes=2"), std::string::npos);
+  EXPECT_NE(cfg.find("iou_loss=ciou"), std::string::npos) << "the default member's recipe";
   const CommandResult bad = run_xyolo("anchors " + dir_->str("data") + " --size 128");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("WIDTHxHEIGHT"), std::string::npos) << bad.output;

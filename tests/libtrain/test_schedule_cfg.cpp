@@ -8,6 +8,7 @@
 
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/infer/cfg.h"
+#include "xyolo/infer/layer.h"
 #include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/family.h"
 #include "xyolo/train/init.h"
@@ -96,8 +97,18 @@ TEST(Family, MembersAndTheDefaultRecipe) {
   infer::Network net = network_of(float_cfg);
   EXPECT_FLOAT_EQ(net.options().learning_rate, 0.01f);
   EXPECT_EQ(net.options().burn_in, 200);
+  // The default member learns boxes with CIoU (docs/accuracy.md), in both heads.
+  EXPECT_EQ(count_of(float_cfg, "iou_loss=ciou\n"), 2);
+  EXPECT_EQ(count_of(float_cfg, "iou_normalizer=0.07\n"), 2);
+  int ciou_heads = 0;
+  for (const auto& layer : net.layers())
+    if (const auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get()))
+      ciou_heads += yolo->iou_loss == infer::IouLoss::ciou && yolo->iou_normalizer == 0.07f;
+  EXPECT_EQ(ciou_heads, 2);
   const std::string paper_cfg = member_cfg(family_member("xyolo-paper"), o);
   EXPECT_EQ(count_of(paper_cfg, "xnor=1"), 4);
+  EXPECT_EQ(count_of(paper_cfg, "iou_loss"), 0) << "the paper's loss, for the paper's criteria";
+  EXPECT_EQ(count_of(paper_cfg, "learning_rate=0.01\n"), 1);
   EXPECT_EQ(network_of(paper_cfg).layers().size(), net.layers().size());
   EXPECT_EQ(message_of<std::invalid_argument>([] { family_member("xyolo-huge"); }),
             "no network xyolo-huge in the family (xyolo-paper, xyolo-float), and no such cfg file");
@@ -105,12 +116,19 @@ TEST(Family, MembersAndTheDefaultRecipe) {
   EXPECT_FALSE(is_family_member("examples/xyolo.cfg"));
 }
 
-TEST(Family, WithCfgKeyReplacesEveryLineOfTheKeyAndNothingElse) {
-  const std::string cfg =
-      "[net]\nlearning_rate = 0.001\n# learning_rate=5\nburn_in=1000\n[yolo]\njitter=.3\n";
-  EXPECT_EQ(with_cfg_key(cfg, "learning_rate", "0.01"),
-            "[net]\nlearning_rate=0.01\n# learning_rate=5\nburn_in=1000\n[yolo]\njitter=.3\n");
-  EXPECT_EQ(with_cfg_key(cfg, "momentum", "0.8"), cfg);
+TEST(Family, CfgKeysAreSetInTheirSections) {
+  std::string cfg =
+      "[net]\nwidth=256\n\n[convolutional]\nfilters = 2\n# filters=5\n\n[convolutional]\n"
+      "filters=4\n\n[yolo]\nclasses=2\n";
+  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 1, "filters", "8"), 1);
+  EXPECT_EQ(set_cfg_key(cfg, "yolo", -1, "iou_loss", "ciou"), 1) << "added where missing";
+  EXPECT_EQ(set_cfg_key(cfg, "net", -1, "width", "320"), 1);
+  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 2, "filters", "8"), 0) << "there is no third";
+  EXPECT_EQ(cfg,
+            "[net]\nwidth=320\n\n[convolutional]\nfilters = 2\n# filters=5\n\n[convolutional]\n"
+            "filters=8\n\n[yolo]\niou_loss=ciou\nclasses=2\n");
+  EXPECT_EQ(set_cfg_key(cfg, "convolutional", -1, "filters", "3"), 2) << "every one";
+  EXPECT_EQ(cfg.find("# filters=3"), std::string::npos) << "comments are left alone";
 }
 
 // The default recipe's augmentation, "light" (examples/augment-light.yaml built in): small jitter,

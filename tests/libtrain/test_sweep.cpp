@@ -87,19 +87,6 @@ TEST(SweepTrials, TheGridVariesTheLastParameterFastestAndRandomDrawsAreDistinct)
   EXPECT_EQ(sample_trials(s).size(), 12u) << "no more trials than combinations";
 }
 
-TEST(SweepTrials, CfgKeysAreSetInTheirSections) {
-  std::string cfg =
-      "[net]\nwidth=256\n\n[convolutional]\nfilters=2\n\n[convolutional]\n"
-      "filters=4\n\n[yolo]\nclasses=2\n";
-  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 1, "filters", "8"), 1);
-  EXPECT_EQ(set_cfg_key(cfg, "yolo", -1, "iou_loss", "ciou"), 1) << "added where missing";
-  EXPECT_EQ(set_cfg_key(cfg, "net", -1, "width", "320"), 1);
-  EXPECT_EQ(set_cfg_key(cfg, "convolutional", 2, "filters", "8"), 0) << "there is no third";
-  EXPECT_EQ(cfg,
-            "[net]\nwidth=320\n\n[convolutional]\nfilters=2\n\n[convolutional]\nfilters=8\n\n"
-            "[yolo]\niou_loss=ciou\nclasses=2\n");
-}
-
 TEST(SweepTrials, ATrialsCfgHasItsValues) {
   const SweepSpace s = parse_sweep_space(kSpace, "space.yaml");
   const Trial t = sample_trials(s)[9];  // 320x256, 0.01, filters 4

@@ -293,8 +293,8 @@ TEST(YoloLoss, AlexeyABsIouLossInTheLayer) {
     double not_box = 0;
     for (int cell = 0; cell < 4; ++cell)
       for (int e = 4; e < 7; ++e) not_box += double(at(d, 0, e, cell)) * at(d, 0, e, cell);
-    const float iou = darknet_iou(predicted.x, predicted.y, predicted.w, predicted.h, .3f, .3f,
-                                  .4f, .6f);
+    const float iou =
+        darknet_iou(predicted.x, predicted.y, predicted.w, predicted.h, .3f, .3f, .4f, .6f);
     EXPECT_NEAR(stats.cost, .5 * (1 - iou) + not_box, 1e-5) << keys;
     const auto expected = [&](float v) { return -std::clamp(.5f * v, -bound, bound); };
     EXPECT_NEAR(at(d, 0, 0, 0), expected(direction.x), 1e-6) << keys;
@@ -307,8 +307,8 @@ TEST(YoloLoss, AlexeyABsIouLossInTheLayer) {
   EXPECT_GT(std::abs(.5f * direction.x), .01f) << "the second case's bound is exercised";
   // GIoU's cost takes 1 - GIoU: the IoU less the enclosing box's uncovered share.
   std::vector<float> d(out.size(), 0.f);
-  const YoloStats stats = yolo_loss(layer_with("1", "iou_loss=giou\n"), out.data(), 1, {{truth}},
-                                    64, 64, d.data());
+  const YoloStats stats =
+      yolo_loss(layer_with("1", "iou_loss=giou\n"), out.data(), 1, {{truth}}, 64, 64, d.data());
   double not_box = 0;
   for (int cell = 0; cell < 4; ++cell)
     for (int e = 4; e < 7; ++e) not_box += double(at(d, 0, e, cell)) * at(d, 0, e, cell);

@@ -16,10 +16,17 @@
 
 namespace xyolo::train {
 
-// A member is the paper's layers with some of them XNOR (the README's table says what each costs).
+// A cfg key the default recipe sets in every [section], added where the section has none.
+struct RecipeKey {
+  std::string section, key, value;
+};
+
+// A member is the paper's layers with some of them XNOR (the README's table says what each costs),
+// and the keys its recipe adds to the common ones.
 struct FamilyMember {
   std::string name;
   XnorLayers xnor = XnorLayers::kPaper;
+  std::vector<RecipeKey> recipe;
 };
 
 // The members, smallest first. xyolo-paper is the paper's network, unchanged.
@@ -35,9 +42,9 @@ const FamilyMember& default_member();
 const FamilyMember& family_member(std::string_view name);
 bool is_family_member(std::string_view name);
 
-// The default recipe, measured on the folds (docs/accuracy.md): cfg keys replaced in every
-// section that has them (lr 0.01, burn-in 200) and the augmentation preset "light".
-const std::vector<std::pair<std::string, std::string>>& default_recipe_keys();
+// The default recipe, measured on the folds (docs/accuracy.md): the cfg keys common to every member
+// (lr 0.01, burn-in 200), then the member's own, and the augmentation preset "light".
+std::vector<RecipeKey> recipe_keys(const FamilyMember& member);
 inline constexpr const char* kDefaultAugment = "light";
 
 // The member's cfg for o.classes, o.anchors and the input size, with the recipe's keys.

@@ -81,11 +81,6 @@ struct TrialSetup {
 };
 TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes);
 
-// Sets KEY= in the `index`-th [section] (-1: every one), adding the line after the section's
-// header where it has none. Returns the number of sections changed.
-int set_cfg_key(std::string& cfg, const std::string& section, int index, const std::string& key,
-                const std::string& value);
-
 // What a trial has reached, read back from its folders.
 struct TrialResult {
   int id = 0;

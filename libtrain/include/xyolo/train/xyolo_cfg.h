@@ -29,9 +29,10 @@ std::string_view xyolo_example_cfg();
 // The anchor count of a cfg: num= of its first [yolo] (0 when it has none).
 int anchor_count(std::string_view cfg);
 
-// Replaces the value of every `key=` line (in any section) by `value`; the text is unchanged where
-// no line has the key.
-std::string with_cfg_key(const std::string& cfg, const std::string& key, const std::string& value);
+// Sets KEY= in the `index`-th [section] (-1: every one), adding the line after the section's
+// header where it has none. Returns the number of sections changed.
+int set_cfg_key(std::string& cfg, const std::string& section, int index, const std::string& key,
+                const std::string& value);
 
 // Throws std::invalid_argument when classes < 1 or the anchor count is not the base's num (xYOLO:
 // 6). XnorLayers::kPaper keeps the base's own xnor=1 lines; kFloatP drops the first head's.
