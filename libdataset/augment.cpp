@@ -250,6 +250,7 @@ void AugmentConfig::validate() const {
   if (shadows.max_count < 1 || shadows.min_strength > shadows.max_strength)
     throw std::invalid_argument(
         "shadows.max_count must be at least 1 and min_strength at most max_strength");
+  check_probability(mosaic.probability, "mosaic.probability");
   check_probability(sunlight.probability, "sunlight.probability");
   if (sunlight.max_count < 1 || sunlight.min_gain > sunlight.max_gain ||
       sunlight.min_size > sunlight.max_size)
@@ -301,6 +302,7 @@ AugmentConfig parse_augment_config(const std::string& text, const std::string& f
   get("sunlight", "warmth", c.sunlight.warmth);
   get("sunlight", "min_size", c.sunlight.min_size);
   get("sunlight", "max_size", c.sunlight.max_size);
+  get("mosaic", "probability", c.mosaic.probability);
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
@@ -320,6 +322,7 @@ struct Prepared {
   cv::Mat image;  // network-sized, 8-bit BGR
   std::vector<LabelBox> boxes;
   ColourPlan colour;
+  double left = 0, right = 0, top = 0, bottom = 0;  // the source's extent in the output, px
 };
 
 Prepared prepare(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
@@ -338,6 +341,10 @@ Prepared prepare(const Sample& in, const AugmentConfig& c, std::mt19937_64& rng,
   cv::warpAffine(in.image, out.image, m, cv::Size(W, H), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                  fill);
   out.boxes = place_boxes(in.boxes, p, ow, oh, c, n);
+  out.left = std::clamp(std::min(p.bx, p.ax * ow + p.bx), 0.0, double(W));
+  out.right = std::clamp(std::max(p.bx, p.ax * ow + p.bx), 0.0, double(W));
+  out.top = std::clamp(p.by, 0.0, double(H));
+  out.bottom = std::clamp(p.ay * oh + p.by, 0.0, double(H));
   n.boxes_in += int(in.boxes.size());
   n.boxes_out += int(out.boxes.size());
   // The draws keep their order (HSV, brightness/contrast, blur, light and shade, noise); the blur
@@ -368,6 +375,58 @@ std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& c, std
   return std::move(prepared.boxes);
 }
 
+std::vector<LabelBox> mosaic_into(const Sample* const samples[4], const cv::Scalar* const means[4],
+                                  const AugmentConfig& c, std::mt19937_64& rng, float* rgb_planes,
+                                  AugmentCounts* counts, cv::Point* cut) {
+  AugmentCounts local;
+  AugmentCounts& n = counts ? *counts : local;
+  const int W = c.output.width, H = c.output.height;
+  const size_t plane = size_t(W) * H;
+  // AlexeyAB's rand_int(w * 0.2, w * 0.8), both ends included
+  const int cut_x = uniform_int(rng, int(W * 0.2), int(W * 0.8));
+  const int cut_y = uniform_int(rng, int(H * 0.2), int(H * 0.8));
+  if (cut) *cut = {cut_x, cut_y};
+  thread_local std::vector<float> source;  // one augmented sample; reused, as the loader's batches
+  source.resize(3 * plane);
+  std::vector<LabelBox> boxes;
+  for (int k = 0; k < 4; ++k) {
+    const Prepared p = prepare(*samples[k], c, rng, &n, means[k]);
+    apply_colour(p.image, p.colour, source.data());
+    const bool right_half = k % 2 == 1, lower_half = k >= 2;
+    // Past the fill: AlexeyAB's left/right/top/bot_shift, at most the quadrant's size.
+    const int shift_left = std::min(cut_x, int(p.left)), shift_top = std::min(cut_y, int(p.top));
+    const int shift_right = std::min(W - cut_x, int(W - p.right));
+    const int shift_bottom = std::min(H - cut_y, int(H - p.bottom));
+    const int x0 = right_half ? cut_x : 0, x1 = right_half ? W : cut_x;
+    const int y0 = lower_half ? cut_y : 0, y1 = lower_half ? H : cut_y;
+    // The quadrant's pixel (x, y) is the sample's (x - dx, y - dy).
+    const int dx = right_half ? cut_x - shift_left : -(W - cut_x - shift_right);
+    const int dy = lower_half ? cut_y - shift_top : -(H - cut_y - shift_bottom);
+    for (int ch = 0; ch < 3; ++ch)
+      for (int y = y0; y < y1; ++y)
+        std::copy_n(source.data() + ch * plane + size_t(y - dy) * W + (x0 - dx), x1 - x0,
+                    rgb_planes + ch * plane + size_t(y) * W + x0);
+    for (const LabelBox& b : p.boxes) {
+      const double bx1 = (b.cx - b.w / 2) * W + dx, bx2 = (b.cx + b.w / 2) * W + dx;
+      const double by1 = (b.cy - b.h / 2) * H + dy, by2 = (b.cy + b.h / 2) * H + dy;
+      const double cx1 = std::clamp(bx1, double(x0), double(x1));
+      const double cx2 = std::clamp(bx2, double(x0), double(x1));
+      const double cy1 = std::clamp(by1, double(y0), double(y1));
+      const double cy2 = std::clamp(by2, double(y0), double(y1));
+      const double area = (bx2 - bx1) * (by2 - by1);
+      if (cx2 - cx1 < 1 || cy2 - cy1 < 1) {
+        ++n.dropped_tiny, --n.boxes_out;
+      } else if ((cx2 - cx1) * (cy2 - cy1) < c.geometric.min_visible * area) {
+        ++n.dropped_invisible, --n.boxes_out;
+      } else {
+        boxes.push_back(
+            {b.cls, (cx1 + cx2) / 2 / W, (cy1 + cy2) / 2 / H, (cx2 - cx1) / W, (cy2 - cy1) / H});
+      }
+    }
+  }
+  return boxes;
+}
+
 void darknet_distort(cv::Mat& bgr, double hue, double saturation, double exposure) {
   ColourPlan plan;
   plan.hsv = true;
@@ -386,6 +445,40 @@ void line_motion_blur(cv::Mat& image, int length, double angle) {
   cv::filter2D(image, image, -1, kernel, cv::Point(-1, -1), 0, cv::BORDER_REFLECT);
 }
 
+namespace {
+
+Sample read_sample(const LoadedDataset& dataset, size_t index) {
+  const ImageEntry& entry = dataset.data.images[index];
+  const std::string path = (fs::path(entry.images_dir) / entry.name).string();
+  Sample sample{cv::imread(path, cv::IMREAD_COLOR), boxes_of(entry, dataset.class_names)};
+  if (sample.image.empty()) throw std::runtime_error(path + ": image cannot be decoded");
+  return sample;
+}
+
+// Image `index` (already read: `sample`) with the three images a quarter of the list apart.
+Sample mosaic_preview(const LoadedDataset& dataset, size_t index, const Sample& sample,
+                      const AugmentConfig& config, std::mt19937_64& rng) {
+  const size_t n = dataset.data.images.size();
+  Sample parts[4] = {sample};
+  for (size_t k = 1; k < 4; ++k) parts[k] = read_sample(dataset, (index + k * n / 4 + k) % n);
+  const cv::Scalar means[4] = {cv::mean(parts[0].image), cv::mean(parts[1].image),
+                               cv::mean(parts[2].image), cv::mean(parts[3].image)};
+  const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
+  const cv::Scalar* mean_of[4] = {&means[0], &means[1], &means[2], &means[3]};
+  const int W = config.output.width, H = config.output.height;
+  std::vector<float> planes(size_t(3) * W * H);
+  Sample out;
+  out.boxes = mosaic_into(samples, mean_of, config, rng, planes.data());
+  std::vector<cv::Mat> channels;  // B, G, R from the R, G, B planes
+  for (int c = 2; c >= 0; --c)
+    cv::Mat(H, W, CV_32F, planes.data() + size_t(c) * W * H)
+        .convertTo(channels.emplace_back(), CV_8U, 255);
+  cv::merge(channels, out.image);
+  return out;
+}
+
+}  // namespace
+
 cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& config, int rows,
                              int columns, uint64_t seed) {
   const std::vector<ImageEntry>& images = dataset.data.images;
@@ -396,10 +489,7 @@ cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& 
   const int shown = std::min<int>(rows, int(images.size()));
   for (int row = 0; row < shown; ++row) {
     const size_t index = size_t(row) * images.size() / size_t(shown);
-    const std::string path = (fs::path(images[index].images_dir) / images[index].name).string();
-    const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-    if (image.empty()) throw std::runtime_error(path + ": image cannot be decoded");
-    const Sample sample{image, boxes_of(images[index], dataset.class_names)};
+    const Sample sample = read_sample(dataset, index);
     cv::Mat original;
     cv::resize(sample.image, original, cell, 0, 0, cv::INTER_AREA);
     draw_boxes(original, sample.boxes, dataset.class_names);
@@ -407,10 +497,13 @@ cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& 
     captions.push_back("original");
     for (int k = 1; k < columns; ++k) {
       std::mt19937_64 rng = augmentation_rng(seed, index, k);
-      Sample out = augment(sample, config, rng);
+      // With mosaics on, the last column is one: this image with three others of the list.
+      const bool mosaic = config.mosaic.probability > 0 && k == columns - 1 && columns > 2;
+      Sample out = mosaic ? mosaic_preview(dataset, index, sample, config, rng)
+                          : augment(sample, config, rng);
       draw_boxes(out.image, out.boxes, dataset.class_names);
       tiles.push_back(out.image);
-      captions.push_back("augmented " + std::to_string(k));
+      captions.push_back(mosaic ? "mosaic" : "augmented " + std::to_string(k));
     }
   }
   return tile_images(tiles, columns, cell, captions);

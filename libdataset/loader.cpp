@@ -104,15 +104,38 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
   batch.images.resize(size_t(options_.batch) * 3 * plane);
   batch.boxes.assign(size_t(options_.batch), {});
   batch.counts = {};
+  // AlexeyAB's mosaic is decided per batch; no draw at all without it, so that the sequence of
+  // every other config stays as it was.
+  const double mosaic = options_.augment.mosaic.probability;
+  std::mt19937_64 batch_rng(options_.seed * 2654435761u + index);
+  const bool mosaics =
+      mosaic > 0 && std::uniform_real_distribution<double>(0, 1)(batch_rng) < mosaic;
   for (int j = 0; j < options_.batch; ++j) {
     const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
     const size_t item = item_of(position);
     cv::Scalar mean;
     const auto image = decoded(item, mean);
     std::mt19937_64 rng(options_.seed * 1000003u + position);
+    float* planes = batch.images.data() + size_t(j) * 3 * plane;
+    if (!mosaics) {
+      batch.boxes[size_t(j)] = augment_into({*image, items_[item].boxes}, options_.augment, rng,
+                                            planes, &batch.counts, &mean);
+      continue;
+    }
+    // The image's own item first, then three at random (AlexeyAB draws each part's paths).
+    Sample parts[4];
+    cv::Scalar part_means[4];
+    std::shared_ptr<const cv::Mat> held[4];
+    parts[0] = {*image, items_[item].boxes}, part_means[0] = mean;
+    for (int k = 1; k < 4; ++k) {
+      const size_t other = size_t(rng() % items_.size());
+      held[k] = decoded(other, part_means[k]);
+      parts[k] = {*held[k], items_[other].boxes};
+    }
+    const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
+    const cv::Scalar* means[4] = {&part_means[0], &part_means[1], &part_means[2], &part_means[3]};
     batch.boxes[size_t(j)] =
-        augment_into({*image, items_[item].boxes}, options_.augment, rng,
-                     batch.images.data() + size_t(j) * 3 * plane, &batch.counts, &mean);
+        mosaic_into(samples, means, options_.augment, rng, planes, &batch.counts);
   }
 }
 

@@ -35,6 +35,7 @@ NetOptions parse_net(const CfgSection& s) {
   o.exposure = s.get_float("exposure", 1);
   o.hue = s.get_float("hue", 0);
   o.flip = s.get_int("flip", 1);
+  o.mosaic = s.get_int("mosaic", 0) != 0;
   if (o.width < 1 || o.height < 1 || o.channels < 1) s.fail("needs width, height and channels");
   if (o.channels != 3)
     s.fail("channels=" + std::to_string(o.channels) + ": only 3-channel (RGB) input is supported");

@@ -15,7 +15,8 @@ dataset::AugmentConfig augment_config_from(const infer::Network& network,
   c.photometric.saturation = net.saturation;
   c.photometric.exposure = net.exposure;
   c.geometric.flip = net.flip ? 0.5 : 0.0;
-  for (const auto& layer : network.layers())  // the last [yolo] wins
+  c.mosaic.probability = net.mosaic ? 0.5 : 0.0;  // AlexeyAB's coin per batch
+  for (const auto& layer : network.layers())      // the last [yolo] wins
     if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get()))
       c.geometric.jitter = yolo->jitter;
   c.validate();

@@ -83,6 +83,18 @@ TEST(MainJob, AugmentCopiesAndPreview) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat preview = cv::imread(dir.str("p.png"));
   EXPECT_EQ(preview.cols, 3 * 256);
+  // With mosaics on, the last column shows one; the other columns are as without.
+  for (const char* config : {"light", "light-mosaic"})
+    ASSERT_EQ(run_xyolo("augment '" + dir.str("ds") + "' --preview -o '" + dir.str(config) +
+                        ".png' --rows 2 --columns 3 --config '" + source_dir() +
+                        "/examples/augment-" + config + ".yaml'")
+                  .exit_code,
+              0);
+  const cv::Mat light = cv::imread(dir.str("light.png")),
+                mosaic = cv::imread(dir.str("light-mosaic.png"));
+  ASSERT_EQ(mosaic.size(), light.size());
+  EXPECT_EQ(cv::norm(mosaic.colRange(0, 2 * 256), light.colRange(0, 2 * 256)), 0);
+  EXPECT_GT(cv::norm(mosaic.colRange(2 * 256, 3 * 256), light.colRange(2 * 256, 3 * 256)), 0);
   write_text(dir.path() / "bad.yaml", "shadows:\n  probablity: 1\n");
   r = run_xyolo("augment '" + dir.str("ds") + "' -o '" + dir.str("aug3") + "' --config '" +
                 dir.str("bad.yaml") + "'");

@@ -1,4 +1,5 @@
 #include <functional>
+#include <set>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -165,6 +166,10 @@ TEST(AugmentConfig, ParsesAndRejectsWithTheLine) {
                 .find("motion_blur.min_length must be at least 1 and at most max_length"),
             std::string::npos);
   EXPECT_NE(error("- 1\n- 2\n").find("a map of sections"), std::string::npos);
+  EXPECT_DOUBLE_EQ(
+      parse_augment_config("mosaic: {probability: 0.5}\n", "m.yaml").mosaic.probability, .5);
+  const std::string mosaic = error("output: {width: 320}\nmosaic:\n  probability: 2\n");
+  EXPECT_EQ(mosaic.rfind("a.yaml:3: at mosaic.probability: ", 0), 0u) << mosaic;
   AugmentConfig bad;
   bad.shadows.probability = -0.1;
   EXPECT_THROW(bad.validate(), std::invalid_argument);
@@ -286,4 +291,126 @@ TEST(Augment, SunlightBrightensWarmAndClipsTheHighlights) {
   }
   EXPECT_GT(lit, 100);
   EXPECT_GT(clipped, 20) << "overexposure clips at white";
+}
+
+namespace {
+
+// Sample k of a mosaic: 512x512 of its own colour with a white square at [192, 320) on both
+// axes, which halving to 256x256 maps exactly onto [96, 160) (no blended edge pixels).
+Sample mosaic_part(int k) {
+  Sample s;
+  s.image = cv::Mat(512, 512, CV_8UC3, cv::Scalar(20 + 50 * k, 200 - 40 * k, 60 + 30 * k));
+  cv::rectangle(s.image, cv::Rect(192, 192, 128, 128), cv::Scalar::all(255), cv::FILLED);
+  s.boxes = {{k % 2, .5, .5, .25, .25}};
+  return s;
+}
+
+// The RGB planes' pixel (x, y) as 8-bit B, G, R.
+cv::Vec3b pixel_of(const std::vector<float>& planes, int x, int y, int W, int H) {
+  cv::Vec3b v;
+  for (int c = 0; c < 3; ++c)
+    v[2 - c] = uchar(std::lround(255 * planes[(size_t(c) * H + y) * W + x]));
+  return v;
+}
+
+}  // namespace
+
+// AlexeyAB's mosaic without jitter: quadrant k is sample k's colour and white only, its square
+// where his shifts put it (the top-left quadrant holds sample 0's bottom-right part), and each
+// box is exactly the white pixels of its quadrant.
+TEST(Augment, MosaicQuadrantsHoldTheirSamplesPartsAndBoxes) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 1, 1, 0};  // no jitter or flip; keep any box of 1 px or more
+  Sample parts[4] = {mosaic_part(0), mosaic_part(1), mosaic_part(2), mosaic_part(3)};
+  const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
+  const cv::Scalar means[4] = {cv::mean(parts[0].image), cv::mean(parts[1].image),
+                               cv::mean(parts[2].image), cv::mean(parts[3].image)};
+  const cv::Scalar* mean_of[4] = {&means[0], &means[1], &means[2], &means[3]};
+  std::set<int> cuts_x;
+  for (uint64_t seed = 0; seed < 12; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<float> planes(size_t(3) * 256 * 256, -1.f);
+    cv::Point cut;
+    AugmentCounts counts;
+    const std::vector<LabelBox> boxes =
+        mosaic_into(samples, mean_of, config, rng, planes.data(), &counts, &cut);
+    ASSERT_TRUE(cut.x >= 51 && cut.x <= 204 && cut.y >= 51 && cut.y <= 204) << cut;
+    cuts_x.insert(cut.x);
+    EXPECT_EQ(counts.boxes_in, 4);
+    EXPECT_EQ(counts.boxes_out, int(boxes.size()));
+    for (int k = 0; k < 4; ++k) {
+      const bool right = k % 2 == 1, lower = k >= 2;
+      const cv::Rect quadrant(right ? cut.x : 0, lower ? cut.y : 0, right ? 256 - cut.x : cut.x,
+                              lower ? 256 - cut.y : cut.y);
+      const cv::Vec3b colour = parts[k].image.at<cv::Vec3b>(0, 0);
+      cv::Mat white = cv::Mat::zeros(256, 256, CV_8U);
+      int foreign = 0;
+      for (int y = quadrant.y; y < quadrant.br().y; ++y)
+        for (int x = quadrant.x; x < quadrant.br().x; ++x) {
+          const cv::Vec3b v = pixel_of(planes, x, y, 256, 256);
+          if (v == cv::Vec3b(255, 255, 255))
+            white.at<uchar>(y, x) = 255;
+          else
+            foreign += v != colour;
+        }
+      EXPECT_EQ(foreign, 0) << "seed " << seed << " quadrant " << k;
+      // Sample k's square [96, 160) moved by AlexeyAB's offset: cut - 256 towards the left or
+      // top quadrants, cut towards the right or bottom ones (no fill, so no shift).
+      const int dx = right ? cut.x : cut.x - 256, dy = lower ? cut.y : cut.y - 256;
+      const cv::Rect expected = cv::Rect(96 + dx, 96 + dy, 64, 64) & quadrant;
+      EXPECT_EQ(cv::boundingRect(white), expected) << "seed " << seed << " quadrant " << k;
+      int in_quadrant = 0;
+      for (const LabelBox& b : boxes) {
+        const cv::Rect box(int(std::lround((b.cx - b.w / 2) * 256)),
+                           int(std::lround((b.cy - b.h / 2) * 256)), int(std::lround(b.w * 256)),
+                           int(std::lround(b.h * 256)));
+        if ((box & quadrant).area() == 0) continue;
+        ++in_quadrant;
+        EXPECT_EQ(box, expected) << "seed " << seed << " quadrant " << k;
+        EXPECT_EQ(b.cls, k % 2);
+      }
+      EXPECT_EQ(in_quadrant, expected.area() > 0 ? 1 : 0) << "seed " << seed << " quadrant " << k;
+    }
+  }
+  EXPECT_GE(cuts_x.size(), 6u) << "the cut is drawn";
+}
+
+// Fill left by the placement is skipped: letterboxed 2:1 samples have grey bands 64 px high
+// above and below; each quadrant's rows next to the cut show picture, not fill, wherever the
+// quadrant is taller than the band.
+TEST(Augment, MosaicShiftsPastTheFill) {
+  AugmentConfig config = AugmentConfig{}.geometric_only();
+  config.geometric = {0, 0, 1, 1, 0};
+  config.output.placement = Placement::kLetterbox;
+  Sample wide;
+  wide.image = cv::Mat(256, 512, CV_8UC3, cv::Scalar(10, 160, 40));
+  const Sample* samples[4] = {&wide, &wide, &wide, &wide};
+  const cv::Scalar mean = cv::mean(wide.image);
+  const cv::Scalar* means[4] = {&mean, &mean, &mean, &mean};
+  int checked = 0, filled = 0;
+  for (uint64_t seed = 0; seed < 12; ++seed) {
+    std::mt19937_64 rng(seed);
+    std::vector<float> planes(size_t(3) * 256 * 256);
+    cv::Point cut;
+    mosaic_into(samples, means, config, rng, planes.data(), nullptr, &cut);
+    const cv::Vec3b picture(10, 160, 40);
+    if (256 - cut.y >= 64) {  // the upper quadrants' last row
+      EXPECT_EQ(pixel_of(planes, 0, cut.y - 1, 256, 256), picture) << "seed " << seed;
+      EXPECT_EQ(pixel_of(planes, 255, cut.y - 1, 256, 256), picture) << "seed " << seed;
+      ++checked;
+    }
+    if (cut.y >= 64) {  // the lower quadrants' first row
+      EXPECT_EQ(pixel_of(planes, 0, cut.y, 256, 256), picture) << "seed " << seed;
+      EXPECT_EQ(pixel_of(planes, 255, cut.y, 256, 256), picture) << "seed " << seed;
+      ++checked;
+    }
+    // The upper quadrants start at picture row 192 - cut.y: fill above 64, where the quadrant
+    // is taller than the picture's part below the band's edge.
+    if (cut.y > 128) {
+      EXPECT_EQ(pixel_of(planes, 0, 0, 256, 256), cv::Vec3b(127, 127, 127)) << "seed " << seed;
+      ++filled;
+    }
+  }
+  EXPECT_GE(checked, 12);
+  EXPECT_GE(filled, 1) << "some cut leaves fill in view";
 }

@@ -123,3 +123,30 @@ TEST(BatchLoader, BatchesLargerThanTheDataset) {
     EXPECT_EQ(seen, std::vector<int>(5, 1)) << "epoch " << epoch;
   }
 }
+
+// AlexeyAB's mosaic=1: a coin per batch; mosaic batches join four items per image, the same
+// whatever the workers; without it the batches are those of a config that never heard of it.
+TEST(BatchLoader, MosaicBatchesByACoinPerBatch) {
+  LoaderOptions one = quiet_options(4, 1), three = quiet_options(4, 3), plain = quiet_options(4, 1);
+  one.augment.mosaic.probability = three.augment.mosaic.probability = .5;
+  BatchLoader a(items(7), one), b(items(7), three), c(items(7), plain);
+  int mosaics = 0;
+  for (int k = 0; k < 24; ++k) {
+    const Batch x = a.next(), y = b.next();
+    const Batch& z = c.next();
+    EXPECT_EQ(x.images, y.images) << "batch " << k;
+    EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
+    if (x.counts.boxes_in == 4) {
+      EXPECT_EQ(x.boxes, z.boxes) << "batch " << k << ": not a mosaic batch, as without mosaic";
+      continue;
+    }
+    ++mosaics;
+    size_t boxes = 0;
+    for (const auto& image : x.boxes) boxes += image.size();
+    EXPECT_EQ(x.counts.boxes_in, 4 * 4) << "four items per image";
+    EXPECT_EQ(x.counts.boxes_out, int(boxes));
+    EXPECT_NE(x.boxes, z.boxes) << "batch " << k;
+  }
+  EXPECT_GE(mosaics, 6) << "about half of 24";
+  EXPECT_LE(mosaics, 18) << "about half of 24";
+}

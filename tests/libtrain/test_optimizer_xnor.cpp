@@ -136,4 +136,9 @@ TEST(AugmentFromCfg, TheProjectsCfgMapsOntoTheAugmentation) {
   EXPECT_FLOAT_EQ(float(a.photometric.exposure), 1.5f);
   EXPECT_FLOAT_EQ(float(a.geometric.jitter), .2f);
   EXPECT_DOUBLE_EQ(a.geometric.flip, .5);
+  EXPECT_DOUBLE_EQ(a.mosaic.probability, 0);
+  // AlexeyAB's mosaic=1: a coin per batch.
+  cfg.replace(cfg.find("[net]"), 5, "[net]\nmosaic=1");
+  EXPECT_DOUBLE_EQ(
+      augment_config_from(Network::from_cfg(parse_cfg(cfg, "xyolo.cfg"))).mosaic.probability, .5);
 }

@@ -52,6 +52,9 @@ struct AugmentConfig {
     int max_count = 2;
     double min_gain = 0.3, max_gain = 0.8, warmth = 0.15, min_size = 0.1, max_size = 0.35;
   } sunlight;
+  struct Mosaic {
+    double probability = 0;  // of a training batch made of mosaics (AlexeyAB's mosaic=1: 0.5)
+  } mosaic;
 
   // Every effect at probability 1 and its default strength (benchmarks, previews).
   static AugmentConfig all_effects();
@@ -90,6 +93,19 @@ std::vector<LabelBox> augment_into(const Sample& in, const AugmentConfig& config
                                    AugmentCounts* counts = nullptr,
                                    const cv::Scalar* mean_colour = nullptr);
 
+// AlexeyAB's mosaic (mosaic=1): four samples, each augmented to the full output with its own
+// draws as augment_into does, joined at a cut drawn first (20-80% of each side). Quadrant k
+// (top-left, top-right, bottom-left, bottom-right) shows the part of sample k that lies towards
+// the cut: the top-left quadrant holds sample 0's bottom-right part, moved inwards past any fill
+// the jitter crop left at its edges. Boxes move with their pixels and are clipped to their
+// quadrant; those under 1 px or under min_visible of their area are dropped, as in augment().
+// Unlike AlexeyAB, the jitter crop is not pushed towards the corner for every second image.
+// `cut` receives the point where the quadrants meet.
+std::vector<LabelBox> mosaic_into(const Sample* const samples[4], const cv::Scalar* const means[4],
+                                  const AugmentConfig& config, std::mt19937_64& rng,
+                                  float* rgb_planes, AugmentCounts* counts = nullptr,
+                                  cv::Point* cut = nullptr);
+
 // Darknet's distort_image on an 8-bit BGR image: hue turned by `hue` (a fraction of the circle,
 // wrapping), saturation and value multiplied, clamped, rounded. The colour pass of augment() runs
 // the same arithmetic.
@@ -108,6 +124,8 @@ inline std::mt19937_64 augmentation_rng(uint64_t seed, size_t image, int copy) {
 // A picture of what augmentation does to a dataset: `rows` train images spread over the list,
 // each as it is (resized to the output size), then `columns - 1` augmented versions, with their
 // boxes drawn, from augmentation_rng(seed, image, copy): the same seed gives the same picture.
+// With mosaics on (mosaic.probability > 0) the last column is a mosaic of the image and three
+// others, as the trainer makes them; `xyolo augment`'s copies are single images.
 cv::Mat augmentation_preview(const LoadedDataset& dataset, const AugmentConfig& config, int rows,
                              int columns, uint64_t seed);
 

@@ -29,6 +29,7 @@ struct NetOptions {
   std::vector<float> scales;
   float angle = 0, saturation = 1, exposure = 1, hue = 0;
   int flip = 1;
+  bool mosaic = false;  // AlexeyAB's key: half the training batches are mosaics of four images
 };
 
 // The memory a network may plan for: the machine's physical memory (0 where it cannot be read).
