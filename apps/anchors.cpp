@@ -82,9 +82,8 @@ int run_init_cfg(const AnchorOptions& o) {
   read.darknet_lists = {"train"};
   cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
   cfg.width = width, cfg.height = height;
-  // --xnor changes which layers are XNOR; the member's recipe keys stay.
-  train::FamilyMember adapted =
-      member ? *member : train::FamilyMember{o.network, train::XnorLayers::kPaper, {}};
+  train::FamilyMember adapted{member ? member->name : o.network,
+                              member ? member->xnor : train::XnorLayers::kPaper};
   if (!o.xnor.empty())
     adapted.xnor = o.xnor == "none"      ? train::XnorLayers::kNone
                    : o.xnor == "float-p" ? train::XnorLayers::kFloatP

@@ -97,7 +97,7 @@ TEST(Family, MembersAndTheDefaultRecipe) {
   infer::Network net = network_of(float_cfg);
   EXPECT_FLOAT_EQ(net.options().learning_rate, 0.01f);
   EXPECT_EQ(net.options().burn_in, 200);
-  // The default member learns boxes with CIoU (docs/accuracy.md), in both heads.
+  // The recipe's CIoU box loss (docs/accuracy.md), in both heads.
   EXPECT_EQ(count_of(float_cfg, "iou_loss=ciou\n"), 2);
   EXPECT_EQ(count_of(float_cfg, "iou_normalizer=0.07\n"), 2);
   int ciou_heads = 0;
@@ -107,7 +107,7 @@ TEST(Family, MembersAndTheDefaultRecipe) {
   EXPECT_EQ(ciou_heads, 2);
   const std::string paper_cfg = member_cfg(family_member("xyolo-paper"), o);
   EXPECT_EQ(count_of(paper_cfg, "xnor=1"), 4);
-  EXPECT_EQ(count_of(paper_cfg, "iou_loss"), 0) << "the paper's loss, for the paper's criteria";
+  EXPECT_EQ(count_of(paper_cfg, "iou_loss=ciou\n"), 2) << "the same recipe";
   EXPECT_EQ(count_of(paper_cfg, "learning_rate=0.01\n"), 1);
   EXPECT_EQ(network_of(paper_cfg).layers().size(), net.layers().size());
   EXPECT_EQ(message_of<std::invalid_argument>([] { family_member("xyolo-huge"); }),

@@ -21,12 +21,10 @@ struct RecipeKey {
   std::string section, key, value;
 };
 
-// A member is the paper's layers with some of them XNOR (the README's table says what each costs),
-// and the keys its recipe adds to the common ones.
+// A member is the paper's layers with some of them XNOR (the README's table says what each costs).
 struct FamilyMember {
   std::string name;
   XnorLayers xnor = XnorLayers::kPaper;
-  std::vector<RecipeKey> recipe;
 };
 
 // The members, smallest first. xyolo-paper is the paper's network, unchanged.
@@ -42,9 +40,9 @@ const FamilyMember& default_member();
 const FamilyMember& family_member(std::string_view name);
 bool is_family_member(std::string_view name);
 
-// The default recipe, measured on the folds (docs/accuracy.md): the cfg keys common to every member
-// (lr 0.01, burn-in 200), then the member's own, and the augmentation preset "light".
-std::vector<RecipeKey> recipe_keys(const FamilyMember& member);
+// The default recipe, measured on the folds (docs/accuracy.md): its cfg keys (lr 0.01, burn-in 200,
+// the CIoU box loss) and the augmentation preset "light".
+const std::vector<RecipeKey>& recipe_keys();
 inline constexpr const char* kDefaultAugment = "light";
 
 // The member's cfg for o.classes, o.anchors and the input size, with the recipe's keys.
