@@ -73,26 +73,38 @@ Placing choose_placement(const AugmentConfig& c, int ow, int oh, std::mt19937_64
   return {W / cw, -x0 * W / cw, H / ch, -y0 * H / ch, false};
 }
 
+// The box [x1, x2) x [y1, y2) (output pixels) clipped to `bounds` and normalised to the output;
+// false, counted, when under 1 px or under min_visible of its area.
+bool clip_box(int cls, double x1, double y1, double x2, double y2, const cv::Rect2d& bounds,
+              const AugmentConfig& c, AugmentCounts& counts, std::vector<LabelBox>& out) {
+  const double W = c.output.width, H = c.output.height;
+  const double area = (x2 - x1) * (y2 - y1);
+  const double cx1 = std::clamp(x1, bounds.x, bounds.br().x);
+  const double cx2 = std::clamp(x2, bounds.x, bounds.br().x);
+  const double cy1 = std::clamp(y1, bounds.y, bounds.br().y);
+  const double cy2 = std::clamp(y2, bounds.y, bounds.br().y);
+  const double visible = area > 0 ? (cx2 - cx1) * (cy2 - cy1) / area : 0;
+  if (cx2 - cx1 < 1 || cy2 - cy1 < 1) {
+    ++counts.dropped_tiny;
+    return false;
+  }
+  if (visible < c.geometric.min_visible) {
+    ++counts.dropped_invisible;
+    return false;
+  }
+  out.push_back({cls, (cx1 + cx2) / 2 / W, (cy1 + cy2) / 2 / H, (cx2 - cx1) / W, (cy2 - cy1) / H});
+  return true;
+}
+
 std::vector<LabelBox> place_boxes(const std::vector<LabelBox>& boxes, const Placing& p, int ow,
                                   int oh, const AugmentConfig& c, AugmentCounts& counts) {
-  const double W = c.output.width, H = c.output.height;
+  const cv::Rect2d output(0, 0, c.output.width, c.output.height);
   std::vector<LabelBox> out;
   for (const LabelBox& b : boxes) {
     double x1 = p.ax * (b.cx - b.w / 2) * ow + p.bx, x2 = p.ax * (b.cx + b.w / 2) * ow + p.bx;
     const double y1 = p.ay * (b.cy - b.h / 2) * oh + p.by, y2 = p.ay * (b.cy + b.h / 2) * oh + p.by;
     if (x1 > x2) std::swap(x1, x2);  // flipped
-    const double area = (x2 - x1) * (y2 - y1);
-    const double cx1 = std::clamp(x1, 0.0, W), cx2 = std::clamp(x2, 0.0, W);
-    const double cy1 = std::clamp(y1, 0.0, H), cy2 = std::clamp(y2, 0.0, H);
-    const double visible = area > 0 ? (cx2 - cx1) * (cy2 - cy1) / area : 0;
-    if (cx2 - cx1 < 1 || cy2 - cy1 < 1) {
-      ++counts.dropped_tiny;
-    } else if (visible < c.geometric.min_visible) {
-      ++counts.dropped_invisible;
-    } else {
-      out.push_back(
-          {b.cls, (cx1 + cx2) / 2 / W, (cy1 + cy2) / 2 / H, (cx2 - cx1) / W, (cy2 - cy1) / H});
-    }
+    clip_box(b.cls, x1, y1, x2, y2, output, c, counts, out);
   }
   return out;
 }
@@ -406,23 +418,11 @@ std::vector<LabelBox> mosaic_into(const Sample* const samples[4], const cv::Scal
       for (int y = y0; y < y1; ++y)
         std::copy_n(source.data() + ch * plane + size_t(y - dy) * W + (x0 - dx), x1 - x0,
                     rgb_planes + ch * plane + size_t(y) * W + x0);
-    for (const LabelBox& b : p.boxes) {
-      const double bx1 = (b.cx - b.w / 2) * W + dx, bx2 = (b.cx + b.w / 2) * W + dx;
-      const double by1 = (b.cy - b.h / 2) * H + dy, by2 = (b.cy + b.h / 2) * H + dy;
-      const double cx1 = std::clamp(bx1, double(x0), double(x1));
-      const double cx2 = std::clamp(bx2, double(x0), double(x1));
-      const double cy1 = std::clamp(by1, double(y0), double(y1));
-      const double cy2 = std::clamp(by2, double(y0), double(y1));
-      const double area = (bx2 - bx1) * (by2 - by1);
-      if (cx2 - cx1 < 1 || cy2 - cy1 < 1) {
-        ++n.dropped_tiny, --n.boxes_out;
-      } else if ((cx2 - cx1) * (cy2 - cy1) < c.geometric.min_visible * area) {
-        ++n.dropped_invisible, --n.boxes_out;
-      } else {
-        boxes.push_back(
-            {b.cls, (cx1 + cx2) / 2 / W, (cy1 + cy2) / 2 / H, (cx2 - cx1) / W, (cy2 - cy1) / H});
-      }
-    }
+    const cv::Rect2d quadrant(x0, y0, x1 - x0, y1 - y0);
+    for (const LabelBox& b : p.boxes)  // prepare() counted it out; the cut may drop it after all
+      if (!clip_box(b.cls, (b.cx - b.w / 2) * W + dx, (b.cy - b.h / 2) * H + dy,
+                    (b.cx + b.w / 2) * W + dx, (b.cy + b.h / 2) * H + dy, quadrant, c, n, boxes))
+        --n.boxes_out;
   }
   return boxes;
 }

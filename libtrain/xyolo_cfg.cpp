@@ -68,8 +68,7 @@ int set_cfg_key(std::string& cfg, const std::string& section, int index, const s
     if (!line.empty() && line.front() == '[' && line.back() == ']') {
       inside = names_section(line);
       if (inside) found.push_back({i, -1});
-    } else if (inside && line.compare(0, key.size(), key) == 0 &&
-               trimmed(line.substr(key.size())).compare(0, 1, "=") == 0) {
+    } else if (inside && trimmed_key(line) == key) {
       found.back().second = long(i);
     }
   }

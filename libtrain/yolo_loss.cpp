@@ -23,9 +23,9 @@ namespace {
 
 // Darknet's box_giou: the IoU less the share of the enclosing box that neither box covers.
 float darknet_giou(float ax, float ay, float aw, float ah, float bx, float by, float bw, float bh) {
-  const float iou = darknet_iou(ax, ay, aw, ah, bx, by, bw, bh);
   const float w = overlap(ax, aw, bx, bw), h = overlap(ay, ah, by, bh);
-  const float uni = aw * ah + bw * bh - (w < 0 || h < 0 ? 0 : w * h);
+  const float intersection = w < 0 || h < 0 ? 0 : w * h;
+  const float uni = aw * ah + bw * bh - intersection, iou = intersection / uni;
   const float enclose = (std::max(ax + aw / 2, bx + bw / 2) - std::min(ax - aw / 2, bx - bw / 2)) *
                         (std::max(ay + ah / 2, by + bh / 2) - std::min(ay - ah / 2, by - bh / 2));
   return enclose > 0 ? iou - (enclose - uni) / enclose : iou;
@@ -216,20 +216,25 @@ YoloStats yolo_loss(const infer::YoloLayer& l, const float* output, int batch,
     }
     if (accumulate) average_box_deltas(b);
   }
-  double cost = 0, box_cost = 0;
+  double cost = 0;
   for (size_t k = 0; k < delta.size(); ++k) {
     cost += double(delta[k]) * delta[k];
-    if (size_t(k % per_image / spatial % entries) < 4) box_cost += double(delta[k]) * delta[k];
     d_input[k] -= delta[k];  // the true gradient is -delta
   }
-  // With an IoU loss the box deltas are a direction, not an error: AlexeyAB's layer reports the
-  // mean IoU loss over the truths it learned, times iou_normalizer, and the squared deltas of
-  // objectness and classes, times obj_normalizer (as his yolo_layer.c does, show_details=1).
-  if (l.iou_loss == infer::IouLoss::mse)
-    stats.cost = float(cost);
-  else
+  stats.cost = float(cost);
+  if (l.iou_loss != infer::IouLoss::mse) {
+    // With an IoU loss the box deltas are a direction, not an error: AlexeyAB's layer reports the
+    // mean IoU loss over the truths it learned, times iou_normalizer, and the squared deltas of
+    // objectness and classes, times obj_normalizer (as his yolo_layer.c does, show_details=1).
+    double box_cost = 0;
+    for (int b = 0; b < batch; ++b)
+      for (int n = 0; n < n_mask; ++n)
+        for (int e = 0; e < 4; ++e)
+          for (int p = 0; p < spatial; ++p)
+            box_cost += double(delta[at(b, n, e, p)]) * delta[at(b, n, e, p)];
     stats.cost = float(l.iou_normalizer * box_loss / std::max(stats.count, 1) +
                        l.obj_normalizer * (cost - box_cost));
+  }
   const float anchors_total = float(spatial * n_mask * batch);
   stats.avg_noobj /= anchors_total;
   if (stats.count > 0) {
