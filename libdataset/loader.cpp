@@ -98,9 +98,14 @@ std::shared_ptr<const cv::Mat> BatchLoader::decoded(size_t item, cv::Scalar& mea
 }
 
 void BatchLoader::make(uint64_t index, Batch& batch) {
-  const int W = options_.augment.output.width, H = options_.augment.output.height;
-  const size_t plane = size_t(W) * H;
+  AugmentConfig config = options_.augment;
+  if (options_.output_size) {
+    const cv::Size size = options_.output_size(index);
+    config.output.width = size.width, config.output.height = size.height;
+  }
+  const size_t plane = size_t(config.output.width) * size_t(config.output.height);
   batch.index = index;
+  batch.width = config.output.width, batch.height = config.output.height;
   batch.images.resize(size_t(options_.batch) * 3 * plane);
   batch.boxes.assign(size_t(options_.batch), {});
   batch.counts = {};
@@ -118,8 +123,8 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
     std::mt19937_64 rng(options_.seed * 1000003u + position);
     float* planes = batch.images.data() + size_t(j) * 3 * plane;
     if (!mosaics) {
-      batch.boxes[size_t(j)] = augment_into({*image, items_[item].boxes}, options_.augment, rng,
-                                            planes, &batch.counts, &mean);
+      batch.boxes[size_t(j)] =
+          augment_into({*image, items_[item].boxes}, config, rng, planes, &batch.counts, &mean);
       continue;
     }
     // The image's own item first, then three at random (AlexeyAB draws each part's paths).
@@ -134,8 +139,7 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
     }
     const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
     const cv::Scalar* means[4] = {&part_means[0], &part_means[1], &part_means[2], &part_means[3]};
-    batch.boxes[size_t(j)] =
-        mosaic_into(samples, means, options_.augment, rng, planes, &batch.counts);
+    batch.boxes[size_t(j)] = mosaic_into(samples, means, config, rng, planes, &batch.counts);
   }
 }
 

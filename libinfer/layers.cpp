@@ -343,7 +343,8 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   jitter = s.get_float("jitter", .2f);
   ignore_thresh = s.get_float("ignore_thresh", .5f);
   truth_thresh = s.get_float("truth_thresh", 1);
-  random = s.get_int("random", 0);
+  random = s.get_float("random", 0);
+  if (!(random >= 0)) s.fail("random must be 0 or positive");
   scale_x_y = s.get_float("scale_x_y", 1);
   iou_thresh = s.get_float("iou_thresh", 1);
   const std::string loss = s.get_string("iou_loss", "mse");

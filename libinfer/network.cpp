@@ -36,6 +36,8 @@ NetOptions parse_net(const CfgSection& s) {
   o.hue = s.get_float("hue", 0);
   o.flip = s.get_int("flip", 1);
   o.mosaic = s.get_int("mosaic", 0) != 0;
+  o.resize_step = s.get_int("resize_step", 32);
+  if (o.resize_step < 1) s.fail("resize_step must be positive");
   if (o.width < 1 || o.height < 1 || o.channels < 1) s.fail("needs width, height and channels");
   if (o.channels != 3)
     s.fail("channels=" + std::to_string(o.channels) + ": only 3-channel (RGB) input is supported");
@@ -107,6 +109,22 @@ Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
   }
   net.layer_inputs_.reserve(most_sources);
   return net;
+}
+
+void Network::resize(int width, int height) {
+  if (width < 1 || height < 1)
+    throw ModelError(cfg_file_, 0,
+                     "cannot resize to " + std::to_string(width) + "x" + std::to_string(height));
+  options_.width = width, options_.height = height;
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    Layer& layer = *layers_[i];
+    for (size_t k = 0; k < layer.sources.size(); ++k) {
+      const int source = layer.sources[k];
+      layer.in_shapes[k] = source < 0 ? input_shape() : layers_[size_t(source)]->out_shape;
+    }
+    layer.plan(layer.in_shapes);
+    outputs_[i].resize(layer.out_shape.size());
+  }
 }
 
 Network Network::from_cfg_file(const std::string& path, size_t memory_limit) {

@@ -15,6 +15,7 @@ add_library(xyolo_train STATIC
   xnor.cpp
   optimizer.cpp
   engine.cpp
+  multi_scale.cpp
   loss_curve.cpp
   verdict_document.cpp
   augment_from_cfg.cpp

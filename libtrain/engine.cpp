@@ -24,16 +24,12 @@ Engine::Engine(infer::Network& net, int batch, Kernels kernels)
       backward_seconds_(layers_.size(), 0.0) {
   const char* choice = std::getenv("XYOLO_TRAIN_KERNELS");
   reference_ = kernels == Kernels::kReference || (choice && std::string(choice) == "reference");
+  plan_activations();
   for (size_t i = 0; i < layers_.size(); ++i) {
     const infer::Layer& l = *net.layers()[i];
     LayerState& s = layers_[i];
-    const size_t out = size_t(batch) * l.out_shape.size();
-    s.output.resize(out);
-    s.d_output.assign(out, 0.f);
     if (auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l)) {
       if (conv->batch_normalize) {
-        s.pre_norm.resize(out);
-        if (reference_) s.normalized.resize(out);
         s.mean.resize(conv->filters), s.variance.resize(conv->filters);
         s.d_scales.assign(conv->filters, 0.f);
       }
@@ -42,10 +38,30 @@ Engine::Engine(infer::Network& net, int batch, Kernels kernels)
       s.v_weights.assign(conv->weights.size(), 0.f);
       s.v_biases.assign(conv->filters, 0.f);
       if (conv->batch_normalize) s.v_scales.assign(conv->filters, 0.f);
-    } else if (dynamic_cast<const MaxpoolLayer*>(&l)) {
-      s.argmax.resize(out);
     }
   }
+}
+
+void Engine::plan_activations() {
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    const infer::Layer& l = *net_.layers()[i];
+    LayerState& s = layers_[i];
+    const size_t out = size_t(batch_) * l.out_shape.size();
+    s.output.resize(out);
+    s.d_output.assign(out, 0.f);
+    auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l);
+    if (conv && conv->batch_normalize) {
+      s.pre_norm.resize(out);
+      if (reference_) s.normalized.resize(out);
+    }
+    if (dynamic_cast<const MaxpoolLayer*>(&l)) s.argmax.resize(out);
+  }
+}
+
+void Engine::resize_input(int width, int height) {
+  if (width == net_.options().width && height == net_.options().height) return;
+  net_.resize(width, height);
+  plan_activations();
 }
 
 void Engine::conv_forward(float* y, const float* x, const float* w, const ConvShape& cs) {

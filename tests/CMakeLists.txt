@@ -108,7 +108,8 @@ set_tests_properties(libinfer_asan_random_frames PROPERTIES TIMEOUT 900)
 # SERIAL: the budget test measures its own speed, other tests beside it would move the plan.
 xyolo_test(test_train SERIAL libtrain/test_gradients.cpp libtrain/test_yolo_loss.cpp libtrain/test_optimizer_xnor.cpp
   libtrain/test_loss_curve.cpp libtrain/test_schedule_cfg.cpp libtrain/test_trainer.cpp
-  libtrain/test_fast_kernels.cpp libtrain/test_report.cpp libtrain/test_sweep.cpp)
+  libtrain/test_fast_kernels.cpp libtrain/test_report.cpp libtrain/test_sweep.cpp
+  libtrain/test_multi_scale.cpp)
 target_link_libraries(test_train PRIVATE xyolo_train xyolo_infer_test_support)
 add_dependencies(test_train xyolo)
 

@@ -150,3 +150,33 @@ TEST(BatchLoader, MosaicBatchesByACoinPerBatch) {
   EXPECT_GE(mosaics, 6) << "about half of 24";
   EXPECT_LE(mosaics, 18) << "about half of 24";
 }
+
+// Multi-scale training: each batch has the size output_size gives its index, the same whoever
+// makes it, and its boxes are the ones the config's own size gives (normalised, so unchanged).
+TEST(BatchLoader, EachBatchTakesTheSizeItsIndexIsGiven) {
+  LoaderOptions sized = quiet_options(3, 2), fixed = quiet_options(3, 0);
+  sized.output_size = [](uint64_t batch) {
+    return batch % 2 ? cv::Size(96, 64) : cv::Size(32, 32);
+  };
+  BatchLoader a(items(5), sized), b(items(5), fixed);
+  for (int k = 0; k < 4; ++k) {
+    const Batch x = a.next();
+    const Batch& y = b.next();
+    const int w = k % 2 ? 96 : 32, h = k % 2 ? 64 : 32;
+    EXPECT_EQ(x.width, w) << "batch " << k;
+    EXPECT_EQ(x.height, h) << "batch " << k;
+    EXPECT_EQ(x.images.size(), size_t(3 * 3 * w * h));
+    EXPECT_EQ(y.width, 64) << "without output_size, the config's";
+    EXPECT_EQ(y.height, 48);
+    ASSERT_EQ(x.boxes.size(), y.boxes.size());
+    for (size_t j = 0; j < x.boxes.size(); ++j) {  // placed in pixels: equal to rounding
+      ASSERT_EQ(x.boxes[j].size(), y.boxes[j].size()) << "batch " << k << " image " << j;
+      for (size_t b = 0; b < x.boxes[j].size(); ++b) {
+        const LabelBox &p = x.boxes[j][b], &q = y.boxes[j][b];
+        EXPECT_EQ(p.cls, q.cls);
+        for (const auto& [u, v] : {std::pair{p.cx, q.cx}, {p.cy, q.cy}, {p.w, q.w}, {p.h, q.h}})
+          EXPECT_NEAR(u, v, 1e-9) << "batch " << k << " image " << j;
+      }
+    }
+  }
+}

@@ -229,3 +229,44 @@ TEST(Cfg, RouteGroupsAreCheckedAtTheirLine) {
             std::string::npos);
   EXPECT_EQ(error("[route]\nlayers=-1\ngroups=3\ngroup_id=2\n"), "no error");
 }
+
+// Multi-scale training's resize: the network planned at another size computes what the same cfg
+// written at that size computes, with the same weights; a size its [route] cannot join is refused
+// at that layer's line.
+TEST(Cfg, AResizedNetworkIsTheCfgAtThatSize) {
+  const std::string cfg = xyolo_cfg_text(true);
+  Network net = Network::from_cfg(parse_cfg(cfg, "xyolo.cfg"));
+  randomize(net, 5);
+  std::string at_320x192 = cfg;
+  at_320x192.replace(at_320x192.find("width=256"), 9, "width=320");
+  at_320x192.replace(at_320x192.find("height=256"), 10, "height=192");
+  Network reference = Network::from_cfg(parse_cfg(at_320x192, "xyolo-320x192.cfg"));
+  for (size_t i = 0; i < net.layers().size(); ++i)
+    if (auto* conv = dynamic_cast<ConvolutionalLayer*>(net.layers()[i].get())) {
+      auto* other = dynamic_cast<ConvolutionalLayer*>(reference.layers()[i].get());
+      other->weights = conv->weights, other->biases = conv->biases, other->scales = conv->scales;
+      other->rolling_mean = conv->rolling_mean, other->rolling_variance = conv->rolling_variance;
+      other->prepare();
+    }
+  net.resize(320, 192);
+  EXPECT_EQ(net.input_shape().w, 320);
+  EXPECT_EQ(net.input_shape().h, 192);
+  const std::vector<float> image = random_image(net.input_shape(), 9);
+  net.forward(image.data());
+  reference.forward(image.data());
+  for (size_t i = 0; i < net.layers().size(); ++i) {
+    ASSERT_EQ(net.layers()[i]->out_shape.size(), reference.layers()[i]->out_shape.size()) << i;
+    const size_t n = net.layers()[i]->out_shape.size();
+    EXPECT_EQ(std::vector<float>(net.output(i), net.output(i) + n),
+              std::vector<float>(reference.output(i), reference.output(i) + n))
+        << "layer " << i;
+  }
+  // 100 px: the max-pools round 25 up to 13, so the upsampled grid and the one the [route] joins
+  // it to differ by one.
+  try {
+    net.resize(100, 100);
+    FAIL() << "a size the route cannot join was accepted";
+  } catch (const ModelError& e) {
+    EXPECT_NE(std::string(e.what()).find("[route]"), std::string::npos) << e.what();
+  }
+}

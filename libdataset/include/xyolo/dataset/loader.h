@@ -7,6 +7,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -39,10 +40,14 @@ struct LoaderOptions {
   // cores, so the workers fill the time the step leaves idle.
   int worker_nice = 0;
   AugmentConfig augment;
+  // The size of batch k's images (AlexeyAB's multi-scale training), called on the worker threads;
+  // empty: every batch is augment.output's size.
+  std::function<cv::Size(uint64_t batch)> output_size;
 };
 
 struct Batch {
   uint64_t index = 0;
+  int width = 0, height = 0;  // of its images
   // batch x 3 x height x width floats in [0, 1], RGB planes: Darknet's input layout.
   std::vector<float> images;
   std::vector<std::vector<LabelBox>> boxes;  // per image, normalised to the network input

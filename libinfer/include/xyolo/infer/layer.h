@@ -148,7 +148,9 @@ class YoloLayer : public Layer {
   std::vector<int> mask;
   std::vector<float> anchors;  // total pairs (w, h) in network pixels
   float jitter = 0.2f, ignore_thresh = 0.5f, truth_thresh = 1;
-  int random = 0;
+  // AlexeyAB's multi-scale training (read from the last [yolo]): 0 off; 1 every 10 iterations a
+  // size from 1/1.4 to 1.4 times the cfg's; another positive value is that factor instead of 1.4.
+  float random = 0;
   float scale_x_y = 1, iou_thresh = 1, iou_normalizer = 1, obj_normalizer = 1, cls_normalizer = 1;
   IouLoss iou_loss = IouLoss::mse;
   float max_delta = 3.4028235e38f;  // AlexeyAB's FLT_MAX: no bound

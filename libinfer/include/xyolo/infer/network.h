@@ -29,7 +29,8 @@ struct NetOptions {
   std::vector<float> scales;
   float angle = 0, saturation = 1, exposure = 1, hue = 0;
   int flip = 1;
-  bool mosaic = false;  // AlexeyAB's key: half the training batches are mosaics of four images
+  bool mosaic = false;   // AlexeyAB's key: half the training batches are mosaics of four images
+  int resize_step = 32;  // AlexeyAB's key: multi-scale training's sizes are multiples of this
 };
 
 // The memory a network may plan for: the machine's physical memory (0 where it cannot be read).
@@ -54,6 +55,11 @@ class Network {
   // --layers`).
   void forward_timed(const float* input, std::vector<double>& seconds);
   const float* output(size_t layer) const { return outputs_[layer].data(); }
+
+  // The same parameters on another input size (AlexeyAB's multi-scale training): every layer's
+  // shapes are planned again and the output buffers resized; the parameters are kept. Throws
+  // ModelError naming the first layer the size does not fit (a [route] joining two sizes).
+  void resize(int width, int height);
 
   const NetOptions& options() const { return options_; }
   Shape input_shape() const { return {options_.channels, options_.height, options_.width}; }

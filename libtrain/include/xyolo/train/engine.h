@@ -39,6 +39,11 @@ class Engine {
   // Darknet's SGD step for every convolution (see optimizer.h) and zeroed gradients.
   void update(float rate, int images_per_update);
 
+  // Trains on another input size from the next step on (multi-scale training): the network's
+  // shapes and every activation buffer are planned again; parameters, gradients and momentum are
+  // kept. Nothing happens when the size is the network's already.
+  void resize_input(int width, int height);
+
   int batch() const { return batch_; }
   // The output of layer i for the whole batch ([batch][c][h][w]) and its gradient (dL/d output).
   const std::vector<float>& output(size_t layer) const { return layers_[layer].output; }
@@ -74,6 +79,7 @@ class Engine {
     std::vector<float> d_weights, d_biases, d_scales;
     std::vector<float> v_weights, v_biases, v_scales;  // momentum
   };
+  void plan_activations();  // the buffers of batch x a layer's output, from its shapes
   void forward_layer(size_t i, const float* images);
   void backward_layer(size_t i, const float* images);
   const float* input_of(size_t i, size_t k, const float* images) const;
