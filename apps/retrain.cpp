@@ -40,9 +40,20 @@ double reserve_for_scoring(double budget_s) {
   return std::clamp(0.03 * budget_s, 5.0, 60.0);
 }
 
+// The known-good run a fine-tune's verdict is judged against: a fine-tuned curve is not on the
+// paper's scale. A base ships a reference fine-tune (reference-fine-tune/: the same recipe from a
+// base onto real sessions it had not seen) where one was made; else its own run's loss.csv, whose
+// synthetic scenes make it too low for real data (docs/retrain.md). Empty: no base, the paper's.
+std::string criteria_run_of(const std::string& base) {
+  if (base.empty()) return "";
+  const fs::path reference = fs::path(base) / "reference-fine-tune";
+  if (fs::exists(reference / "loss.csv")) return reference.string();
+  return fs::exists(fs::path(base) / "loss.csv") ? base : "";
+}
+
 struct RetrainCommand {
   ExportOptions input;
-  std::string out, budget = "45m", baseline, network, init_from, resize;
+  std::string out, budget = "45m", baseline, network, init_from, resize, criteria_from;
   int iterations = 0;
   double noise = kDefaultNoise;
   bool resume = false, early_abort = false, from_scratch = false;
@@ -97,6 +108,7 @@ nlohmann::json options_json(const RetrainCommand& c, double budget_s) {
           {"network", c.network},
           {"init_from", c.init_from},
           {"early_abort", c.early_abort},
+          {"criteria_from", c.criteria_from},
           {"from_scratch", c.from_scratch},
           {"noise", c.noise},
           {"resize", c.resize}};
@@ -112,6 +124,7 @@ void options_from_json(const nlohmann::json& j, RetrainCommand& c) {
   i.threads = j["threads"], i.min_side = j["foot_min_side"], i.side_scale = j["foot_side_scale"];
   c.iterations = j["iterations"], c.baseline = j["baseline"], c.network = j["network"];
   c.init_from = j["init_from"], c.early_abort = j["early_abort"];
+  c.criteria_from = j.value("criteria_from", "");
   c.from_scratch = j["from_scratch"], c.noise = j["noise"], c.resize = j.value("resize", "");
 }
 
@@ -128,6 +141,7 @@ std::string reproduce_command(const RetrainCommand& c, double budget_s) {
   if (!c.network.empty()) command += " --network " + c.network;
   if (!c.init_from.empty()) command += " --init-from " + c.init_from;
   if (c.from_scratch) command += " --from-scratch";
+  if (!c.criteria_from.empty()) command += " --criteria-from " + c.criteria_from;
   if (!c.resize.empty()) command += " --resize " + c.resize;
   if (c.early_abort) command += " --early-abort";
   command += " --seed " + std::to_string(c.input.seed);
@@ -293,10 +307,9 @@ int run_retrain(RetrainCommand c) {
       use_family_member(o, c.network, c.from_scratch, quiet);
       if (base.empty() && !o.init_weights.empty())
         base = fs::path(o.init_weights).parent_path().string();
-      // A fine-tuned curve is not on the paper's scale: the criteria come from the base's own
-      // run, whose loss.csv ships beside it.
-      if (!base.empty() && fs::exists(fs::path(base) / "loss.csv"))
-        o.criteria = criteria_from(base, 1.1, 1000, o.criteria_source);
+      const std::string reference =
+          c.criteria_from.empty() ? criteria_run_of(base) : c.criteria_from;
+      if (!reference.empty()) o.criteria = criteria_from(reference, 1.1, 1000, o.criteria_source);
     }
     if (c.iterations > 0) {
       o.iterations = c.iterations;
@@ -310,7 +323,8 @@ int run_retrain(RetrainCommand c) {
     stages.begin(2, "train",
                  o.resume
                      ? "continue the interrupted training"
-                     : "train " + (base.empty() ? std::string("from scratch") : "from " + base));
+                     : "train " + (base.empty() ? std::string("from scratch") : "from " + base) +
+                           "; verdict criteria " + o.criteria_source);
     o.stop = catch_interrupts();
     const train::TrainResult r = train::train(o);
     std::signal(SIGINT, SIG_DFL);
@@ -411,6 +425,9 @@ void add_retrain(CLI::App& app, Run& run) {
   s->add_flag("--from-scratch", c->from_scratch, "do not start from the shipped base");
   s->add_flag("--early-abort", c->early_abort,
               "stop a run predicted to fail, keeping its best weights");
+  s->add_option("--criteria-from", c->criteria_from,
+                "early-abort criteria from this known-good run (default: the base's reference "
+                "fine-tune, else its own run)");
   s->add_option("--noise", c->noise, "mAP difference (fraction) the deploy line calls equal")
       ->capture_default_str();
   s->add_flag("--resume", c->resume, "continue the run in -o where it stopped");

@@ -279,7 +279,7 @@ void training_section(std::ostream& html, const ReportInputs& in) {
       html << " (criteria: burn-in " << fixed(verdict["criteria"].value("burn_in", 0.0), 3)
            << ", final " << fixed(verdict["criteria"].value("final", 0.0), 3) << ", from "
            << escape(verdict["criteria"].value("source", "")) << ").";
-    if (run.contains("early_abort"))
+    if (run.contains("early_abort") && run["early_abort"].value("stops", true))
       html << " The run stops on an abort verdict (--early-abort) and keeps its best weights.";
     else
       html << " It is shown, not acted on: only --early-abort stops a run.";

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,11 +23,12 @@
 #include "xyolo/dataset/schema.h"
 #include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/charts.h"
-#include "xyolo/train/durations.h"
 #include "xyolo/train/checkpoint.h"
+#include "xyolo/train/durations.h"
 #include "xyolo/train/engine.h"
 #include "xyolo/train/fast_kernels.h"
 #include "xyolo/train/init.h"
+#include "xyolo/train/multi_scale.h"
 #include "xyolo/train/optimizer.h"
 #include "xyolo/train/schedule.h"
 #include "xyolo/train/training_data.h"
@@ -124,6 +126,8 @@ class Run {
   TrainingData data_;
   infer::NetOptions schedule_;
   RunState state_;
+  MultiScale multi_scale_;
+  std::atomic<int> planned_for_sizes_{0};  // state_.planned, for the loader's workers
   int fixed_iterations_ = 0;
   Clock::time_point start_ = Clock::now();
   std::ofstream loss_log_;
@@ -165,6 +169,13 @@ void Run::open_folder() {
         run_json_.contains("evaluate_every")) {  // which iterations are evaluated picks the best
       o_.evaluate_every.seconds = run_json_["evaluate_every"].value("seconds", 0.0);
       o_.evaluate_every.iterations = run_json_["evaluate_every"].value("iterations", 0);
+    }
+    // The verdict's criteria, unless given again (a shown verdict's too: retrain --resume).
+    if (run_json_.contains("early_abort") && o_.criteria_source == TrainOptions{}.criteria_source) {
+      const nlohmann::json& e = run_json_["early_abort"];
+      o_.criteria = {e.value("burn_in", o_.criteria.burn_in_loss),
+                     e.value("final", o_.criteria.final_loss)};
+      o_.criteria_source = e.value("criteria_source", o_.criteria_source);
     }
     default_evaluation_interval();
     return;
@@ -472,6 +483,7 @@ TrainResult Run::go() {
     if (o_.progress)
       *o_.progress << "init-from " << o_.init_weights << ": " << report.description << "\n";
   }
+  multi_scale_ = multi_scale_of(*net_);
   engine_ = std::make_unique<Engine>(*net_, mini_batch);
   detector_ = std::make_unique<infer::Detector>(infer::Network::from_cfg_file(o_.cfg));
   if (from_checkpoint) state_ = load_checkpoint((dir_ / "checkpoint.bin").string(), *engine_);
@@ -499,10 +511,16 @@ TrainResult Run::go() {
   run_json_["validation_groups"] = data_.validation_groups;
   run_json_["classes"] = data_.class_names;
   run_json_["batch"] = cfg.batch, run_json_["subdivisions"] = cfg.subdivisions;
-  if (o_.early_abort)
+  if (multi_scale_.on())
+    run_json_["multi_scale"] = {
+        {"factor", multi_scale_.factor},
+        {"step", multi_scale_.step},
+        {"largest", {multi_scale_.largest().width, multi_scale_.largest().height}}};
+  if (o_.early_abort || o_.show_verdict)  // the verdict's criteria, kept for --resume
     run_json_["early_abort"] = {{"burn_in", o_.criteria.burn_in_loss},
                                 {"final", o_.criteria.final_loss},
-                                {"criteria_source", o_.criteria_source}};
+                                {"criteria_source", o_.criteria_source},
+                                {"stops", o_.early_abort}};
 
   if (state_.planned == 0 && fixed_iterations_ > 0) state_.planned = fixed_iterations_;
   schedule_ = state_.planned ? scale_schedule(cfg, state_.planned) : cfg;
@@ -525,6 +543,13 @@ TrainResult Run::go() {
   // OpenMP spin (apps/main.cpp) that lets the step's threads sleep in its gaps.
   loader_options.worker_nice = 19;
   loader_options.augment = training_augment(o_.augment_config, *net_);
+  planned_for_sizes_ = state_.planned;
+  if (multi_scale_.on())
+    loader_options.output_size = [this, subdivisions = cfg.subdivisions](uint64_t batch) {
+      const InputSize size = multi_scale_size(multi_scale_, o_.seed, int(batch / subdivisions),
+                                              planned_for_sizes_.load());
+      return cv::Size(size.width, size.height);
+    };
   dataset::BatchLoader loader(data_.train, loader_options);
 
   start_ = Clock::now();
@@ -559,6 +584,7 @@ TrainResult Run::go() {
     loss = 0;
     for (int s = 0; s < cfg.subdivisions; ++s) {
       const dataset::Batch& batch = loader.next();
+      engine_->resize_input(batch.width, batch.height);  // multi-scale: the batch's size
       for (int b = 0; b < mini_batch; ++b) {
         truths[size_t(b)].clear();
         for (const auto& box : batch.boxes[size_t(b)])
@@ -612,6 +638,7 @@ TrainResult Run::go() {
       if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
       plan(std::max(median(step_seconds_), mean(turn_seconds_)));
     }
+    planned_for_sizes_ = state_.planned;
     log_row(loss, rate, images_per_s, map);
     if (map >= 0) draw_chart();
     if (due(o_.checkpoint_every, last_checkpoint_s_, last_checkpoint_iteration_))
@@ -624,6 +651,7 @@ TrainResult Run::go() {
     turn_seconds_.push_back(seconds_since(step_start) - evaluating);
     if (turn_seconds_.size() > 50) turn_seconds_.erase(turn_seconds_.begin());
   }
+  engine_->resize_input(multi_scale_.cfg.width, multi_scale_.cfg.height);  // the model's size
   finish(result);
   show_progress(loss, rate, images_per_s, true);
   char text[512];

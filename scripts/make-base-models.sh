@@ -7,7 +7,7 @@
 #     (Apache-2.0). YOEO's 2 labelled frames are left out: GPL-3.0, and too few to matter.
 # Each member trains for a fixed wall-clock budget (--budget, default 40m) from scratch with the
 # default recipe (lr 0.01, burn-in 200, light augmentation), every image in train. Its model.json
-# records the data, their licences, the command and the commit; its loss.csv ships beside it
+# records the data, their licences, the command and the commit; its loss.csv and run.json ship beside it
 # (`xyolo train --criteria-from`). A stopped run continues from its checkpoint when the script is
 # run again.
 #   bash scripts/make-base-models.sh [--budget 40m] [--threads N] [--out DIR] [MEMBER...]
@@ -66,7 +66,7 @@ train_member() {  # train_member NAME: trains it in $work/NAME and ships it in e
   local ship=examples/models/$name
   rm -rf "$ship.tmp" && mkdir -p "$ship.tmp"
   cp "$dir/run/model/"* "$ship.tmp/"
-  cp "$dir/run/loss.csv" "$ship.tmp/loss.csv"
+  cp "$dir/run/loss.csv" "$dir/run/run.json" "$ship.tmp/"  # the curve and its burn-in: retrain's criteria
   # The run's manifest, with where the weights came from.
   /usr/bin/env python3 - "$dir/run/model/model.json" "$ship.tmp/model.json" "$command" \
     "$commit" "$budget" <<'PY'
@@ -84,6 +84,9 @@ m["provenance"] = {
 }
 json.dump(m, open(out, "w"), indent=2)  # inside $ship.tmp, which is renamed whole
 PY
+  # The reference fine-tune (retrain's verdict criteria) started from a fold's base, not from this
+  # one: it stays as it is.
+  [ -d "$ship/reference-fine-tune" ] && cp -r "$ship/reference-fine-tune" "$ship.tmp/"
   rm -rf "$ship" && mv "$ship.tmp" "$ship"
   echo "shipped $ship ($(grep -o '"map50": [0-9.]*' "$ship/model.json" | head -1))"
 }

@@ -162,6 +162,12 @@ TEST_F(Retrain, OneCommandGivesAModelAReportAndADeployLine) {
   EXPECT_NE(line.find(" against "), std::string::npos) << line;
   EXPECT_NE(line.find("baseline xyolo-paper"), std::string::npos) << line;
   EXPECT_NE(html.find(line), std::string::npos) << "the report says it too";
+  // The verdict is judged against the base's reference fine-tune, and the train line says so.
+  EXPECT_NE(first_->output.find("verdict criteria 1.1 x the known-good run"), std::string::npos)
+      << first_->output;
+  EXPECT_NE(first_->output.find("xyolo-float/reference-fine-tune/loss.csv (burn-in 200)"),
+            std::string::npos)
+      << first_->output;
   // 20 iterations end within burn-in: no verdict yet, and the report says why.
   EXPECT_FALSE(fs::exists(dir_->path() / "run/train/verdict.json"));
   EXPECT_NE(html.find("None: the run ended within its burn-in"), std::string::npos);

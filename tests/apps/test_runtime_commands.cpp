@@ -181,6 +181,7 @@ TEST(RuntimeCommands, TheShippedBaseModelsLoad) {
     for (const auto& data : m["provenance"]["data"])
       EXPECT_FALSE(data["licence"].get<std::string>().empty()) << entry.path();
     EXPECT_TRUE(fs::exists(entry.path() / "loss.csv")) << "for --criteria-from: " << entry.path();
+    EXPECT_TRUE(fs::exists(entry.path() / "run.json")) << "the curve's burn-in: " << entry.path();
     ++checked;
   }
   EXPECT_GE(checked, 1);

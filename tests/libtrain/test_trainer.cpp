@@ -178,6 +178,53 @@ TEST_F(TrainerTest, StopAtPausesAndResumeContinuesTheSamePlan) {
             deterministic_columns(fs::path(run.str("straight")) / "loss.csv"));
 }
 
+// random=1 (AlexeyAB's multi-scale training) in a 120-iteration plan at 64x64: iterations 0-9 at
+// the largest size (128), 10-29 at sizes drawn per block (64, 96 or 128). Paused inside a drawn
+// block (15) and resumed to 30, it is the run that was not paused, byte for byte; the model stays
+// the cfg's size.
+TEST_F(TrainerTest, MultiScaleRunsResumeExactlyAndExportTheCfgsSize) {
+  TempDir run("xyolo-run");
+  const auto multi_scale_options = [&](const std::string& out, int stop_at) {
+    train::TrainOptions o = options(run.str(out));
+    for (size_t at; (at = o.cfg_text.find("random=0")) != std::string::npos;)
+      o.cfg_text.replace(at, 8, "random=1");
+    o.cfg_text.replace(o.cfg_text.find("width=128"), 9, "width=64");
+    o.cfg_text.replace(o.cfg_text.find("height=128"), 10, "height=64");
+    o.iterations = 120;
+    o.stop_at = {0, stop_at};
+    return o;
+  };
+  ASSERT_EQ(train::train(multi_scale_options("straight", 30)).outcome, "paused");
+  ASSERT_EQ(train::train(multi_scale_options("pieces", 15)).iterations, 15);
+  train::TrainOptions resume;
+  resume.out = run.str("pieces");
+  resume.resume = true;
+  resume.stop_at = {0, 30};
+  EXPECT_EQ(train::train(resume).iterations, 30);
+  const fs::path straight = run.str("straight"), pieces = run.str("pieces");
+  EXPECT_EQ(read_text(pieces / "last.weights"), read_text(straight / "last.weights"));
+  EXPECT_EQ(deterministic_columns(pieces / "loss.csv"),
+            deterministic_columns(straight / "loss.csv"));
+  const nlohmann::json j = json_of(straight / "run.json");
+  EXPECT_TRUE(dataset::validate_against_schema(j, "run.schema.json").empty()) << j.dump();
+  EXPECT_DOUBLE_EQ(j["multi_scale"]["factor"].get<double>(), 1.4);
+  EXPECT_EQ(j["multi_scale"]["largest"], nlohmann::json({128, 128}));
+  const nlohmann::json model = json_of(straight / "model/model.json");
+  EXPECT_EQ(model["input"]["width"], 64);
+  EXPECT_EQ(model["input"]["height"], 64);
+  infer::Detector detector((straight / "model/model.cfg").string(),
+                           (straight / "model/model.weights").string());
+  std::vector<uint8_t> grey(64 * 64 * 3, 128);
+  EXPECT_NO_THROW(detector.detect(grey.data(), 64, 64));
+  // The same cfg without random trains its first iteration at 64, not 128: another loss.
+  train::TrainOptions plain = multi_scale_options("plain", 1);
+  for (size_t at; (at = plain.cfg_text.find("random=1")) != std::string::npos;)
+    plain.cfg_text.replace(at, 8, "random=0");
+  train::train(plain);
+  EXPECT_NE(deterministic_columns(fs::path(run.str("plain")) / "loss.csv")[1],
+            deterministic_columns(straight / "loss.csv")[1]);
+}
+
 TEST_F(TrainerTest, ABudgetIsPlannedAndKept) {
   TempDir run("xyolo-run");
   train::TrainOptions o = options(run.str("r"));
@@ -284,6 +331,34 @@ TEST_F(TrainerTest, AShownVerdictDoesNotStopTheRun) {
   EXPECT_EQ(verdict["verdict"], "abort");
   EXPECT_GT(verdict["iterations_seen"].get<int>(), 12) << "the latest judgement, not the first";
   EXPECT_NE(progress.str().find("verdict abort"), std::string::npos) << progress.str();
+}
+
+// A shown verdict's criteria are kept in run.json, marked as not stopping the run, and a resumed
+// run that is not given any judges by them (retrain --resume gives none).
+TEST_F(TrainerTest, AResumedRunKeepsItsShownVerdictsCriteria) {
+  TempDir run("xyolo-run");
+  train::TrainOptions o = options(run.str("r"));
+  o.iterations = 16;
+  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
+  o.show_verdict = true;
+  o.criteria = {1e-3, 2e-3};
+  o.criteria_source = "a test's";
+  o.stop_at = {0, 8};
+  ASSERT_EQ(train::train(o).outcome, "paused");
+  const fs::path dir = run.str("r");
+  const nlohmann::json j = json_of(dir / "run.json");
+  EXPECT_EQ(j["early_abort"]["stops"], false);
+  EXPECT_DOUBLE_EQ(j["early_abort"]["final"].get<double>(), 2e-3);
+  EXPECT_TRUE(dataset::validate_against_schema(j, "run.schema.json").empty()) << j.dump();
+  fs::remove(dir / "verdict.json");
+  train::TrainOptions resume;
+  resume.out = dir.string();
+  resume.resume = true;
+  resume.show_verdict = true;
+  EXPECT_EQ(train::train(resume).outcome, "finished");
+  const nlohmann::json verdict = json_of(dir / "verdict.json");
+  EXPECT_DOUBLE_EQ(verdict["criteria"]["final"].get<double>(), 2e-3) << verdict.dump();
+  EXPECT_EQ(verdict["criteria"]["source"], "a test's");
 }
 
 TEST_F(TrainerTest, AValidationMapStuckAtZeroAbortsWhereTheLossCannotTell) {
