@@ -349,12 +349,15 @@ double full_rate_iterations(double iteration, int burn_in) {
   return iteration - burn_in * kBurnInPower / (kBurnInPower + 1);
 }
 
-// The interval's calibration: the spread the combination computes (each family's parameter
-// covariance, the residuals' robust spread, the families' disagreement) was too wide on real runs.
-// On 20 finished runs of `xyolo train` judged at a third of their time (docs/benchmarks.md,
-// session 5) the root mean square of (final - predicted) / sigma was 0.65 (worst 1.26): sigma is
-// scaled by that.
-constexpr double kSigmaScale = 0.65;
+// The interval's calibration: sigma, the spread the combination computes (each family's parameter
+// covariance, the residuals' robust spread, the families' disagreement), scaled so that the root
+// mean square of (final - predicted) / sigma is 1 on finished runs judged at a third of their
+// time. Session 5: 0.65, on 20 runs of the old recipe (lr 0.001, burn-in 1000; docs/benchmarks.md).
+// On the recipe of session 13 on (lr 0.01, burn-in 200, CIoU) that interval was too narrow: on the
+// 26 predictions of bench/data/early-abort-runs/ and session 14's bases and fine-tunes
+// (docs/sweep.md), the root mean square was 1.72 at 0.65 (1.87 on the 20 CIoU curves, whose
+// smoother loss narrows the spread while the families still miss its late fall): 0.65 x 1.72.
+constexpr double kSigmaScale = 1.12;
 
 }  // namespace
 

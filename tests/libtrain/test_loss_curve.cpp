@@ -164,13 +164,15 @@ TEST(LossCurve, ALearningRateStepAheadBringsTheMeasuredDrop) {
   EXPECT_NEAR(stepped.band.back()[1], stepped.mid, 1e-9) << "the plot shows the drop";
   EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 1500).mid, plain.mid) << "step already seen";
   EXPECT_DOUBLE_EQ(predict_final_loss(c, 6000, 100, 6000).mid, plain.mid) << "step at the end";
-  // The verdict against 1.33 (burn-in criterion 10: the curve is at 6.2 when burn-in ends): without
-  // the step 1.36 is predicted, a failure; with it 0.91 x 1.39 = 1.26, a success. Against 1.28 the
-  // drop's spread (sd 0.043 x 1.39 = 0.06, before calibration) leaves 1.26 uncertain.
+  // The verdict against 1.33 (burn-in criterion 10: the curve is at 6.2 when burn-in ends):
+  // without the step 1.36 is predicted, a failure; with it 0.91 x 1.39 = 1.26, whose sigma (the
+  // measured drop's spread, calibrated: 0.067 here) leaves 1.33 within reach, so no longer an
+  // abort; against 1.40 a success. Against 1.28 it is uncertain.
   const Verdict without = judge(c, 6000, 100, {10, 1.33});
   const Verdict with_step = judge(c, 6000, 100, {10, 1.33}, 0.95, 4800);
   EXPECT_EQ(without.verdict, "abort");
-  EXPECT_EQ(with_step.verdict, "continue");
+  EXPECT_EQ(with_step.verdict, "uncertain");
+  EXPECT_EQ(judge(c, 6000, 100, {10, 1.40}, 0.95, 4800).verdict, "continue");
   const Verdict close = judge(c, 6000, 100, {10, 1.28}, 0.95, 4800);
   EXPECT_EQ(close.verdict, "uncertain");
   EXPECT_NEAR(close.probability, 0.6, 0.1);
