@@ -59,6 +59,16 @@ class TrainerTest : public ::testing::Test {
     o.threads = 2;
     return o;
   }
+  // 16 iterations, burn-in 6 and the verdict shown (as xyolo retrain runs it) against `criteria`.
+  train::TrainOptions shown_verdict_options(const std::string& out,
+                                            train::Criteria criteria) const {
+    train::TrainOptions o = options(out);
+    o.iterations = 16;
+    o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
+    o.show_verdict = true;
+    o.criteria = criteria;
+    return o;
+  }
   static TempDir* folder_;
 };
 TempDir* TrainerTest::folder_ = nullptr;
@@ -317,11 +327,7 @@ TEST_F(TrainerTest, TheEarlyAbortStopsAFailingRunAfterBurnInOnly) {
 // show_verdict (xyolo retrain): the same abort verdict is judged and shown, and the run goes on.
 TEST_F(TrainerTest, AShownVerdictDoesNotStopTheRun) {
   TempDir run("xyolo-run");
-  train::TrainOptions o = options(run.str("r"));
-  o.iterations = 16;
-  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
-  o.show_verdict = true;
-  o.criteria = {1e-3, 1e-3};
+  train::TrainOptions o = shown_verdict_options(run.str("r"), {1e-3, 1e-3});
   std::ostringstream progress;
   o.progress = &progress;
   const train::TrainResult r = train::train(o);
@@ -337,11 +343,7 @@ TEST_F(TrainerTest, AShownVerdictDoesNotStopTheRun) {
 // run that is not given any judges by them (retrain --resume gives none).
 TEST_F(TrainerTest, AResumedRunKeepsItsShownVerdictsCriteria) {
   TempDir run("xyolo-run");
-  train::TrainOptions o = options(run.str("r"));
-  o.iterations = 16;
-  o.cfg_text.replace(o.cfg_text.find("burn_in=1000"), 12, "burn_in=6");
-  o.show_verdict = true;
-  o.criteria = {1e-3, 2e-3};
+  train::TrainOptions o = shown_verdict_options(run.str("r"), {1e-3, 2e-3});
   o.criteria_source = "a test's";
   o.stop_at = {0, 8};
   ASSERT_EQ(train::train(o).outcome, "paused");
