@@ -73,9 +73,9 @@ std::string bytes_text(double bytes) {
 }  // namespace
 
 Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
-  const bool the_machines = memory_limit == 0;
-  if (the_machines) memory_limit = machine_memory_bytes();
   Network net;
+  net.limit_is_the_machines_ = memory_limit == 0;
+  net.memory_limit_ = memory_limit ? memory_limit : machine_memory_bytes();
   net.cfg_file_ = cfg.file;
   if (cfg.sections.empty()) throw ModelError(cfg.file, 0, "no [sections]: not a Darknet cfg");
   const CfgSection& first = cfg.sections.front();
@@ -86,18 +86,8 @@ Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
   double bytes = 0;
   for (size_t i = 1; i < cfg.sections.size(); ++i) {
     std::unique_ptr<Layer> layer = make_layer(cfg.sections[i], int(i) - 1);
-    for (int source : layer->sources)
-      layer->in_shapes.push_back(source < 0 ? net.input_shape() : net.layers_[source]->out_shape);
-    layer->plan(layer->in_shapes);
-    bytes += sizeof(float) * (double(layer->out_shape.size()) + double(layer->parameter_count()));
-    if (memory_limit && bytes > double(memory_limit))
-      throw ModelError(
-          cfg.file, layer->cfg_line,
-          "[" + std::string(layer->type()) +
-              "]: the network's outputs and parameters up to this layer need " + bytes_text(bytes) +
-              ", more than " +
-              (the_machines ? "the " + bytes_text(double(memory_limit)) + " this machine has"
-                            : "the limit of " + bytes_text(double(memory_limit))));
+    layer->in_shapes.resize(layer->sources.size());
+    net.plan_layer(*layer, bytes);
     net.layers_.push_back(std::move(layer));
   }
   if (net.layers_.empty()) first.fail("the cfg has no layers");
@@ -111,20 +101,41 @@ Network Network::from_cfg(const Cfg& cfg, size_t memory_limit) {
   return net;
 }
 
+void Network::plan_layer(Layer& layer, double& bytes) const {
+  for (size_t k = 0; k < layer.sources.size(); ++k) {
+    const int source = layer.sources[k];
+    layer.in_shapes[k] = source < 0 ? input_shape() : layers_[size_t(source)]->out_shape;
+  }
+  layer.plan(layer.in_shapes);
+  bytes += sizeof(float) * (double(layer.out_shape.size()) + double(layer.parameter_count()));
+  if (memory_limit_ && bytes > double(memory_limit_))
+    throw ModelError(cfg_file_, layer.cfg_line,
+                     "[" + std::string(layer.type()) +
+                         "]: the network's outputs and parameters up to this layer need " +
+                         bytes_text(bytes) + ", more than " +
+                         (limit_is_the_machines_
+                              ? "the " + bytes_text(double(memory_limit_)) + " this machine has"
+                              : "the limit of " + bytes_text(double(memory_limit_))));
+}
+
 void Network::resize(int width, int height) {
   if (width < 1 || height < 1)
     throw ModelError(cfg_file_, 0,
                      "cannot resize to " + std::to_string(width) + "x" + std::to_string(height));
+  const int old_width = options_.width, old_height = options_.height;
+  const auto plan_all = [this] {
+    double bytes = 0;
+    for (auto& layer : layers_) plan_layer(*layer, bytes);
+  };
   options_.width = width, options_.height = height;
-  for (size_t i = 0; i < layers_.size(); ++i) {
-    Layer& layer = *layers_[i];
-    for (size_t k = 0; k < layer.sources.size(); ++k) {
-      const int source = layer.sources[k];
-      layer.in_shapes[k] = source < 0 ? input_shape() : layers_[size_t(source)]->out_shape;
-    }
-    layer.plan(layer.in_shapes);
-    outputs_[i].resize(layer.out_shape.size());
+  try {
+    plan_all();
+  } catch (const ModelError&) {  // refused: the network stays as it was, at its old size
+    options_.width = old_width, options_.height = old_height;
+    plan_all();
+    throw;
   }
+  for (size_t i = 0; i < layers_.size(); ++i) outputs_[i].resize(layers_[i]->out_shape.size());
 }
 
 Network Network::from_cfg_file(const std::string& path, size_t memory_limit) {

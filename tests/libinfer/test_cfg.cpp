@@ -269,4 +269,23 @@ TEST(Cfg, AResizedNetworkIsTheCfgAtThatSize) {
   } catch (const ModelError& e) {
     EXPECT_NE(std::string(e.what()).find("[route]"), std::string::npos) << e.what();
   }
+  // Refused, it is still the network at its last size.
+  EXPECT_EQ(net.input_shape().w, 320);
+  net.forward(image.data());
+  const size_t last = net.layers().size() - 1, n = net.layers()[last]->out_shape.size();
+  EXPECT_EQ(std::vector<float>(net.output(last), net.output(last) + n),
+            std::vector<float>(reference.output(last), reference.output(last) + n));
+}
+
+// A resize plans again against the memory limit the network was built under, before allocating.
+TEST(Cfg, AResizeBeyondTheMemoryLimitIsRefusedAndKeepsTheSize) {
+  const std::string small = std::string(kNet) + "[convolutional]\nfilters=16\nsize=3\npad=1\n";
+  Network net = Network::from_cfg(parse_cfg(small, "m.cfg"), 1 << 20);  // 18 KiB at its size
+  EXPECT_EQ(message_of<ModelError>([&] { net.resize(512, 512); }),
+            "m.cfg:5: [convolutional]: the network's outputs and parameters up to this layer "
+            "need 16.0 MiB, more than the limit of 1.0 MiB");
+  EXPECT_EQ(net.input_shape().w, 16);
+  EXPECT_EQ(net.layers()[0]->out_shape.size(), 16u * 16 * 16);
+  net.resize(32, 32);  // 66 KiB: under the limit
+  EXPECT_EQ(net.layers()[0]->out_shape.size(), 16u * 32 * 32);
 }

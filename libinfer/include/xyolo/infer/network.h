@@ -58,7 +58,8 @@ class Network {
 
   // The same parameters on another input size (AlexeyAB's multi-scale training): every layer's
   // shapes are planned again and the output buffers resized; the parameters are kept. Throws
-  // ModelError naming the first layer the size does not fit (a [route] joining two sizes).
+  // ModelError naming the first layer the size does not fit (a [route] joining two sizes, or the
+  // memory limit from_cfg was given), and then leaves the network at its old size.
   void resize(int width, int height);
 
   const NetOptions& options() const { return options_; }
@@ -74,6 +75,11 @@ class Network {
   std::vector<std::vector<float>> outputs_;  // one buffer per layer, sized at planning
   std::vector<const float*> layer_inputs_;   // the layer's sources, for forward
   const std::vector<const float*>& inputs_of(size_t layer, const float* input);
+  // Plans a layer's shapes from its sources' (the layers before it, or the input) and adds its
+  // outputs and parameters to bytes; throws ModelError at the layer that crosses memory_limit_.
+  void plan_layer(Layer& layer, double& bytes) const;
+  size_t memory_limit_ = 0;  // 0: none (where the machine's memory cannot be read)
+  bool limit_is_the_machines_ = true;
   WeightsHeader header_;
   std::string cfg_file_;
 };
