@@ -61,8 +61,24 @@ Placing choose_placement(const AugmentConfig& c, int ow, int oh, std::mt19937_64
   }
   // AlexeyAB: each side's offset ~ U(-jitter x side, +jitter x side), as an int; may pad.
   const int dw = int(j * ow), dh = int(j * oh);
-  const int pleft = dw ? uniform_int(rng, -dw, dw) : 0, pright = dw ? uniform_int(rng, -dw, dw) : 0;
-  const int ptop = dh ? uniform_int(rng, -dh, dh) : 0, pbottom = dh ? uniform_int(rng, -dh, dh) : 0;
+  int pleft = dw ? uniform_int(rng, -dw, dw) : 0, pright = dw ? uniform_int(rng, -dw, dw) : 0;
+  int ptop = dh ? uniform_int(rng, -dh, dh) : 0, pbottom = dh ? uniform_int(rng, -dh, dh) : 0;
+  if (c.geometric.resize != 1) {  // AlexeyAB's resize (his load_data_detection)
+    // Each side of the crop moves by a draw from (r - 1) / 2 of the image outwards (a pad: zoom out
+    // to 1/r) to, for r > 1, (1 - 1/r) / 2 inwards (zoom in to r); left and top share one draw,
+    // right and bottom another, so the scale changes alike on both axes. r < 1 only zooms out.
+    const double r = c.geometric.resize, down = std::min(r, 1 / r), up = std::max(r, 1 / r);
+    const int out_w = int(ow * (1 - 1 / down) / 2), out_h = int(oh * (1 - 1 / down) / 2);
+    const int in_w = r < 1 ? 0 : int(ow * (1 - 1 / up) / 2),
+              in_h = r < 1 ? 0 : int(oh * (1 - 1 / up) / 2);
+    const double near_side = uniform(rng, 0, 1), far_side = uniform(rng, 0, 1);
+    pleft = int(pleft + out_w + near_side * (in_w - out_w));
+    ptop = int(ptop + out_h + near_side * (in_h - out_h));
+    pright = int(pright + out_w + far_side * (in_w - out_w));
+    pbottom = int(pbottom + out_h + far_side * (in_h - out_h));
+    if (ow - pleft - pright <= 0 || oh - ptop - pbottom <= 0)  // his reset of an empty crop
+      pleft = pright = ptop = pbottom = 0;
+  }
   double cw = ow - pleft - pright, ch = oh - ptop - pbottom, x0 = pleft, y0 = ptop;
   const double zoom = uniform(rng, c.geometric.min_scale, c.geometric.max_scale);
   x0 += (cw - cw / zoom) / 2, y0 += (ch - ch / zoom) / 2, cw /= zoom, ch /= zoom;
@@ -247,6 +263,7 @@ void AugmentConfig::validate() const {
     throw std::invalid_argument("output.width and height must be at least 8");
   if (!(geometric.jitter >= 0 && geometric.jitter < 0.5))
     throw std::invalid_argument("geometric.jitter must be in [0, 0.5)");
+  if (!(geometric.resize > 0)) throw std::invalid_argument("geometric.resize must be positive");
   check_probability(geometric.flip, "geometric.flip");
   check_probability(geometric.min_visible, "geometric.min_visible");
   if (!(geometric.min_scale > 0 && geometric.min_scale <= geometric.max_scale))
@@ -291,6 +308,7 @@ AugmentConfig parse_augment_config(const std::string& text, const std::string& f
   get("geometric", "min_scale", c.geometric.min_scale);
   get("geometric", "max_scale", c.geometric.max_scale);
   get("geometric", "min_visible", c.geometric.min_visible);
+  get("geometric", "resize", c.geometric.resize);
   get("photometric", "hue", c.photometric.hue);
   get("photometric", "saturation", c.photometric.saturation);
   get("photometric", "exposure", c.photometric.exposure);

@@ -367,7 +367,9 @@ YoloLayer::YoloLayer(const CfgSection& s) {
   const std::string nms = s.get_string("nms_kind", "default");
   if (nms != "default" && nms != "greedynms")
     s.fail("nms_kind=" + nms + " is not supported (default and greedynms are)");
-  s.ignore({"max", "beta_nms", "resize"});
+  resize = s.get_float("resize", 1);
+  if (!(resize > 0)) s.fail("resize must be positive");
+  s.ignore({"max", "beta_nms"});
   // Bounded so that the counts below cannot overflow; far above any detector's.
   if (total < 1 || total > 4096) s.fail("num must be 1 to 4096");
   if (classes < 1 || classes > 1 << 20) s.fail("classes must be 1 to 2^20");

@@ -18,7 +18,7 @@ dataset::AugmentConfig augment_config_from(const infer::Network& network,
   c.mosaic.probability = net.mosaic ? 0.5 : 0.0;  // AlexeyAB's coin per batch
   for (const auto& layer : network.layers())      // the last [yolo] wins
     if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get()))
-      c.geometric.jitter = yolo->jitter;
+      c.geometric.jitter = yolo->jitter, c.geometric.resize = yolo->resize;
   c.validate();
   return c;
 }

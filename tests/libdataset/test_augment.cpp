@@ -1,3 +1,4 @@
+#include <array>
 #include <functional>
 #include <set>
 
@@ -88,6 +89,44 @@ TEST(Augment, FlipAndZoomMoveBoxesExactly) {
   EXPECT_NEAR(out.boxes[0].cy, (.55 - .5) * 2 + .5, 1e-12);
   EXPECT_NEAR(out.boxes[0].w, .2, 1e-12);
   EXPECT_NEAR(out.boxes[0].h, .2, 1e-12);
+}
+
+// AlexeyAB's resize (his load_data_detection): the crop's sides move by a draw between
+// (r - 1) / 2 of the side outwards and (1 - 1/r) / 2 inwards, left and top by one draw, right and
+// bottom by another. A box at the centre gives the crop back: its width is 64 / crop width.
+TEST(Augment, ResizeScalesBothAxesAlikeWithinAlexeyABsRange) {
+  const auto crops = [](double resize, int count) {
+    AugmentConfig config = AugmentConfig{}.geometric_only();
+    config.geometric = {0, 0, 1, 1, 0, resize};  // no jitter, flip or zoom
+    config.output.width = 640, config.output.height = 480;
+    std::mt19937_64 rng(3);
+    const Sample centred = marker_sample({0, .5, .5, .1, .1});
+    std::vector<std::array<double, 4>> out;  // left, top, width, height of the crop, in px
+    for (int i = 0; i < count; ++i) {
+      const Sample s = augment(centred, config, rng);
+      EXPECT_EQ(s.boxes.size(), 1u);
+      if (s.boxes.empty()) return out;
+      const LabelBox& b = s.boxes[0];
+      const double width = 64 / b.w, height = 48 / b.h;
+      out.push_back({320 - b.cx * width, 240 - b.cy * height, width, height});
+    }
+    return out;
+  };
+  double leftmost = 1e9, rightmost = -1e9;
+  for (const auto& [left, top, width, height] : crops(2, 100)) {
+    // r = 2: each side from 320 px out (a pad: zoom out to 1/2) to 160 px in (zoom in to 2).
+    EXPECT_GE(left, -320 - 1e-6);
+    EXPECT_LE(left, 160 + 1e-6);
+    EXPECT_GE(width, 320 - 1e-6);
+    EXPECT_LE(width, 1280 + 1e-6);
+    EXPECT_NEAR(left / 640, top / 480, 1. / 480 + 1. / 640);  // one draw for both axes
+    EXPECT_NEAR(width / 640, height / 480, 2 * (1. / 480 + 1. / 640));
+    leftmost = std::min(leftmost, left), rightmost = std::max(rightmost, left);
+  }
+  EXPECT_LT(leftmost, -280);  // the range is reached at both ends
+  EXPECT_GT(rightmost, 120);
+  for (const auto& crop : crops(.5, 20)) EXPECT_GE(crop[2], 640 - 1e-6);  // r < 1 only zooms out
+  for (const auto& crop : crops(1, 5)) EXPECT_NEAR(crop[2], 640, 1e-9);   // 1: off
 }
 
 TEST(Augment, BoxCornersMatchTheTransformedMarker) {

@@ -141,4 +141,10 @@ TEST(AugmentFromCfg, TheProjectsCfgMapsOntoTheAugmentation) {
   cfg.replace(cfg.find("[net]"), 5, "[net]\nmosaic=1");
   EXPECT_DOUBLE_EQ(
       augment_config_from(Network::from_cfg(parse_cfg(cfg, "xyolo.cfg"))).mosaic.probability, .5);
+  // AlexeyAB's resize (yolov4-tiny.cfg's 1.5), read from the last [yolo] as jitter is.
+  EXPECT_DOUBLE_EQ(a.geometric.resize, 1);
+  cfg.replace(cfg.rfind("jitter=.2"), 9, "jitter=.2\nresize=1.5");
+  EXPECT_FLOAT_EQ(
+      float(augment_config_from(Network::from_cfg(parse_cfg(cfg, "xyolo.cfg"))).geometric.resize),
+      1.5f);
 }

@@ -134,7 +134,7 @@ class RouteLayer : public Layer {
 // deltas). Where a key is absent, the original Darknet's loss applies: its factors are 1, not
 // AlexeyAB's iou_normalizer default of 0.75, which applies only with an IoU loss (a key only
 // AlexeyAB's darknet has). nms_kind may be default or greedynms, which is our NMS (beta_nms
-// belongs to diounms); resize, AlexeyAB's scale jitter of the training images, is not applied.
+// belongs to diounms). jitter and resize (AlexeyAB's scale jitter) are the training loader's.
 enum class IouLoss { mse, iou, giou, diou, ciou };
 
 class YoloLayer : public Layer {
@@ -151,6 +151,7 @@ class YoloLayer : public Layer {
   // AlexeyAB's multi-scale training (read from the last [yolo]): 0 off; 1 every 10 iterations a
   // size from 1/1.4 to 1.4 times the cfg's; another positive value is that factor instead of 1.4.
   float random = 0;
+  float resize = 1;  // AlexeyAB's scale jitter of the training images, read from the last [yolo]
   float scale_x_y = 1, iou_thresh = 1, iou_normalizer = 1, obj_normalizer = 1, cls_normalizer = 1;
   IouLoss iou_loss = IouLoss::mse;
   float max_delta = 3.4028235e38f;  // AlexeyAB's FLT_MAX: no bound
