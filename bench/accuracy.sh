@@ -18,11 +18,15 @@
 #                      cfg, and BASE in `train:` its model folder (e.g. `--init-from BASE`)
 #   budget: 5m         this recipe's budget (default: --budget)
 #   convert: --foot-side-scale 2   `xyolo convert` flags of the recipe's data (and test labels)
+#   synth: --size 320x416   `xyolo synth` flags of the base's 2,000 flat synthetic scenes (default:
+#                      synth's own, 416x320 landscape; robocup_ml's frames are 608x800 portrait)
 #   train-on: v100     what the run trains on: bv (B + V, default), v100 (100 images of V), r10
 #                      (10% of B + V), or none (the base itself is scored: no fine-tuning)
-#   base-on: m         what the base trains on: bs (B + synthetic, default), s (2,000 flat synthetic
-#                      scenes only) or m (2,000 mesh scenes of examples/scenes/robocup-ml.yaml only);
-#                      s and m bases hold no real image, so one base serves every fold
+#   base-on: m         what the base trains on: bs (B + synthetic, default), bsb (the same with B
+#                      listed as often as matches the synthetic count), b (B only), s (2,000
+#                      flat synthetic scenes only) or m (2,000 mesh scenes of
+#                      examples/scenes/robocup-ml.yaml only); s and m bases hold no real image, so
+#                      one base serves every fold
 # Each fold puts whole sessions in three parts: test T, venue V (>= 100 images) and base B. Screening
 # runs train on B + V and are scored on T with `xyolo eval` (mAP@0.5, per-class AP, F1 at the
 # model's threshold). Every run is rerun by the command its folder's command.txt holds. Finished
@@ -87,18 +91,27 @@ ensure_data() {
       -o "$dir/synth-mesh-ds.tmp" --quiet $flags > /dev/null
     mv "$dir/synth-mesh-ds.tmp" "$dir/synth-mesh-ds"
   fi
-  if [ ! -f "$dir/synth-ds/obj.data" ]; then
-    [ -f "$out/synth/annotations.yaml" ] || "$x" synth -n 2000 --seed 1001 -o "$out/synth" --quiet
-    rm -rf "$dir/synth-ds.tmp"
-    "$x" convert "$out/synth/annotations.yaml" --images "$out/synth/images" --test-fraction 0 \
-      -o "$dir/synth-ds.tmp" --quiet $flags > /dev/null
-    mv "$dir/synth-ds.tmp" "$dir/synth-ds"
-  fi
+  ensure_synth "$dir" "$flags" ""
+}
+# ensure_synth DIR CONVERT_FLAGS SYNTH_FLAGS: DIR/synth-ds$(synth_tag SYNTH_FLAGS), the fold bases'
+# flat synthetic scenes drawn with SYNTH_FLAGS.
+synth_tag() { if [ -n "$1" ]; then echo "-synth-$(echo "$1" | md5sum | cut -c1-8)"; fi; }
+ensure_synth() {
+  local dir=$1 flags=$2 synth_flags=$3 tag
+  tag=$(synth_tag "$synth_flags")
+  [ -f "$dir/synth-ds$tag/obj.data" ] && return
+  [ -f "$out/synth$tag/annotations.yaml" ] ||
+    "$x" synth -n 2000 --seed 1001 $synth_flags -o "$out/synth$tag" --quiet
+  rm -rf "$dir/synth-ds$tag.tmp"
+  "$x" convert "$out/synth$tag/annotations.yaml" --images "$out/synth$tag/images" --test-fraction 0 \
+    -o "$dir/synth-ds$tag.tmp" --quiet $flags > /dev/null
+  mv "$dir/synth-ds$tag.tmp" "$dir/synth-ds$tag"
 }
 data_folder() {  # data_folder FLAGS: where a conversion with FLAGS lives
   if [ -z "$1" ]; then echo "$out/data"; else echo "$out/data-$(echo "$1" | md5sum | cut -c1-8)"; fi
 }
-make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V), r10 (10% of B + V), bs (B + synthetic), s / m (flat / mesh synthetic only); test T
+make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V), r10 (10% of B + V), bs (B + synthetic), bsb (B repeated + synthetic), s / m (flat / mesh synthetic only); test T
+  # The flat synthetic scenes are those of $synth_tag (run_one sets it).
   local k=$1 part=$2 dir=$3 parts test venue
   parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
   [ -f "$dir/obj.data" ] && return
@@ -106,7 +119,7 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   ln -sfn "$data/all/images" "$dir.tmp/images"
   ln -sfn "$data/all/labels" "$dir.tmp/labels"
   # A dataset names only files inside its folder: the synthetic sets are linked in.
-  ln -sfn "$data/synth-ds" "$dir.tmp/synth"
+  ln -sfn "$data/synth-ds${synth_tag:-}" "$dir.tmp/synth"
   ln -sfn "$data/synth-mesh-ds" "$dir.tmp/synth-mesh"
   cp "$data/all/obj.names" "$dir.tmp/"
   printf 'classes = 2\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\nbackup = backup/\n' > "$dir.tmp/obj.data"
@@ -117,13 +130,19 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   case $part in
     b) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
     bs) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
-        sed "s|^|synth/|" "$data/synth-ds/train.txt" >> "$dir.tmp/train.txt" ;;
+        sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" >> "$dir.tmp/train.txt" ;;
+    bsb) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/b.txt"
+         # B listed as many times as it takes to match the synthetic scenes' count
+         local copies=$(( ($(wc -l < "$data/synth-ds${synth_tag:-}/train.txt") + $(wc -l < "$dir.tmp/b.txt") / 2) / $(wc -l < "$dir.tmp/b.txt") ))
+         for _ in $(seq "$copies"); do cat "$dir.tmp/b.txt"; done > "$dir.tmp/train.txt"
+         sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" >> "$dir.tmp/train.txt"
+         rm "$dir.tmp/b.txt" ;;
     v100) grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" |  # 100 of V, in a fixed shuffle
           shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt" ;;
     r10) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/bv.txt"  # 10% of B + V, fixed shuffle
          shuf -n $(( ($(wc -l < "$dir.tmp/bv.txt") + 9) / 10 )) --random-source=<(yes) "$dir.tmp/bv.txt" > "$dir.tmp/train.txt"
          rm "$dir.tmp/bv.txt" ;;
-    s) sed "s|^|synth/|" "$data/synth-ds/train.txt" > "$dir.tmp/train.txt" ;;
+    s) sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" > "$dir.tmp/train.txt" ;;
     m) sed "s|^|synth-mesh/|" "$data/synth-mesh-ds/train.txt" > "$dir.tmp/train.txt" ;;
     *) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
   esac
@@ -189,28 +208,36 @@ train_run() {
 }
 
 run_one() {  # run_one RECIPE_FILE FOLD
-  local recipe=$1 k=$2 name dir ds base base_model="" part data conversion
+  local recipe=$1 k=$2 name dir ds base base_model="" part data conversion synth_tag
   name=$(basename "$recipe" .recipe)
   dir=$out/runs/$name/fold$k
   [ -f "$dir/eval.json" ] && return
   conversion=$(recipe_value "$recipe" convert)
   data=$(data_folder "$conversion")  # make_fold reads it
   ensure_data "$data" "$conversion"
+  synth_tag=$(synth_tag "$(recipe_value "$recipe" synth)")  # make_fold reads it
   base=$(recipe_value "$recipe" base)
   if [ -n "$base" ]; then  # the fold's base, trained once per base recipe and budget
     local base_recipe base_dir base_on
     base_recipe=$(recipe_file "${base% *}")
     base_on=$(recipe_value "$recipe" base-on); base_on=${base_on:-bs}
     base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }$(basename "$data" | sed 's/^data//')
-    if [ "$base_on" = bs ]; then base_dir=$base_dir/fold$k; else base_dir=$base_dir-$base_on/all-folds; fi
+    local base_data=$base_on  # the base's dataset: fold$k-$base_data
+    case $base_on in  # bases of real images are the fold's own; synthetic-only bases serve every fold
+      bs) base_dir=$base_dir$synth_tag/fold$k; base_data=bs$synth_tag ;;
+      bsb) base_dir=$base_dir$synth_tag-bsb/fold$k; base_data=bsb$synth_tag ;;
+      b) base_dir=$base_dir-b/fold$k ;;
+      s) base_dir=$base_dir-s$synth_tag/all-folds; base_data=s$synth_tag ;;
+      *) base_dir=$base_dir-$base_on/all-folds ;;
+    esac
     base_model=$base_dir/run/model
     # Bases that serve every fold are trained by one job: the others wait for its `done`.
-    if [ "$base_on" != bs ] && ! mkdir "$base_dir.lock" 2> /dev/null; then
+    if [[ $base_dir == */all-folds ]] && ! mkdir "$base_dir.lock" 2> /dev/null; then
       while [ ! -f "$base_dir/done" ] && [ -d "$base_dir.lock" ]; do sleep 10; done
     fi
     if [ ! -f "$base_dir/done" ]; then
-      make_fold "$k" "$base_on" "$data/fold$k-$base_on"
-      train_run "$base_recipe" "$k" "$base_dir" "$data/fold$k-$base_on" "${base#* }" ||
+      make_fold "$k" "$base_on" "$data/fold$k-$base_data"
+      train_run "$base_recipe" "$k" "$base_dir" "$data/fold$k-$base_data" "${base#* }" ||
         { rmdir "$base_dir.lock" 2> /dev/null; echo "$name fold $k: the base failed (see $base_dir/train.log)" >&2; return; }
       touch "$base_dir/done"
     fi
@@ -242,6 +269,7 @@ for recipe in "$@"; do
   recipe=$(recipe_file "$recipe")
   conversion=$(recipe_value "$recipe" convert)
   ensure_data "$(data_folder "$conversion")" "$conversion"
+  ensure_synth "$(data_folder "$conversion")" "$conversion" "$(recipe_value "$recipe" synth)"
   for k in ${folds//,/ }; do queue+=("$recipe $k"); done
 done
 for item in "${queue[@]}"; do
