@@ -20,7 +20,7 @@ namespace {
 
 struct AnchorOptions {
   std::string dataset, size = "256x256", out, xnor, network;
-  int count = 6;
+  int count = 6;  // anchors: -n; init-cfg --anchors (0: the network's own count)
   uint64_t seed = 1;
   bool default_anchors = false;
 };
@@ -45,13 +45,8 @@ std::string read_network_cfg(const std::string& path) {
 dataset::Anchors dataset_anchors(const AnchorOptions& o, int width, int height, int count) {
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
-  const dataset::Export data = dataset::read_darknet(o.dataset, read);
-  const std::vector<std::string> names = dataset::class_names_of(data);
-  std::vector<dataset::BoxSize> sizes;
-  for (const auto& image : data.images)
-    for (const auto& b : dataset::boxes_of(image, names))
-      if (b.w > 0 && b.h > 0) sizes.push_back({b.w * width, b.h * height});
-  return dataset::kmeans_anchors(sizes, count, o.seed);
+  return dataset::kmeans_anchors(
+      dataset::box_sizes_at(dataset::read_darknet(o.dataset, read), width, height), count, o.seed);
 }
 
 int run_anchors(const AnchorOptions& o) {
@@ -76,8 +71,9 @@ int run_init_cfg(const AnchorOptions& o) {
                                            : &train::family_member(o.network);  // throws
   train::XyoloCfgOptions cfg;
   cfg.base = member ? std::string(train::xyolo_example_cfg()) : read_network_cfg(o.network);
-  const int count = train::anchor_count(cfg.base);
-  if (count < 1) throw std::invalid_argument(o.network + ": no [yolo] layer with num=");
+  const int own_count = train::anchor_count(cfg.base);
+  if (own_count < 1) throw std::invalid_argument(o.network + ": no [yolo] layer with num=");
+  const int count = o.count > 0 ? o.count : own_count;
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
   cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
@@ -134,6 +130,12 @@ void add_anchors(CLI::App& app, Run& run) {
                     train::default_member().name +
                     ", with xyolo train's default recipe) or a YOLO v3 cfg to adapt");
   s->add_flag("--default-anchors", i->default_anchors, "keep the network's own anchors");
+  i->count = 0;
+  s->add_option(
+       "--anchors", i->count,
+       "how many anchors, shared evenly among the heads (default: the network's own count)")
+      ->check(CLI::PositiveNumber)
+      ->excludes("--default-anchors");
   s->add_option("--seed", i->seed, "k-means seed")->capture_default_str();
   s->callback([i, &run] { run = [i] { return run_init_cfg(*i); }; });
 }

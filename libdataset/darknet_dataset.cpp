@@ -39,4 +39,13 @@ std::vector<LabelBox> boxes_of(const ImageEntry& image, const std::vector<std::s
   return boxes;
 }
 
+std::vector<BoxSize> box_sizes_at(const Export& data, int width, int height) {
+  const std::vector<std::string> names = class_names_of(data);
+  std::vector<BoxSize> sizes;
+  for (const auto& image : data.images)
+    for (const auto& b : boxes_of(image, names))
+      if (b.w > 0 && b.h > 0) sizes.push_back({b.w * width, b.h * height});
+  return sizes;
+}
+
 }  // namespace xyolo::dataset

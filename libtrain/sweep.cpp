@@ -38,9 +38,16 @@ bool parse_input(const std::string& text, int& width, int& height) {
   return width >= 32 && height >= 32 && width % 32 == 0 && height % 32 == 0;
 }
 
-// network, input and augment choose what xyolo train is given; every other name is a cfg key.
+// network, input, augment and anchors choose the trial's network and what xyolo train is given;
+// every other name is a cfg key.
 bool is_train_option(const std::string& name) {
-  return name == "network" || name == "input" || name == "augment";
+  return name == "network" || name == "input" || name == "augment" || name == "anchors";
+}
+
+bool parse_count(const std::string& text, int& count) {
+  std::istringstream in(text);
+  char rest = 0;
+  return (in >> count) && !(in >> rest) && count > 0;
 }
 
 // A cfg parameter's address: "learning_rate" -> net/-1/learning_rate, "yolo.iou_loss" ->
@@ -156,11 +163,14 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
       if (name == "input" && !parse_input(v, w, h))
         throw dataset::InputError(
             {file, line}, "input '" + v + "': expected WxH, both multiples of 32 (e.g. 320x256)");
+      if (name == "anchors" && !parse_count(v, w))
+        throw dataset::InputError({file, line},
+                                  "anchors '" + v + "': expected how many (a positive integer)");
       if (!is_train_option(name) && !parse_address(name, address))
         throw dataset::InputError({file, line},
                                   "parameter '" + name +
-                                      "': expected network, input, augment, KEY, SECTION.KEY "
-                                      "or SECTION.N.KEY");
+                                      "': expected network, input, augment, anchors, KEY, "
+                                      "SECTION.KEY or SECTION.N.KEY");
     }
     parameters.push_back({line, name, texts});
   }
@@ -217,32 +227,47 @@ std::vector<Trial> sample_trials(const SweepSpace& space) {
   return trials;
 }
 
-TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes) {
+TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes,
+                       const std::vector<dataset::BoxSize>& box_fractions) {
+  const auto fail_at = [&](const std::string& name, const std::string& message) {
+    const auto k = std::find_if(space.parameters.begin(), space.parameters.end(),
+                                [&](auto& p) { return p.first == name; }) -
+                   space.parameters.begin();
+    throw dataset::InputError({space.file, space.parameter_lines[size_t(k)]},
+                              "parameter '" + name + "': " + message);
+  };
   TrialSetup setup;
   setup.network = space.network;
   setup.augment = kDefaultAugment;
   XyoloCfgOptions o;
   o.classes = classes;
+  int anchors = 0;
   for (const auto& [name, value] : trial.values) {
     if (name == "network") setup.network = value;
     if (name == "input") parse_input(value, o.width, o.height);
     if (name == "augment") setup.augment = value;
+    if (name == "anchors") parse_count(value, anchors);
   }
-  setup.cfg_text = member_cfg(family_member(setup.network), o);
+  try {
+    if (anchors > 0) {  // k-means on the dataset's boxes at the trial's input size, as init-cfg
+      std::vector<dataset::BoxSize> sizes;
+      for (const auto& b : box_fractions) sizes.push_back({b.w * o.width, b.h * o.height});
+      o.anchors = dataset::kmeans_anchors(sizes, anchors).anchors;
+    }
+    setup.cfg_text = member_cfg(family_member(setup.network), o);
+  } catch (const std::invalid_argument& e) {  // too few boxes, or heads that cannot share them
+    if (anchors == 0) throw;
+    fail_at("anchors", e.what());
+  }
   for (size_t k = 0; k < trial.values.size(); ++k) {
     const std::string& name = trial.values[k].first;    // not a structured binding: lambdas
     const std::string& value = trial.values[k].second;  // capture it only from C++20 on
     CfgAddress a;
     if (is_train_option(name) || !parse_address(name, a)) continue;
-    if (set_cfg_key(setup.cfg_text, a.section, a.index, a.key, value) == 0) {
-      const auto line = std::find_if(space.parameters.begin(), space.parameters.end(),
-                                     [&](auto& p) { return p.first == name; }) -
-                        space.parameters.begin();
-      throw dataset::InputError(
-          {space.file, space.parameter_lines[size_t(line)]},
-          "parameter '" + name + "': " + setup.network + "'s cfg has no [" + a.section + "]" +
-              (a.index >= 0 ? " number " + std::to_string(a.index) + " (counted from 0)" : ""));
-    }
+    if (set_cfg_key(setup.cfg_text, a.section, a.index, a.key, value) == 0)
+      fail_at(name,
+              setup.network + "'s cfg has no [" + a.section + "]" +
+                  (a.index >= 0 ? " number " + std::to_string(a.index) + " (counted from 0)" : ""));
   }
   return setup;
 }

@@ -214,9 +214,11 @@ void Sweep::open() {
   // Every trial's cfg is made before anything is written: a bad parameter leaves no folder.
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
-  const int classes = int(dataset::class_names_of(dataset::read_darknet(o_.dataset, read)).size());
+  const dataset::Export data = dataset::read_darknet(o_.dataset, read);
+  const int classes = int(dataset::class_names_of(data).size());
+  const std::vector<dataset::BoxSize> box_fractions = dataset::box_sizes_at(data, 1, 1);
   trials_ = sample_trials(space_);
-  for (const Trial& t : trials_) setups_.push_back(trial_setup(space_, t, classes));
+  for (const Trial& t : trials_) setups_.push_back(trial_setup(space_, t, classes, box_fractions));
   if (!o_.resume) {
     fs::create_directories(p_.dir);
     fs::copy_file(o_.space_file, p_.dir / "space.yaml.tmp", fs::copy_options::overwrite_existing);

@@ -35,6 +35,40 @@ void drop_xnor(std::vector<std::string>& lines) {
   lines.erase(std::remove(lines.begin(), lines.end(), std::string("xnor=1")), lines.end());
 }
 
+int first_mask(const std::vector<std::string>& yolo_section) {
+  for (const auto& line : yolo_section)
+    if (trimmed_key(line) == "mask") return std::stoi(line.substr(line.find('=') + 1));
+  return 0;
+}
+
+// Another anchor count shared among the heads: `anchors` / heads each, the head that held the
+// base's larger anchors taking the larger ones (masks index anchors sorted by area, smallest
+// first). Rewrites num= and mask= of every [yolo]; the heads' filters follow from the masks.
+void share_anchors(std::vector<std::vector<std::string>>& sections, int anchors) {
+  std::vector<size_t> heads;
+  for (size_t s = 0; s < sections.size(); ++s)
+    if (!sections[s].empty() && sections[s][0] == "[yolo]") heads.push_back(s);
+  const int count = int(heads.size());
+  if (count == 0 || anchors % count != 0)
+    throw std::invalid_argument("the network's " + std::to_string(count) +
+                                " [yolo] heads cannot share " + std::to_string(anchors) +
+                                " anchors: give a multiple of " + std::to_string(count));
+  std::vector<size_t> by_size = heads;
+  std::stable_sort(by_size.begin(), by_size.end(), [&](size_t a, size_t b) {
+    return first_mask(sections[a]) < first_mask(sections[b]);
+  });
+  const int each = anchors / count;
+  for (int rank = 0; rank < count; ++rank) {
+    std::string mask;
+    for (int k = rank * each; k < (rank + 1) * each; ++k)
+      mask += (mask.empty() ? "" : ",") + std::to_string(k);
+    for (auto& line : sections[by_size[size_t(rank)]]) {
+      if (trimmed_key(line) == "mask") line = "mask = " + mask;
+      if (trimmed_key(line) == "num") line = "num=" + std::to_string(anchors);
+    }
+  }
+}
+
 }  // namespace
 
 int anchor_count(std::string_view cfg) {
@@ -90,10 +124,6 @@ int set_cfg_key(std::string& cfg, const std::string& section, int index, const s
 std::string xyolo_cfg(const XyoloCfgOptions& o) {
   if (o.classes < 1) throw std::invalid_argument("a cfg needs at least one class");
   const std::string base = o.base.empty() ? std::string(xyolo_example_cfg()) : o.base;
-  const int count = anchor_count(base);
-  if (!o.anchors.empty() && int(o.anchors.size()) != count)
-    throw std::invalid_argument("the network has " + std::to_string(count) + " anchors, got " +
-                                std::to_string(o.anchors.size()));
   // Sections as lists of lines, so a head's output convolution can be found from its [yolo].
   std::vector<std::vector<std::string>> sections(1);
   std::istringstream in{base};
@@ -101,6 +131,8 @@ std::string xyolo_cfg(const XyoloCfgOptions& o) {
     if (!line.empty() && line[0] == '[') sections.emplace_back();
     sections.back().push_back(line);
   }
+  if (!o.anchors.empty() && int(o.anchors.size()) != anchor_count(base))
+    share_anchors(sections, int(o.anchors.size()));
   bool first_head = true;
   for (size_t s = 0; s < sections.size(); ++s) {
     auto& lines = sections[s];

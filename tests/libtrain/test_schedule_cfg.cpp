@@ -175,9 +175,33 @@ TEST(XyoloCfg, AnotherNetworkWithThreeHeads) {
       EXPECT_EQ(yolo->in_shapes[0].c, (4 + 5) * 3);
     }
   EXPECT_EQ(heads, 3);
-  o.anchors.resize(6);
-  EXPECT_NE(message_of<std::invalid_argument>([&] { xyolo_cfg(o); }).find("has 9 anchors, got 6"),
-            std::string::npos);
+  o.anchors.resize(7);
+  EXPECT_EQ(message_of<std::invalid_argument>([&] { xyolo_cfg(o); }),
+            "the network's 3 [yolo] heads cannot share 7 anchors: give a multiple of 3");
+}
+
+// Another anchor count (a sweep's `anchors`, init-cfg --anchors): shared evenly among the heads,
+// the coarse head (the base's larger anchors, mask 3,4,5) keeping the larger ones.
+TEST(XyoloCfg, AnotherAnchorCountIsSharedAmongTheHeads) {
+  XyoloCfgOptions o;
+  o.anchors = {{2, 2}, {4, 3}, {8, 8}, {30, 30}};
+  const std::string four = xyolo_cfg(o);
+  EXPECT_EQ(anchor_count(four), 4);
+  infer::Network net = network_of(four);
+  std::vector<std::vector<int>> masks;
+  for (const auto& layer : net.layers())
+    if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get())) {
+      masks.push_back(yolo->mask);
+      EXPECT_EQ(yolo->anchors, (std::vector<float>{2, 2, 4, 3, 8, 8, 30, 30}));
+      EXPECT_EQ(yolo->in_shapes[0].c, (2 + 5) * 2);
+    }
+  EXPECT_EQ(masks, (std::vector<std::vector<int>>{{2, 3}, {0, 1}}));
+  for (int k = 7; k <= 10; ++k) o.anchors.push_back({double(8 * k), double(8 * k)});
+  EXPECT_EQ(anchor_count(xyolo_cfg(o)), 8);
+  EXPECT_NO_THROW(network_of(xyolo_cfg(o)));
+  o.anchors.pop_back();
+  EXPECT_EQ(message_of<std::invalid_argument>([&] { xyolo_cfg(o); }),
+            "the network's 2 [yolo] heads cannot share 7 anchors: give a multiple of 2");
 }
 
 TEST(Anchors, KMeansFindsTheClusters) {

@@ -1,12 +1,14 @@
 // The sweep's pieces (issue 18): its space file and errors, the trials it samples, their cfgs,
 // and the successive-halving and Pareto decisions. Running trials: tests/apps/test_sweep.cpp.
 #include <set>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
 #include "test_support.h"
 #include "xyolo/dataset/error.h"
 #include "xyolo/train/sweep.h"
+#include "xyolo/train/xyolo_cfg.h"
 
 using namespace xyolo::train;
 using xyolo::testing::message_of;
@@ -64,7 +66,7 @@ TEST(SweepSpace, EveryMistakeIsOneLineAtItsLine) {
             "space.yaml:2: a random search needs trials: N");
   EXPECT_EQ(error_of("iterations: 9\nparameters:\n  convolutional.x.filters: [1]\n"),
             "space.yaml:3: parameter 'convolutional.x.filters': expected network, input, augment, "
-            "KEY, SECTION.KEY or SECTION.N.KEY");
+            "anchors, KEY, SECTION.KEY or SECTION.N.KEY");
   EXPECT_EQ(error_of("iterations: 9\nparameters:\n  burn_in: []\n").rfind("space.yaml:3: ", 0), 0u);
 }
 
@@ -103,6 +105,58 @@ TEST(SweepTrials, ATrialsCfgHasItsValues) {
   EXPECT_NE(message_of<xyolo::dataset::InputError>([&] {
               trial_setup(bad, sample_trials(bad)[0], 2);
             }).rfind("b.yaml:3: parameter 'convolutional.99.filters': ", 0),
+            std::string::npos);
+}
+
+namespace {
+
+// The numbers of a cfg's first "anchors = " line.
+std::vector<double> anchors_of(const std::string& cfg) {
+  const size_t at = cfg.find("anchors = ");
+  std::istringstream line(cfg.substr(at + 10, cfg.find('\n', at) - at - 10));
+  std::vector<double> numbers;
+  for (std::string number; std::getline(line, number, ',');) numbers.push_back(std::stod(number));
+  return numbers;
+}
+
+}  // namespace
+
+// `anchors` is a count: each trial's anchors are k-means of the dataset's boxes at its input size,
+// shared among the heads; a count the heads or the boxes cannot give is one line at the parameter.
+TEST(SweepTrials, TheAnchorCountIsAParameter) {
+  const SweepSpace s = parse_sweep_space(
+      "iterations: 9\nparameters:\n  input: [256x256, 512x256]\n  anchors: [4, 8]\n", "a.yaml");
+  std::vector<xyolo::dataset::BoxSize> boxes;  // four clusters, as fractions of the image
+  for (int k = 0; k < 40; ++k) {
+    const double side = .02 * (1 << (k % 4)) * (1 + .01 * (k % 7));
+    boxes.push_back({side, side});
+  }
+  const std::vector<Trial> trials = sample_trials(s);
+  ASSERT_EQ(trials.size(), 4u);
+  const TrialSetup four = trial_setup(s, trials[0], 2, boxes);  // 256x256, 4 anchors
+  EXPECT_EQ(anchor_count(four.cfg_text), 4);
+  EXPECT_NE(four.cfg_text.find("mask = 2,3"), std::string::npos);
+  EXPECT_NE(four.cfg_text.find("mask = 0,1"), std::string::npos);
+  // The clusters' sides at 256 px: 5.3, 10.6, 21.2, 42.4 (the cfg holds whole pixels).
+  const std::vector<double> square = anchors_of(four.cfg_text);
+  ASSERT_EQ(square.size(), 8u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_NEAR(square[size_t(2 * k)], 5.3 * (1 << k), .6 * (1 << k)) << k;
+    EXPECT_EQ(square[size_t(2 * k)], square[size_t(2 * k + 1)]) << k;
+  }
+  const std::vector<double> wide = anchors_of(trial_setup(s, trials[2], 2, boxes).cfg_text);
+  ASSERT_EQ(wide.size(), 8u);  // 512x256: the same boxes twice as wide
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(wide[size_t(2 * k)], 2 * square[size_t(2 * k)], 1.01);
+  EXPECT_EQ(anchor_count(trial_setup(s, trials[1], 2, boxes).cfg_text), 8);
+  const SweepSpace odd =
+      parse_sweep_space("iterations: 9\nparameters:\n  anchors: [5]\n", "o.yaml");
+  EXPECT_EQ(message_of<xyolo::dataset::InputError>(
+                [&] { trial_setup(odd, sample_trials(odd)[0], 2, boxes); }),
+            "o.yaml:3: parameter 'anchors': the network's 2 [yolo] heads cannot share 5 anchors: "
+            "give a multiple of 2");
+  EXPECT_NE(message_of<xyolo::dataset::InputError>([&] {
+              parse_sweep_space("iterations: 9\nparameters:\n  anchors: [0]\n", "z.yaml");
+            }).find("z.yaml:3: anchors '0': expected how many"),
             std::string::npos);
 }
 

@@ -26,6 +26,8 @@
 #include <utility>
 #include <vector>
 
+#include "xyolo/dataset/anchors.h"
+
 namespace xyolo::train {
 
 // A search space (schemas/sweep-space.schema.json). A parameter's name says what it sets:
@@ -72,14 +74,17 @@ struct Trial {
 std::vector<Trial> sample_trials(const SweepSpace& space);
 
 // What a trial trains: its cfg for the dataset's classes, its network (whose shipped base it
-// starts from) and the augmentation. Throws InputError at the parameter's line for a section or
-// index the cfg does not have.
+// starts from) and the augmentation. An `anchors` parameter (a count) takes k-means anchors of
+// box_fractions (the dataset's box sizes as fractions of the image) at the trial's input size.
+// Throws InputError at the parameter's line for a section or index the cfg does not have, or an
+// anchor count its boxes or heads cannot give.
 struct TrialSetup {
   std::string cfg_text;
   std::string network;
   std::string augment;
 };
-TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes);
+TrialSetup trial_setup(const SweepSpace& space, const Trial& trial, int classes,
+                       const std::vector<dataset::BoxSize>& box_fractions = {});
 
 // What a trial has reached, read back from its folders.
 struct TrialResult {

@@ -34,8 +34,10 @@ int anchor_count(std::string_view cfg);
 int set_cfg_key(std::string& cfg, const std::string& section, int index, const std::string& key,
                 const std::string& value);
 
-// Throws std::invalid_argument when classes < 1 or the anchor count is not the base's num (xYOLO:
-// 6). XnorLayers::kPaper keeps the base's own xnor=1 lines; kFloatP drops the first head's.
+// Anchors of another count than the base's num (xYOLO: 6) are shared evenly among its [yolo] heads,
+// the head that held the larger anchors taking the larger ones. Throws std::invalid_argument when
+// classes < 1 or the heads cannot share the count evenly. XnorLayers::kPaper keeps the base's own
+// xnor=1 lines; kFloatP drops the first head's.
 std::string xyolo_cfg(const XyoloCfgOptions& options);
 
 }  // namespace xyolo::train
