@@ -35,14 +35,24 @@ InputSize multi_scale_size_for(const MultiScale& scale, double r) {
   return size;
 }
 
+constexpr int kFinalIterations = 100;  // at the largest size
+
 InputSize multi_scale_size(const MultiScale& scale, uint64_t seed, int iteration, int planned) {
   if (!scale.on()) return scale.cfg;
   const int block = iteration / 10;
-  if (block == 0 || (planned > 0 && block * 10 > planned - 100)) return scale.largest();
+  if (block == 0 || (planned > 0 && block * 10 > planned - kFinalIterations))
+    return scale.largest();
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + uint64_t(block));
   double r = std::uniform_real_distribution<double>(1, std::max(1.0, scale.factor))(rng);
   if (rng() % 2) r = 1 / r;
   return multi_scale_size_for(scale, r);
+}
+
+double final_block_extra_seconds(const MultiScale& scale, double per_iteration,
+                                 double mean_pixels) {
+  if (!scale.on() || !(mean_pixels > 0)) return 0;
+  const double largest = double(scale.largest().width) * scale.largest().height;
+  return kFinalIterations * per_iteration * std::max(0.0, largest / mean_pixels - 1);
 }
 
 }  // namespace xyolo::train

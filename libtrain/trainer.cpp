@@ -134,6 +134,7 @@ class Run {
   std::vector<int> iterations_;
   std::vector<double> losses_, avg_losses_;
   std::vector<double> step_seconds_;
+  std::vector<double> step_pixels_;  // the input's pixels at each of those steps (multi-scale)
   // Whole turns of the training loop without their evaluations (steps, logging, charts,
   // checkpoints): what the plan divides the budget by.
   std::vector<double> turn_seconds_;
@@ -293,7 +294,8 @@ double Run::time_left() const {
 // Iterations that fit what is left of the budget after the evaluations still to come and the final
 // one on the validation and test images.
 void Run::plan(double per_iteration) {
-  const double left = o_.budget_s - elapsed();
+  const double left = o_.budget_s - elapsed() -
+                      final_block_extra_seconds(multi_scale_, per_iteration, mean(step_pixels_));
   const double evaluations = o_.evaluate_every.iterations > 0
                                  ? left / per_iteration / o_.evaluate_every.iterations
                                  : left / std::max(1.0, o_.evaluate_every.seconds);
@@ -609,7 +611,9 @@ TrainResult Run::go() {
     state_.avg_loss = state_.avg_loss < 0 ? loss : state_.avg_loss * .9 + loss * .1;
     const double step = seconds_since(step_start);
     step_seconds_.push_back(step);
+    step_pixels_.push_back(double(net_->input_shape().w) * net_->input_shape().h);
     if (step_seconds_.size() > 50) step_seconds_.erase(step_seconds_.begin());
+    if (step_pixels_.size() > 50) step_pixels_.erase(step_pixels_.begin());
     images_per_s = cfg.batch / median(step_seconds_);
 
     double map = -1;

@@ -48,6 +48,16 @@ TEST(MultiScale, AlexeyABsSizeRuleByHand) {
   EXPECT_EQ(multi_scale_size_for(tiny, 1.0 / 8), (InputSize{32, 32}));
 }
 
+// A budget's plan sets aside what its last 100 iterations at 384 cost beyond the recent pace: at
+// 0.1 s a step on inputs of 288 x 288 on average, 100 x 0.1 x (384^2 / 288^2 - 1) = 7.78 s.
+TEST(MultiScale, ThePlanSetsAsideTheLastBlocksExtraCost) {
+  const MultiScale m = at_256();
+  EXPECT_NEAR(final_block_extra_seconds(m, .1, 288.0 * 288), 100 * .1 * (16.0 / 9 - 1), 1e-9);
+  EXPECT_EQ(final_block_extra_seconds(m, .1, 384.0 * 384), 0);             // already at the largest
+  EXPECT_EQ(final_block_extra_seconds(m, .1, 0), 0);                       // no step yet
+  EXPECT_EQ(final_block_extra_seconds(MultiScale{}, .1, 224.0 * 224), 0);  // off
+}
+
 // The first block and the last 100 iterations at the largest size; in between one size per block
 // of 10, from 224 to 384, the same for the same seed whatever the order of the calls.
 TEST(MultiScale, OneSizePerBlockFromTheSeed) {

@@ -39,6 +39,12 @@ MultiScale multi_scale_of(const infer::Network& network);
 // batch-norm statistics at the end). No side is under one step.
 InputSize multi_scale_size(const MultiScale& scale, uint64_t seed, int iteration, int planned);
 
+// What the last 100 iterations (at the largest size) cost beyond `per_iteration`, the pace of
+// recent steps whose inputs averaged `mean_pixels`: a step's cost follows its pixels. A budget's
+// plan sets it aside, so that the run reaches its plan's end instead of the budget stopping it
+// short (before: 871 of 895 planned iterations in 5 minutes).
+double final_block_extra_seconds(const MultiScale& scale, double per_iteration, double mean_pixels);
+
 // The size for a drawn factor r, without the first and last blocks' rule (for tests).
 InputSize multi_scale_size_for(const MultiScale& scale, double r);
 
