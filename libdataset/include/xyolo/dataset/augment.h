@@ -32,8 +32,8 @@ struct AugmentConfig {
     double flip = 0.5;    // probability
     double min_scale = 1, max_scale = 1;
     double min_visible = 0.3;  // boxes keeping less of their area are dropped
-    double resize =
-        1;  // AlexeyAB's [yolo] resize: scale jitter from 1/resize to resize (< 1: zoom out only)
+    // AlexeyAB's [yolo] resize: scale jitter from 1/resize to resize (< 1: zoom out only); 1: off
+    double resize = 1;
   } geometric;
   struct Photometric {
     double hue = 0.1, saturation = 1.5, exposure = 1.5;  // Darknet's [net] semantics
