@@ -127,26 +127,28 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   local t_pattern v_pattern
   t_pattern=$(echo "$test" | sed 's/ /|/g'); v_pattern=$(echo "$venue" | sed 's/ /|/g')
   grep -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/test.txt"
+  grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/b.txt"
+  local synth_list=$data/synth-ds${synth_tag:-}/train.txt
   case $part in
-    b) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
-    bs) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
-        sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" >> "$dir.tmp/train.txt" ;;
-    bsb) grep -v -E "images/($t_pattern|$v_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/b.txt"
-         # B listed as many times as it takes to match the synthetic scenes' count
-         local copies=$(( ($(wc -l < "$data/synth-ds${synth_tag:-}/train.txt") + $(wc -l < "$dir.tmp/b.txt") / 2) / $(wc -l < "$dir.tmp/b.txt") ))
+    b) cp "$dir.tmp/b.txt" "$dir.tmp/train.txt" ;;
+    bs) cat "$dir.tmp/b.txt" > "$dir.tmp/train.txt"
+        sed "s|^|synth/|" "$synth_list" >> "$dir.tmp/train.txt" ;;
+    bsb) # B listed as many times as it takes to match the synthetic scenes' count
+         local b_count copies
+         b_count=$(wc -l < "$dir.tmp/b.txt")
+         copies=$(( ($(wc -l < "$synth_list") + b_count / 2) / b_count ))
          for _ in $(seq "$copies"); do cat "$dir.tmp/b.txt"; done > "$dir.tmp/train.txt"
-         sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" >> "$dir.tmp/train.txt"
-         rm "$dir.tmp/b.txt" ;;
+         sed "s|^|synth/|" "$synth_list" >> "$dir.tmp/train.txt" ;;
     v100) grep -E "images/($v_pattern)_" "$dir.tmp/all.txt" |  # 100 of V, in a fixed shuffle
           shuf -n 100 --random-source=<(yes) > "$dir.tmp/train.txt" ;;
     r10) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/bv.txt"  # 10% of B + V, fixed shuffle
          shuf -n $(( ($(wc -l < "$dir.tmp/bv.txt") + 9) / 10 )) --random-source=<(yes) "$dir.tmp/bv.txt" > "$dir.tmp/train.txt"
          rm "$dir.tmp/bv.txt" ;;
-    s) sed "s|^|synth/|" "$data/synth-ds${synth_tag:-}/train.txt" > "$dir.tmp/train.txt" ;;
+    s) sed "s|^|synth/|" "$synth_list" > "$dir.tmp/train.txt" ;;
     m) sed "s|^|synth-mesh/|" "$data/synth-mesh-ds/train.txt" > "$dir.tmp/train.txt" ;;
     *) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
   esac
-  rm "$dir.tmp/all.txt"
+  rm "$dir.tmp/all.txt" "$dir.tmp/b.txt"
   mv "$dir.tmp" "$dir"
 }
 
@@ -222,13 +224,12 @@ run_one() {  # run_one RECIPE_FILE FOLD
     base_recipe=$(recipe_file "${base% *}")
     base_on=$(recipe_value "$recipe" base-on); base_on=${base_on:-bs}
     base_dir=$out/bases/$(basename "$base_recipe" .recipe)-${base#* }$(basename "$data" | sed 's/^data//')
-    local base_data=$base_on  # the base's dataset: fold$k-$base_data
+    local base_data=$base_on$synth_tag suffix=-$base_on  # the base's dataset: fold$k-$base_data
+    [ "$base_on" = bs ] && suffix=  # the default's folders keep their first names
+    base_dir=$base_dir$synth_tag$suffix
     case $base_on in  # bases of real images are the fold's own; synthetic-only bases serve every fold
-      bs) base_dir=$base_dir$synth_tag/fold$k; base_data=bs$synth_tag ;;
-      bsb) base_dir=$base_dir$synth_tag-bsb/fold$k; base_data=bsb$synth_tag ;;
-      b) base_dir=$base_dir-b/fold$k ;;
-      s) base_dir=$base_dir-s$synth_tag/all-folds; base_data=s$synth_tag ;;
-      *) base_dir=$base_dir-$base_on/all-folds ;;
+      b | bs | bsb) base_dir=$base_dir/fold$k ;;
+      *) base_dir=$base_dir/all-folds ;;
     esac
     base_model=$base_dir/run/model
     # Bases that serve every fold are trained by one job: the others wait for its `done`.
