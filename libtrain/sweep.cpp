@@ -155,7 +155,7 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
     std::vector<std::string> texts;
     for (const auto& v : values) texts.push_back(value_text(v));
     for (const std::string& v : texts) {
-      int w = 0, h = 0;
+      int w = 0, h = 0, count = 0;
       CfgAddress address;
       if (name == "network" && !is_family_member(v))
         throw dataset::InputError({file, line},
@@ -163,7 +163,7 @@ SweepSpace parse_sweep_space(const std::string& text, const std::string& file) {
       if (name == "input" && !parse_input(v, w, h))
         throw dataset::InputError(
             {file, line}, "input '" + v + "': expected WxH, both multiples of 32 (e.g. 320x256)");
-      if (name == "anchors" && !parse_count(v, w))
+      if (name == "anchors" && !parse_count(v, count))
         throw dataset::InputError({file, line},
                                   "anchors '" + v + "': expected how many (a positive integer)");
       if (!is_train_option(name) && !parse_address(name, address))
