@@ -15,7 +15,8 @@ namespace xyolo::apps {
 struct SynthOptions {
   dataset::SynthOptions synth;
   std::string out, scene, ball, repaint, images;
-  double ball_diameter = 0, fov = 67;
+  double ball_diameter = 0;
+  dataset::RepaintOptions repaint_options;  // its lens defaults: robocup_ml's
   std::string size = "416x320";
   bool size_given = false, quiet = false;
 };
@@ -29,10 +30,9 @@ static int run_synth(SynthOptions o) {
     if (!o.scene.empty()) throw std::invalid_argument("give --scene or --repaint, not both");
     dataset::ReadOptions read;
     read.images_dir = o.images;
-    dataset::RepaintOptions repaint;
+    dataset::RepaintOptions repaint = o.repaint_options;
     repaint.ball_mesh = o.ball;
     if (o.ball_diameter > 0) repaint.ball_diameter = o.ball_diameter;
-    repaint.horizontal_fov_deg = o.fov;
     const dataset::BallRepainter renderer(dataset::read_export(o.repaint, read), repaint);
     if (!o.quiet)
       std::cerr << "synth: " << renderer.paintable_balls() << " labelled balls to paint over\n";
@@ -74,7 +74,13 @@ void add_synth(CLI::App& app, Run& run) {
                 "an ImageTagger export (with --images): its frames, each labelled ball painted "
                 "over by the ball mesh (--ball), the other labels kept");
   c->add_option("--images", o->images, "the folder of --repaint's images");
-  c->add_option("--fov", o->fov, "--repaint: the frames' horizontal field of view, degrees")
+  c->add_option("--fov", o->repaint_options.horizontal_fov_deg,
+                "--repaint: the frames' horizontal field of view, degrees (robocup_ml's)")
+      ->capture_default_str();
+  c->add_option("--k1", o->repaint_options.k1,
+                "--repaint: the frames' radial distortion k1 (robocup_ml's)")
+      ->capture_default_str();
+  c->add_option("--k2", o->repaint_options.k2, "--repaint: the frames' radial distortion k2")
       ->capture_default_str();
   c->add_option("--ball-diameter", o->ball_diameter,
                 "the ball's diameter in metres (default: the scene's, 0.15)");

@@ -45,6 +45,22 @@ cv::Point2d pixel_of(const CameraProfile& camera, const cv::Vec3d& c) {
   return {camera.width / 2.0 + f * x * radial, camera.height / 2.0 + f * y * radial};
 }
 
+// The undistorted radius r of a distorted one: r (1 + k1 r^2 + k2 r^4) = distorted, by bisection
+// up to where the lens polynomial stops growing (beyond, a fisheye's polynomial folds back).
+double undistorted_radius(const CameraProfile& camera, double distorted) {
+  const auto lens = [&](double r) {
+    return r * (1 + camera.k1 * r * r + camera.k2 * r * r * r * r);
+  };
+  double low = 0, high = std::max(distorted, 1e-9);
+  for (int k = 0; k < 60 && lens(high) < distorted && lens(high * 1.5) > lens(high); ++k)
+    high *= 1.5;
+  for (int k = 0; k < 60; ++k) {
+    const double mid = (low + high) / 2;
+    (lens(mid) < distorted ? low : high) = mid;
+  }
+  return high;
+}
+
 double edge(const cv::Point2d& a, const cv::Point2d& b, const cv::Point2d& p) {
   return (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
 }
@@ -130,6 +146,14 @@ bool project(const CameraProfile& camera, const CameraPose& pose, const cv::Vec3
   return true;
 }
 
+cv::Vec3d ray_through(const CameraProfile& camera, const cv::Point2d& pixel) {
+  const double f = camera.focal_px();
+  const double u = (pixel.x - camera.width / 2.0) / f, v = (pixel.y - camera.height / 2.0) / f;
+  const double distorted = std::hypot(u, v);
+  const double scale = distorted > 0 ? undistorted_radius(camera, distorted) / distorted : 1;
+  return cv::normalize(cv::Vec3d(u * scale, v * scale, 1));
+}
+
 RenderTarget make_target(const CameraProfile& camera, const cv::Scalar& background_bgr) {
   if (camera.width < 1 || camera.height < 1) throw std::invalid_argument("camera size below 1");
   RenderTarget t;
@@ -171,18 +195,8 @@ struct ViewVolume {
 };
 
 ViewVolume::ViewVolume(const CameraProfile& camera) {
-  // The undistorted radius of the image's corner: r (1 + k1 r^2 + k2 r^4) = corner, by bisection
-  // up to where the lens polynomial stops growing.
   const double corner = std::hypot(camera.width / 2.0, camera.height / 2.0) / camera.focal_px();
-  const auto lens = [&](double r) {
-    return r * (1 + camera.k1 * r * r + camera.k2 * r * r * r * r);
-  };
-  double low = 0, high = corner;
-  for (int k = 0; k < 60 && lens(high) < corner && lens(high * 1.5) > lens(high); ++k) high *= 1.5;
-  for (int k = 0; k < 60; ++k) {
-    const double mid = (low + high) / 2;
-    (lens(mid) < corner ? low : high) = mid;
-  }
+  const double high = undistorted_radius(camera, corner);
   const double t = 1.25 * high;  // |x / z| and |y / z| within t
   planes[0] = {0, 0, 1, -kNearPlane};
   planes[1] = {-1, 0, t, 0};

@@ -593,7 +593,8 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
       e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
   const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
   if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
-  const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, 0, 0};
+  const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, options_.k1,
+                             options_.k2};
   const double f = camera.focal_px();
   const CameraPose pose;  // at the origin: the world is the camera's axes (x right, y down)
   RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
@@ -609,21 +610,23 @@ Scene BallRepainter::render(std::mt19937_64& rng) const {
     }
     // The ball's centre on the ray through the box's centre, at the distance where it spans
     // `cover` x the box's larger side (its shorter one where the old ball was smeared, which the
-    // new one then is too): f x D / distance pixels near the axis, then corrected once by its
-    // measured outline (off the axis a sphere looks larger).
+    // new one then is too): f x D / distance pixels near the axis, then corrected once by the
+    // same side of its measured outline (off the axis a sphere looks larger, and the lens
+    // squeezes it).
     const cv::Point2d centre(box.x + box.width / 2, box.y + box.height / 2);
-    const cv::Vec3d ray = cv::normalize(
-        cv::Vec3d((centre.x - camera.width / 2.0) / f, (centre.y - camera.height / 2.0) / f, 1));
+    const cv::Vec3d ray = ray_through(camera, centre);
     bool smear_along_x = true;
     const int smear = smear_length(a, box, smear_along_x);
-    const double wanted = options_.cover * (smear > 0 ? std::min(box.width, box.height)
-                                                      : std::max(box.width, box.height));
+    const auto side = [&](double width, double height) {
+      return smear > 0 ? std::min(width, height) : std::max(width, height);
+    };
+    const double wanted = options_.cover * side(box.width, box.height);
     const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
     const cv::Matx44d turn = rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin))));
     double distance = f * options_.ball_diameter / wanted;
     const cv::Rect measured =
         screen_bounds(ball_, translation(ray * distance) * turn, camera, pose);
-    if (measured.width > 0) distance *= double(measured.width) / wanted;
+    if (measured.width > 0) distance *= side(measured.width, measured.height) / wanted;
     const cv::Matx44d to_world = translation(ray * distance) * turn;
     // A sun somewhere above (camera y points down), light as in the mesh scenes.
     const double elevation = radians(uniform(rng, 25, 80)), azimuth = uniform(rng, 0, 2 * CV_PI);

@@ -98,6 +98,24 @@ TEST(Raster, ProjectionIsThePinholeWithOpenCvsRadialModel) {
   EXPECT_NEAR(depth, std::sqrt(17.0), 1e-9);
 }
 
+// ray_through inverts the projection over the whole image, corners included, for no lens,
+// robocup_ml's barrel fisheye and a pincushion one.
+TEST(Raster, TheRayThroughAPixelProjectsBackOntoIt) {
+  for (const cv::Vec2d k : {cv::Vec2d(0, 0), cv::Vec2d(-0.285, 0.04), cv::Vec2d(0.1, 0)}) {
+    const CameraProfile camera{608, 800, 67, k[0], k[1]};
+    double worst = 0;
+    for (const cv::Point2d pixel : {cv::Point2d(304, 400), cv::Point2d(0, 0), cv::Point2d(608, 800),
+                                    cv::Point2d(500, 120), cv::Point2d(10, 700)}) {
+      const cv::Vec3d ray = ray_through(camera, pixel);
+      EXPECT_NEAR(cv::norm(ray), 1, 1e-12);
+      cv::Point2d back;
+      ASSERT_TRUE(project(camera, CameraPose{}, ray * 3.0, back));
+      worst = std::max(worst, cv::norm(back - pixel));
+    }
+    EXPECT_LT(worst, 1e-6) << "k1 " << k[0] << ", px";
+  }
+}
+
 TEST(Raster, ASquareCoversItsProjectedCornersAndIsShaded) {
   const CameraProfile camera;
   const CameraPose pose;

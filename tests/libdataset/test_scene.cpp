@@ -383,6 +383,50 @@ TEST(Repaint, TheNewBallTakesTheOldBallsPlaceAndTheRestStays) {
             std::string::npos);
 }
 
+// Near the corner of a fisheye frame a ball is squeezed towards the centre. The old ball's box is
+// a sphere's analytic projection through robocup_ml's lens, 33 degrees off the axis (64 x 67 px):
+// the new ball drawn through the same lens fills the same box (1.3 px at worst); drawn through none
+// (the control), it is stretched the other way (3.6 px).
+TEST(Repaint, TheNewBallIsDrawnThroughTheFramesLens) {
+  TempDir dir;
+  const CameraProfile lens{400, 300, 67, -0.285, 0.04};
+  const cv::Vec3d centre = ray_through(lens, {345, 245}) * 0.7;
+  const cv::Rect2d old_box = analytic_sphere_box(lens, CameraPose{}, centre, 0.075);
+  ASSERT_TRUE(well_inside(old_box, lens));
+  cv::Mat frame(300, 400, CV_8UC3, cv::Scalar(40, 140, 40));
+  cv::ellipse(frame, cv::RotatedRect((old_box.tl() + old_box.br()) / 2, old_box.size(), 0),
+              cv::Scalar(200, 200, 200), cv::FILLED);
+  cv::imwrite(dir.str("frame.png"), frame);
+  char annotation[200];
+  std::snprintf(annotation, sizeof annotation,
+                "    - {type: ball, in_image: true, blurred: false, concealed: false, "
+                "vector: [[%.2f, %.2f], [%.2f, %.2f]]}\n",
+                old_box.x, old_box.y, old_box.br().x, old_box.br().y);
+  write_text(dir.path() / "export.yaml",
+             std::string("images:\n  frame.png:\n    width: 400\n    height: 300\n") +
+                 "    annotations:\n" + annotation);
+  ReadOptions read;
+  read.images_dir = dir.str();
+  const Export frames = read_export(dir.str("export.yaml"), read);
+  // The worst side of the painted box against the old one, px, over a few turns of the ball.
+  const auto worst_side = [&](double k1, double k2) {
+    RepaintOptions options;
+    options.k1 = k1, options.k2 = k2, options.cover = 1;
+    const BallRepainter repainter(frames, options);
+    double worst = 0;
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      std::mt19937_64 rng(seed);
+      const auto v = repainter.render(rng).annotations.at(0).vector;
+      for (const double error : {v[0].x - old_box.x, v[0].y - old_box.y, v[1].x - old_box.br().x,
+                                 v[1].y - old_box.br().y})
+        worst = std::max(worst, std::abs(error));
+    }
+    return worst;
+  };
+  EXPECT_LE(worst_side(lens.k1, lens.k2), 1.5) << "through the lens";
+  EXPECT_GT(worst_side(0, 0), 2.5) << "the control, through no lens";
+}
+
 // A ball labelled blurred whose box is stretched (60 x 40: a 40 px ball smeared 20 px along x)
 // gets a 40 px ball (x 1.1) smeared by 20 px: its label spans the smear, it stays blurred, and
 // the ball is blurred along x. The same box labelled sharp is the control.

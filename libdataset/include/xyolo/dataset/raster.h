@@ -43,6 +43,10 @@ constexpr double kNearPlane = 0.01;
 bool project(const CameraProfile& camera, const CameraPose& pose, const cv::Vec3d& world,
              cv::Point2d& pixel, double* depth = nullptr);
 
+// The inverse of the projection: the unit direction, in camera axes, of the points that appear at
+// `pixel` (the lens polynomial inverted up to where it stops growing).
+cv::Vec3d ray_through(const CameraProfile& camera, const cv::Point2d& pixel);
+
 struct Light {
   cv::Vec3d towards_sun{0.3, -1, -0.4};  // world direction from the scene to the sun
   double ambient = 0.35, sun = 0.65;     // shade = ambient + sun * max(0, n . l)
