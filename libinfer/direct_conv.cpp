@@ -24,6 +24,7 @@ namespace {
 // Output pixels per register block: one 16-float vector, or 8 for maps 8 wide (xYOLO's last
 // layers), where 16 would leave half the lanes idle.
 constexpr int kBlock = 16;
+constexpr int kFilterRow = 16;  // the filter-vectorised path's widest run of pixels
 typedef float Vec16 __attribute__((vector_size(16 * sizeof(float))));
 typedef float Vec8 __attribute__((vector_size(8 * sizeof(float))));
 typedef float Vec4 __attribute__((vector_size(4 * sizeof(float))));
@@ -99,12 +100,22 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
 }
 
 // Blocks of 8, 4, 2, 1 filters; with fewer filters per block, more pixel blocks side by side.
+// Rows of 4 pixel blocks or more first take 4 filters x 4 blocks, rows of 2-3 blocks 8 x 2: 16
+// accumulators, for which each input vector and weight is read once per 4 or 2 multiply-adds,
+// against once per 1 for an 8 x 1 block.
 template <int K, int B>
 __attribute__((always_inline)) inline void conv_filters(const float* padded, int channels, int ph,
                                                         int pw, const float* w, const float* scale,
                                                         const float* shift, Activation act,
                                                         float* out, int oh, int ow, int filters) {
   int f = 0;
+  const int row_blocks = (ow + B - 1) / B;
+  if (row_blocks >= 4)
+    for (; f + 4 <= filters; f += 4)
+      conv_rows<4, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+  else if (row_blocks >= 2)
+    for (; f + 8 <= filters; f += 8)
+      conv_rows<8, K, B, 2>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
   for (; f + 8 <= filters; f += 8)
     conv_rows<8, K, B, 1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
   for (; f + 4 <= filters; f += 4)
@@ -131,14 +142,106 @@ __attribute__((always_inline)) inline void conv_all(const float* padded, int cha
                                             ow, filters);
 }
 
-#define XYOLO_CONV_VARIANT(NAME, TARGET, MAXB)                                                  \
-  TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size, \
-                   const float* scale, const float* shift, Activation act, float* out, int oh,  \
-                   int ow, int filters) {                                                       \
-    if (size == 3)                                                                              \
-      conv_all<3, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);  \
-    else                                                                                        \
-      conv_all<1, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);  \
+// The filter-vectorised path, for layers of 16 filters or more: a vector holds L filters of one
+// output pixel, and NV such vectors x P pixels of a row stay in registers over every channel and
+// tap; each input value is broadcast once for NV multiply-adds, each weight vector loaded once for
+// P. The pixel-vectorised path above leaves half of AVX-512's lanes idle on an 8-wide map, and
+// oneDNN, which vectorises over filters, was 2-3x faster on such layers (docs/benchmarks.md).
+// Weights are pack_filter_major's blocks of 16 filters; NV x L filters span one block, or two.
+// A row's last P pixels may reach past its end, into the padding (the row is padded to a multiple
+// of kFilterRow, which P divides): computed and not stored.
+template <int L, int NV, int P, int K>
+__attribute__((always_inline)) inline void conv_filter_group(const float* padded, int channels,
+                                                             int ph, int pw, const float* packed,
+                                                             const float* scale, const float* shift,
+                                                             Activation act, float* out, int oh,
+                                                             int ow, int block0) {
+  using Vec = typename VecFor<L>::type;
+  static_assert(kFilterRow % P == 0 && (NV * L) % kFilterBlock == 0);
+  constexpr int taps = K * K, per_block = kFilterBlock / L;
+  const size_t block_stride = size_t(channels) * taps * kFilterBlock, plane = size_t(ph) * pw;
+  const size_t pixels = size_t(oh) * ow;
+  const int f0 = block0 * kFilterBlock;
+  const float* group = packed + size_t(block0) * block_stride;
+  Vec a[NV], b[NV];
+  for (int v = 0; v < NV; ++v)
+    a[v] = load<Vec>(scale + f0 + v * L), b[v] = load<Vec>(shift + f0 + v * L);
+  for (int y = 0; y < oh; ++y)
+    for (int x0 = 0; x0 < ow; x0 += P) {
+      Vec acc[NV][P] = {};
+      for (int c = 0; c < channels; ++c) {
+        const float* in_c = padded + size_t(c) * plane + size_t(y) * pw + x0;
+        const float* w_c = group + size_t(c) * taps * kFilterBlock;
+        for (int i = 0; i < K; ++i)
+          for (int j = 0; j < K; ++j) {
+            const float* w_t = w_c + (i * K + j) * kFilterBlock;
+            Vec w[NV];
+            for (int v = 0; v < NV; ++v)
+              w[v] = load<Vec>(w_t + (v / per_block) * block_stride + (v % per_block) * L);
+            const float* in_t = in_c + i * pw + j;
+            for (int p = 0; p < P; ++p)
+              for (int v = 0; v < NV; ++v) acc[v][p] += w[v] * in_t[p];
+          }
+      }
+      // Channel-major out: each vector's lanes go to L planes.
+      const int valid = std::min(P, ow - x0);
+      for (int v = 0; v < NV; ++v) {
+        float* dst = out + size_t(f0 + v * L) * pixels + size_t(y) * ow + x0;
+        for (int p = 0; p < valid; ++p) {
+          Vec r = acc[v][p] * a[v] + b[v];
+          if (act == Activation::kLeaky) r = r > 0 ? r : .1f * r;
+          float lanes[L];
+          std::memcpy(lanes, &r, sizeof r);
+          for (int l = 0; l < L; ++l) dst[size_t(l) * pixels + p] = lanes[l];
+        }
+      }
+    }
+}
+
+// Every whole block of 16 filters, in the groups the target's registers hold: pairs of blocks in
+// 16-float vectors x 8 pixels (AVX-512: 16 of its 32 registers accumulate), or one block of 2 x 8
+// floats x 4 pixels (AVX2: 8 of 16), or 4 x 4 floats x 2 pixels (NEON, SSE2: 8 of 16).
+template <int K, int MaxB>
+__attribute__((always_inline)) inline void conv_filter_blocks(
+    const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
+    const float* shift, Activation act, float* out, int oh, int ow, int blocks) {
+  int b = 0;
+  if constexpr (MaxB >= 16) {
+    for (; b + 2 <= blocks; b += 2)
+      conv_filter_group<16, 2, 8, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                     ow, b);
+    for (; b < blocks; ++b)
+      conv_filter_group<16, 1, 16, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                      ow, b);
+  } else if constexpr (MaxB == 8) {
+    for (; b < blocks; ++b)
+      conv_filter_group<8, 2, 4, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                    ow, b);
+  } else {
+    for (; b < blocks; ++b)
+      conv_filter_group<4, 4, 2, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                    ow, b);
+  }
+}
+
+#define XYOLO_CONV_VARIANT(NAME, TARGET, MAXB)                                                     \
+  TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size,    \
+                   const float* scale, const float* shift, Activation act, float* out, int oh,     \
+                   int ow, int filters) {                                                          \
+    if (size == 3)                                                                                 \
+      conv_all<3, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);     \
+    else                                                                                           \
+      conv_all<1, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);     \
+  }                                                                                                \
+  TARGET void NAME##_blocks(const float* padded, int channels, int ph, int pw,                     \
+                            const float* packed, int size, const float* scale, const float* shift, \
+                            Activation act, float* out, int oh, int ow, int blocks) {              \
+    if (size == 3)                                                                                 \
+      conv_filter_blocks<3, MAXB>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,    \
+                                  ow, blocks);                                                     \
+    else                                                                                           \
+      conv_filter_blocks<1, MAXB>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,    \
+                                  ow, blocks);                                                     \
   }
 
 #if defined(__x86_64__)
@@ -157,7 +260,8 @@ using Variant = void (*)(const float*, int, int, int, const float*, int, const f
 
 struct Choice {
   const char* name;
-  Variant conv;
+  Variant conv;         // pixel-vectorised, any filter count
+  Variant conv_blocks;  // filter-vectorised, whole blocks of 16 filters
 };
 
 Choice choose() {
@@ -166,18 +270,19 @@ Choice choose() {
 #if defined(__x86_64__)
   __builtin_cpu_init();
   if ((want.empty() || want == "avx512") && __builtin_cpu_supports("avx512f"))
-    return {"avx512", conv_avx512};
+    return {"avx512", conv_avx512, conv_avx512_blocks};
   if ((want.empty() || want == "avx2" || want == "avx512") && __builtin_cpu_supports("avx2") &&
       __builtin_cpu_supports("fma"))
-    return {"avx2", conv_avx2};
+    return {"avx2", conv_avx2, conv_avx2_blocks};
 #endif
 #if defined(__aarch64__)
-  if (want.empty() || want == "neon") return {"neon", conv_default};  // NEON is baseline on AArch64
+  if (want.empty() || want == "neon")
+    return {"neon", conv_default, conv_default_blocks};  // NEON is baseline on AArch64
 #elif defined(__arm__)
   if ((want.empty() || want == "neon") && (getauxval(AT_HWCAP) & HWCAP_NEON))
-    return {"neon", conv_neon};
+    return {"neon", conv_neon, conv_neon_blocks};
 #endif
-  return {"reference", nullptr};
+  return {"reference", nullptr, nullptr};
 }
 
 const Choice& chosen() {
@@ -217,16 +322,43 @@ void pad_planes(const float* in, Shape s, int padding, int pw, std::vector<float
   }
 }
 
+void pack_filter_major(const float* weights, int filters, int channels, int size,
+                       std::vector<float>& packed) {
+  const int blocks = filters / kFilterBlock, taps = size * size;
+  packed.resize(size_t(blocks) * channels * taps * kFilterBlock);
+  for (int b = 0; b < blocks; ++b)
+    for (int c = 0; c < channels; ++c)
+      for (int t = 0; t < taps; ++t)
+        for (int l = 0; l < kFilterBlock; ++l)
+          packed[((size_t(b) * channels + c) * taps + t) * kFilterBlock + l] =
+              weights[(size_t(b * kFilterBlock + l) * channels + c) * taps + t];
+}
+
 void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
                           int padding, const float* scale, const float* shift, Activation act,
-                          float* out, Shape o, std::vector<float>& padded) {
-  // Zero-padded input, wide enough that the last register block reads inside the buffer.
-  const int ph = s.h + 2 * padding;
-  constexpr int kWidest = 4 * kBlock;  // the widest pixel block conv_rows reads
-  const int pw = ((o.w + kWidest - 1) / kWidest) * kWidest + size - 1;
+                          float* out, Shape o, std::vector<float>& padded,
+                          const float* filter_major) {
+  // A 1x1 convolution without padding does not see rows: the map is taken as one row, so that
+  // an 8x8 map fills 16-float vectors and is not padded to 64 columns per row.
+  if (size == 1 && padding == 0 && s.h > 1) {
+    s = {s.c, 1, s.h * s.w}, o = {o.c, 1, o.h * o.w};
+  }
+  // Vectorised over filters only where the pixel-vectorised path leaves lanes idle: maps up to
+  // 16 wide (on layer 6's 32x32 map the filter path took 4x as long).
+  const int blocks = filter_major && o.w <= kFilterRow ? filters / kFilterBlock : 0;
+  // Zero-padded input, wide enough that the last register block reads inside the buffer: the
+  // pixel-vectorised path reads blocks of up to 64 pixels, the filter-vectorised one of up to 16.
+  const int widest = blocks > 0 && blocks * kFilterBlock == filters ? kFilterRow : 4 * kBlock;
+  const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + size - 1;
   pad_planes(in, s, padding, pw, padded);
-  chosen().conv(padded.data(), s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w,
-                filters);
+  if (blocks > 0)
+    chosen().conv_blocks(padded.data(), s.c, ph, pw, filter_major, size, scale, shift, act, out,
+                         o.h, o.w, blocks);
+  const int done = blocks * kFilterBlock;  // the rest, pixel-vectorised
+  if (done < filters)
+    chosen().conv(padded.data(), s.c, ph, pw, weights + size_t(done) * s.c * size * size, size,
+                  scale + done, shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w,
+                  filters - done);
 }
 
 }  // namespace xyolo::infer::kernels

@@ -148,8 +148,11 @@ void ConvolutionalLayer::prepare() {
       fused_scale[f] *= float(total / double(per_filter));
     }
   }
-  if (!xnor) return;
   const int channels = int(per_filter / size_t(size * size));
+  filter_major.clear();
+  if (!xnor && filters >= kernels::kFilterBlock)
+    kernels::pack_filter_major(weights.data(), filters, channels, size, filter_major);
+  if (!xnor) return;
   sign_bits.assign(size_t(filters) * size * size * words, 0);
   for (int f = 0; f < filters; ++f)
     for (int c = 0; c < channels; ++c)
@@ -167,9 +170,9 @@ void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out
                          out, out_shape);
   } else if (stride == 1 && (size == 1 || size == 3) && activation != Activation::kLogistic &&
              kernels::fast_kernels()) {
-    kernels::conv2d_stride1_fused(in[0], s, weights.data(), filters, size, padding,
-                                  fused_scale.data(), fused_shift.data(), activation, out,
-                                  out_shape, scratch_);
+    kernels::conv2d_stride1_fused(
+        in[0], s, weights.data(), filters, size, padding, fused_scale.data(), fused_shift.data(),
+        activation, out, out_shape, scratch_, filter_major.empty() ? nullptr : filter_major.data());
     return;
   } else {
     kernels::conv2d(in[0], s, weights.data(), filters, size, stride, padding, out, out_shape,

@@ -71,6 +71,10 @@ xyolo_test(test_infer
   libinfer/test_kernels.cpp
 )
 target_link_libraries(test_infer PRIVATE xyolo_infer_test_support)
+# The kernels' AVX2 path as well, on a machine that would choose AVX-512 (XYOLO_KERNEL narrows the
+# choice; where AVX2 is absent too, the reference runs and the tests skip).
+add_test(NAME Kernels.Avx2Path COMMAND test_infer --gtest_filter=Kernels.*)
+set_tests_properties(Kernels.Avx2Path PROPERTIES ENVIRONMENT XYOLO_KERNEL=avx2)
 
 xyolo_test(test_golden_darknet libinfer/test_golden_darknet.cpp)
 target_link_libraries(test_golden_darknet PRIVATE xyolo_infer_test_support ${CMAKE_DL_LIBS})

@@ -11,7 +11,6 @@
 #include <string>
 
 #include "xyolo/infer/kernels.h"
-#include "xyolo/infer/kernels.h"
 #include "xyolo/infer/network.h"
 
 using namespace xyolo::infer;
@@ -39,17 +38,21 @@ void random_shapes(std::mt19937& rng) {
   for (int trial = 0; trial < 40; ++trial) {
     const int size = trial % 2 ? 3 : 1, padding = size == 3 ? int(rng() % 2) : 0;
     const Shape in{1 + int(rng() % 70), size + int(rng() % 30), size + int(rng() % 30)};
-    const int filters = 1 + int(rng() % 9);
+    // Half the trials with 16 to 70 filters, through the filter-vectorised path.
+    const bool blocks = trial % 4 >= 2;
+    const int filters = blocks ? 16 + int(rng() % 55) : 1 + int(rng() % 9);
     const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
     std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters, 1),
         shift(filters, 0);
     for (float& v : x) v = u(rng);
     for (float& v : w) v = u(rng);
-    std::vector<float> reference(out.size()), fast(out.size()), scratch;
+    std::vector<float> reference(out.size()), fast(out.size()), scratch, packed;
     kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
                     scratch);
+    if (blocks) kernels::pack_filter_major(w.data(), filters, in.c, size, packed);
     kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
-                                  shift.data(), Activation::kLinear, fast.data(), out, scratch);
+                                  shift.data(), Activation::kLinear, fast.data(), out, scratch,
+                                  blocks ? packed.data() : nullptr);
     char what[96];
     std::snprintf(what, sizeof what, "conv c=%d h=%d w=%d filters=%d size=%d pad=%d", in.c, in.h,
                   in.w, filters, size, padding);

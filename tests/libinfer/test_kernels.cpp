@@ -43,6 +43,47 @@ TEST(Kernels, DirectConvMatchesReferenceOnRandomShapes) {
   }
 }
 
+// The filter-vectorised path (whole blocks of 16 filters, the rest pixel-vectorised) on the shapes
+// of layers with 16 filters or more: maps down to 1x1 and 8x8, 1x1 and 3x3 kernels, filter
+// counts with and without a partial block (21: a head's), odd channel counts.
+TEST(Kernels, FilterVectorisedConvMatchesReference) {
+  if (!kernels::fast_kernels())
+    GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const int filter_counts[] = {16, 21, 32, 48, 64, 128, 37};
+  for (int trial = 0; trial < 42; ++trial) {
+    const int size = trial % 2 ? 3 : 1, padding = size == 3 ? int(rng() % 2) : 0;
+    const int side = trial % 3 == 0 ? 8 : size + int(rng() % 20);
+    const Shape in{1 + int(rng() % 130), side, trial % 5 == 0 ? side + 3 : side};
+    const int filters = filter_counts[trial % 7];
+    const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
+    std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters),
+        shift(filters);
+    for (auto* v : {&x, &w, &scale, &shift})
+      for (float& e : *v) e = u(rng);
+    const Activation act = trial % 3 ? Activation::kLeaky : Activation::kLinear;
+    std::vector<float> reference(out.size()), fast(out.size()), scratch, packed;
+    kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
+                    scratch);
+    for (int f = 0; f < filters; ++f)
+      for (size_t p = 0; p < size_t(out.h) * out.w; ++p) {
+        float& v = reference[f * size_t(out.h) * out.w + p];
+        v = v * scale[f] + shift[f];
+        if (act == Activation::kLeaky && v < 0) v *= .1f;
+      }
+    kernels::pack_filter_major(w.data(), filters, in.c, size, packed);
+    ASSERT_EQ(packed.size(), size_t(filters / 16) * 16 * in.c * size * size);
+    kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
+                                  shift.data(), act, fast.data(), out, scratch, packed.data());
+    const auto m = compare(fast.data(), reference.data(), out.size(), 1e-5, 1e-4);
+    EXPECT_LE(m.worst, 1.0) << kernels::active_kernel() << " c=" << in.c << " h=" << in.h
+                            << " w=" << in.w << " filters=" << filters << " size=" << size
+                            << " pad=" << padding << ": at " << m.index << " " << m.ours << " vs "
+                            << m.reference;
+  }
+}
+
 TEST(Kernels, XnorCountsSignAgreementsAndPadsWithZero) {
   // 1 channel, 2x2 input (+,-,-,+), one 3x3 filter of all +: at (0,0) the 4 inside taps give
   // +1 -1 -1 +1 = 0; the 5 padded taps give nothing (AlexeyAB's -1 padding would give -5).
