@@ -9,37 +9,55 @@
 using namespace xyolo::infer;
 using xyolo::testing::compare;
 
+namespace {
+
+// Random input, weights, scale and shift for the shape; the fast kernel (through the
+// filter-vectorised path with `filter_major`) against the reference convolution fused as the
+// fast one fuses it: conv * scale + shift, then the activation.
+void expect_fast_matches_reference(Shape in, int filters, int size, int padding, Activation act,
+                                   bool filter_major, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1, 1);
+  const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
+  std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters),
+      shift(filters);
+  for (auto* v : {&x, &w, &scale, &shift})
+    for (float& e : *v) e = u(rng);
+  std::vector<float> reference(out.size()), fast(out.size()), scratch, packed;
+  kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
+                  scratch);
+  const size_t plane = size_t(out.h) * out.w;
+  for (int f = 0; f < filters; ++f)
+    for (size_t p = 0; p < plane; ++p) {
+      float& v = reference[f * plane + p];
+      v = v * scale[f] + shift[f];
+      if (act == Activation::kLeaky && v < 0) v *= .1f;
+    }
+  if (filter_major) {
+    kernels::pack_filter_major(w.data(), filters, in.c, size, packed);
+    ASSERT_EQ(packed.size(), size_t(filters / 16) * 16 * in.c * size * size);
+  }
+  kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
+                                shift.data(), act, fast.data(), out, scratch,
+                                filter_major ? packed.data() : nullptr);
+  const auto m = compare(fast.data(), reference.data(), out.size(), 1e-5, 1e-4);
+  EXPECT_LE(m.worst, 1.0) << kernels::active_kernel() << " c=" << in.c << " h=" << in.h
+                          << " w=" << in.w << " filters=" << filters << " size=" << size
+                          << " pad=" << padding << (filter_major ? " filter-major" : "") << ": at "
+                          << m.index << " " << m.ours << " vs " << m.reference;
+}
+
+}  // namespace
+
 TEST(Kernels, DirectConvMatchesReferenceOnRandomShapes) {
   if (!kernels::fast_kernels())
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
   std::mt19937 rng(7);
-  std::uniform_real_distribution<float> u(-1, 1);
   for (int trial = 0; trial < 60; ++trial) {
     const int size = trial % 2 ? 3 : 1, padding = size == 3 ? int(rng() % 2) : 0;
     const Shape in{1 + int(rng() % 70), size + int(rng() % 37), size + int(rng() % 41)};
     const int filters = 1 + int(rng() % 9);
-    const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
-    std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters),
-        shift(filters);
-    for (auto* v : {&x, &w, &scale, &shift})
-      for (float& e : *v) e = u(rng);
     const Activation act = trial % 3 ? Activation::kLeaky : Activation::kLinear;
-    std::vector<float> reference(out.size()), fast(out.size()), scratch;
-    kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
-                    scratch);
-    for (int f = 0; f < filters; ++f)
-      for (size_t p = 0; p < size_t(out.h) * out.w; ++p) {
-        float& v = reference[f * size_t(out.h) * out.w + p];
-        v = v * scale[f] + shift[f];
-        if (act == Activation::kLeaky && v < 0) v *= .1f;
-      }
-    kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
-                                  shift.data(), act, fast.data(), out, scratch);
-    const auto m = compare(fast.data(), reference.data(), out.size(), 1e-5, 1e-4);
-    EXPECT_LE(m.worst, 1.0) << kernels::active_kernel() << " c=" << in.c << " h=" << in.h
-                            << " w=" << in.w << " filters=" << filters << " size=" << size
-                            << " pad=" << padding << ": at " << m.index << " " << m.ours << " vs "
-                            << m.reference;
+    expect_fast_matches_reference(in, filters, size, padding, act, false, rng);
   }
 }
 
@@ -50,37 +68,13 @@ TEST(Kernels, FilterVectorisedConvMatchesReference) {
   if (!kernels::fast_kernels())
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
   std::mt19937 rng(11);
-  std::uniform_real_distribution<float> u(-1, 1);
   const int filter_counts[] = {16, 21, 32, 48, 64, 128, 37};
   for (int trial = 0; trial < 42; ++trial) {
     const int size = trial % 2 ? 3 : 1, padding = size == 3 ? int(rng() % 2) : 0;
     const int side = trial % 3 == 0 ? 8 : size + int(rng() % 20);
     const Shape in{1 + int(rng() % 130), side, trial % 5 == 0 ? side + 3 : side};
-    const int filters = filter_counts[trial % 7];
-    const Shape out{filters, in.h + 2 * padding - size + 1, in.w + 2 * padding - size + 1};
-    std::vector<float> x(in.size()), w(size_t(filters) * in.c * size * size), scale(filters),
-        shift(filters);
-    for (auto* v : {&x, &w, &scale, &shift})
-      for (float& e : *v) e = u(rng);
     const Activation act = trial % 3 ? Activation::kLeaky : Activation::kLinear;
-    std::vector<float> reference(out.size()), fast(out.size()), scratch, packed;
-    kernels::conv2d(x.data(), in, w.data(), filters, size, 1, padding, reference.data(), out,
-                    scratch);
-    for (int f = 0; f < filters; ++f)
-      for (size_t p = 0; p < size_t(out.h) * out.w; ++p) {
-        float& v = reference[f * size_t(out.h) * out.w + p];
-        v = v * scale[f] + shift[f];
-        if (act == Activation::kLeaky && v < 0) v *= .1f;
-      }
-    kernels::pack_filter_major(w.data(), filters, in.c, size, packed);
-    ASSERT_EQ(packed.size(), size_t(filters / 16) * 16 * in.c * size * size);
-    kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
-                                  shift.data(), act, fast.data(), out, scratch, packed.data());
-    const auto m = compare(fast.data(), reference.data(), out.size(), 1e-5, 1e-4);
-    EXPECT_LE(m.worst, 1.0) << kernels::active_kernel() << " c=" << in.c << " h=" << in.h
-                            << " w=" << in.w << " filters=" << filters << " size=" << size
-                            << " pad=" << padding << ": at " << m.index << " " << m.ours << " vs "
-                            << m.reference;
+    expect_fast_matches_reference(in, filter_counts[trial % 7], size, padding, act, true, rng);
   }
 }
 
