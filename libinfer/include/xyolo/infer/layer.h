@@ -79,7 +79,7 @@ class ConvolutionalLayer : public Layer {
   void prepare();
   std::vector<float> fused_scale, fused_shift;
   std::vector<uint64_t> sign_bits;  // XNOR: [n][k][k][words], bit set where w > 0
-  std::vector<float> filter_major;  // float, 16 filters or more: kernels::pack_filter_major's
+  std::vector<float> filter_major;  // float, 16+ filters: pack_filter_major's (a 2nd copy)
   int words = 0;                    // 64-bit words per channel vector
   int in_channels = 0;              // of the input, set by plan()
 
