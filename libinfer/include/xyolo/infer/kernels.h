@@ -48,9 +48,10 @@ void pack_filter_major(const float* weights, int filters, int channels, int size
 
 // The runtime's fast direct convolution (libinfer/direct_conv.cpp; training's forward uses it too):
 // out[f] = act(conv(in, w[f]) * scale[f] + shift[f]) for stride 1. `padded` is scratch for the
-// zero-padded input. With `filter_major` (pack_filter_major's copy of the same weights), whole
-// blocks of 16 filters are vectorised over filters, the rest over pixels; without, all over
-// pixels. Runs the variant active_kernel() names.
+// zero-padded input. With `filter_major` (pack_filter_major's copy of the same weights), maps up
+// to 16 wide run whole blocks of 16 filters vectorised over filters and the rest over pixels;
+// otherwise all runs over pixels. Either gives the same bits. Runs the variant active_kernel()
+// names.
 void conv2d_stride1_fused(const float* in, Shape in_shape, const float* weights, int filters,
                           int size, int padding, const float* scale, const float* shift,
                           Activation activation, float* out, Shape out_shape,
