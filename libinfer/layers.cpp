@@ -132,6 +132,12 @@ void ConvolutionalLayer::save(WeightsWriter& w) const {
   w.write(weights);
 }
 
+// The float layers kernels::conv2d_stride1_fused takes (when the fast kernels run).
+static bool runs_fused(const ConvolutionalLayer& l) {
+  return !l.xnor && l.stride == 1 && (l.size == 1 || l.size == 3) &&
+         l.activation != Activation::kLogistic;
+}
+
 void ConvolutionalLayer::prepare() {
   // Darknet: (conv - mean) / (sqrt(var) + .000001f) * scale + bias, else conv + bias.
   fused_scale.assign(filters, 1.f);
@@ -150,7 +156,7 @@ void ConvolutionalLayer::prepare() {
   }
   const int channels = int(per_filter / size_t(size * size));
   filter_major.clear();
-  if (!xnor && filters >= kernels::kFilterBlock)
+  if (runs_fused(*this) && filters >= kernels::kFilterBlock)
     kernels::pack_filter_major(weights.data(), filters, channels, size, filter_major);
   if (!xnor) return;
   sign_bits.assign(size_t(filters) * size * size * words, 0);
@@ -168,8 +174,7 @@ void ConvolutionalLayer::forward(const std::vector<const float*>& in, float* out
     kernels::pack_signs(in[0], s, words, packed_.data());
     kernels::xnor_conv2d(packed_.data(), s, sign_bits.data(), filters, size, stride, padding, words,
                          out, out_shape);
-  } else if (stride == 1 && (size == 1 || size == 3) && activation != Activation::kLogistic &&
-             kernels::fast_kernels()) {
+  } else if (runs_fused(*this) && kernels::fast_kernels()) {
     kernels::conv2d_stride1_fused(
         in[0], s, weights.data(), filters, size, padding, fused_scale.data(), fused_shift.data(),
         activation, out, out_shape, scratch_, filter_major.empty() ? nullptr : filter_major.data());
