@@ -339,17 +339,13 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
          "",
          {}});
   }
-  // A ground point: in view, where the ray through a random pixel meets the ground between
-  // `near` and `far` metres away (lens distortion ignored, so the point may sit a little
-  // off-pixel), or anywhere on the field.
+  // A ground point: in view, where the ray through a random pixel (taken back through the lens)
+  // meets the ground between `near` and `far` metres away, or anywhere on the field.
   const auto somewhere = [&](double near, double far, double in_view) {
     if (uniform(rng, 0, 1) < in_view)
       for (int attempt = 0; attempt < 20; ++attempt) {
-        const double f = camera.focal_px();
-        const cv::Vec3d ray =
-            pose.world_to_camera.t() *
-            cv::Vec3d((uniform(rng, 0, camera.width) - camera.width / 2.0) / f,
-                      (uniform(rng, 0, camera.height) - camera.height / 2.0) / f, 1);
+        const double x = uniform(rng, 0, camera.width), y = uniform(rng, 0, camera.height);
+        const cv::Vec3d ray = pose.world_to_camera.t() * ray_through(camera, {x, y});
         if (!(ray[2] < -1e-6)) continue;  // at or above the horizon
         const cv::Vec3d ground = eye + (-eye[2] / ray[2]) * ray;
         const double d = cv::norm(ground - eye);
