@@ -105,9 +105,7 @@ static int run_offline(const AugmentOptions& o, const dataset::AugmentConfig& co
           p.group = fs::path(entry.name).stem().string(), p.where = entry.where;
           p.side = dataset::PreparedImage::Side::kTrain;
           std::lock_guard<std::mutex> lock(counts_mutex);
-          counts.boxes_in += mine.boxes_in, counts.boxes_out += mine.boxes_out;
-          counts.dropped_invisible += mine.dropped_invisible,
-              counts.dropped_tiny += mine.dropped_tiny;
+          counts += mine;
         }
         progress.advance();
       } catch (...) {

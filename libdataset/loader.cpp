@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <fstream>
 #ifdef __linux__
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -13,16 +16,54 @@
 
 namespace xyolo::dataset {
 
+// The cached images' memory, taken in large blocks that are never given back while the loader
+// lives (nor are the images). On Linux the blocks ask for transparent huge pages: a fault per
+// 2 MB instead of per 4 KB. In the first epoch of 1,066 608x800 frames, perf put 35% of the time
+// in the kernel, most of it faulting in imread's fresh buffers; huge pages alone (glibc's
+// hugetlb tunable) took the epoch from 4.9 to 4.0 ms per image (docs/benchmarks.md).
+class BatchLoader::ImageArena {
+ public:
+  ~ImageArena() {
+    for (void* block : blocks_) std::free(block);
+  }
+  unsigned char* allocate(size_t bytes) {
+    bytes = (bytes + 63) / 64 * 64;
+    if (blocks_.empty() || left_ < bytes) {
+      const size_t size = std::max(kBlock, (bytes + kHuge - 1) / kHuge * kHuge);
+      void* block = std::aligned_alloc(kHuge, size);
+      if (!block) throw std::bad_alloc();
+#ifdef __linux__
+      madvise(block, size, MADV_HUGEPAGE);  // advice only: without it, 4 KB pages
+#endif
+      blocks_.push_back(block);
+      next_ = static_cast<unsigned char*>(block), left_ = size;
+    }
+    unsigned char* out = next_;
+    next_ += bytes, left_ -= bytes;
+    return out;
+  }
+
+ private:
+  static constexpr size_t kHuge = size_t(2) << 20, kBlock = size_t(64) << 20;
+  std::vector<void*> blocks_;
+  unsigned char* next_ = nullptr;
+  size_t left_ = 0;
+};
+
 BatchLoader::BatchLoader(std::vector<LoaderItem> items, LoaderOptions options)
     : items_(std::move(items)),
       options_(std::move(options)),
       cache_(items_.size()),
-      means_(items_.size()) {
+      means_(items_.size()),
+      arena_(std::make_unique<ImageArena>()) {
   if (items_.empty()) throw std::invalid_argument("the loader needs at least one image");
-  if (options_.batch < 1 || options_.workers < 0 || options_.prefetch < 1)
-    throw std::invalid_argument("batch and prefetch must be at least 1, workers at least 0");
+  if (options_.batch < 1 || options_.workers < 0 || options_.prefetch < 1 ||
+      options_.caller_threads < 1)
+    throw std::invalid_argument(
+        "batch, prefetch and caller_threads must be at least 1, workers at least 0");
   options_.augment.validate();
   next_to_make_ = next_to_give_ = options_.first_batch;
+  caller_scratch_.resize(size_t(options_.caller_threads));
   for (int w = 0; w < options_.workers; ++w) workers_.emplace_back([this] { work(); });
 }
 
@@ -43,7 +84,7 @@ size_t BatchLoader::made_by_caller() const {
 size_t BatchLoader::cached_images() const {
   std::lock_guard<std::mutex> lock(cache_mutex_);
   return size_t(
-      std::count_if(cache_.begin(), cache_.end(), [](const auto& m) { return m != nullptr; }));
+      std::count_if(cache_.begin(), cache_.end(), [](const cv::Mat& m) { return !m.empty(); }));
 }
 
 size_t BatchLoader::cached_bytes() const {
@@ -74,30 +115,53 @@ size_t BatchLoader::item_of(uint64_t position) {
   return it->second[position % items_.size()];
 }
 
-std::shared_ptr<const cv::Mat> BatchLoader::decoded(size_t item, cv::Scalar& mean) {
+namespace {
+
+// imdecode into the thread's buffers: imread's result would be fresh memory every time.
+const cv::Mat& decode_file(const std::string& path, std::vector<unsigned char>& bytes,
+                           cv::Mat& into) {
+  std::ifstream file(path, std::ios::binary | std::ios::ate);
+  bytes.resize(file ? size_t(file.tellg()) : 0);
+  if (!file.seekg(0) ||
+      !file.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
+    bytes.clear();
+  if (!bytes.empty()) cv::imdecode(bytes, cv::IMREAD_COLOR, &into);
+  if (bytes.empty() || into.empty()) throw std::runtime_error(path + ": image cannot be decoded");
+  return into;
+}
+
+}  // namespace
+
+const cv::Mat& BatchLoader::decoded(size_t item, cv::Scalar& mean, Scratch& scratch,
+                                    cv::Mat& into) {
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
-    if (cache_[item]) {
+    if (!cache_[item].empty()) {
       mean = means_[item];
       return cache_[item];
     }
   }
   const LoaderItem& source = items_[item];
-  auto image = std::make_shared<cv::Mat>(
-      source.path.empty() ? source.image : cv::imread(source.path, cv::IMREAD_COLOR));
-  if (image->empty()) throw std::runtime_error(source.path + ": image cannot be decoded");
-  mean = cv::mean(*image);
-  const size_t bytes = image->total() * image->elemSize();
+  // In-memory items are their own pixels (into must not share them: a decode writes into it).
+  const cv::Mat& image =
+      source.path.empty() ? source.image : decode_file(source.path, scratch.file, into);
+  mean = cv::mean(image);
+  const size_t bytes = image.total() * image.elemSize();
   std::lock_guard<std::mutex> lock(cache_mutex_);
-  if (!cache_[item] && cache_used_ + bytes <= options_.cache_bytes) {
-    cache_[item] = image;
+  if (cache_[item].empty() && cache_used_ + bytes <= options_.cache_bytes) {
+    if (source.path.empty()) {
+      cache_[item] = source.image;
+    } else {
+      cache_[item] = cv::Mat(image.size(), image.type(), arena_->allocate(bytes));
+      image.copyTo(cache_[item]);
+    }
     means_[item] = mean;
     cache_used_ += bytes;
   }
   return image;
 }
 
-void BatchLoader::make(uint64_t index, Batch& batch) {
+void BatchLoader::make(uint64_t index, Batch& batch, Scratch* scratch, int threads) {
   AugmentConfig config = options_.augment;
   if (options_.output_size) {
     const cv::Size size = options_.output_size(index);
@@ -115,32 +179,55 @@ void BatchLoader::make(uint64_t index, Batch& batch) {
   std::mt19937_64 batch_rng(options_.seed * 2654435761u + index);
   const bool mosaics =
       mosaic > 0 && std::uniform_real_distribution<double>(0, 1)(batch_rng) < mosaic;
-  for (int j = 0; j < options_.batch; ++j) {
-    const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
-    const size_t item = item_of(position);
-    cv::Scalar mean;
-    const auto image = decoded(item, mean);
-    std::mt19937_64 rng(options_.seed * 1000003u + position);
-    float* planes = batch.images.data() + size_t(j) * 3 * plane;
-    if (!mosaics) {
-      batch.boxes[size_t(j)] =
-          augment_into({*image, items_[item].boxes}, config, rng, planes, &batch.counts, &mean);
-      continue;
+  // Each image has its own generator and its own slot, so threads take every threads-th image
+  // and only their counts are summed: the batch is the same for any number of threads.
+  threads = std::clamp(threads, 1, options_.batch);
+  const size_t shares = size_t(threads);
+  std::vector<AugmentCounts> counts(shares);
+  std::vector<std::exception_ptr> failures(shares);
+  const auto share = [&](int t) {
+    try {
+      for (int j = t; j < options_.batch; j += threads)
+        make_image(index, j, config, mosaics, batch, scratch[t], counts[size_t(t)]);
+    } catch (...) {
+      failures[size_t(t)] = std::current_exception();
     }
-    // The image's own item first, then three at random (AlexeyAB draws each part's paths).
-    Sample parts[4];
-    cv::Scalar part_means[4];
-    std::shared_ptr<const cv::Mat> held[4];
-    parts[0] = {*image, items_[item].boxes}, part_means[0] = mean;
-    for (int k = 1; k < 4; ++k) {
-      const size_t other = size_t(rng() % items_.size());
-      held[k] = decoded(other, part_means[k]);
-      parts[k] = {*held[k], items_[other].boxes};
-    }
-    const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
-    const cv::Scalar* means[4] = {&part_means[0], &part_means[1], &part_means[2], &part_means[3]};
-    batch.boxes[size_t(j)] = mosaic_into(samples, means, config, rng, planes, &batch.counts);
+  };
+  std::vector<std::thread> helpers;
+  for (int t = 1; t < threads; ++t) helpers.emplace_back(share, t);
+  share(0);
+  for (auto& helper : helpers) helper.join();
+  for (int t = 0; t < threads; ++t) {
+    if (failures[size_t(t)]) std::rethrow_exception(failures[size_t(t)]);
+    batch.counts += counts[size_t(t)];
   }
+}
+
+void BatchLoader::make_image(uint64_t index, int j, const AugmentConfig& config, bool mosaics,
+                             Batch& batch, Scratch& scratch, AugmentCounts& counts) {
+  const size_t plane = size_t(config.output.width) * size_t(config.output.height);
+  const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
+  const size_t item = item_of(position);
+  cv::Scalar mean;
+  const cv::Mat& image = decoded(item, mean, scratch, scratch.parts[0]);
+  std::mt19937_64 rng(options_.seed * 1000003u + position);
+  float* planes = batch.images.data() + size_t(j) * 3 * plane;
+  if (!mosaics) {
+    batch.boxes[size_t(j)] =
+        augment_into({image, items_[item].boxes}, config, rng, planes, &counts, &mean);
+    return;
+  }
+  // The image's own item first, then three at random (AlexeyAB draws each part's paths).
+  Sample parts[4];
+  cv::Scalar part_means[4];
+  parts[0] = {image, items_[item].boxes}, part_means[0] = mean;
+  for (int k = 1; k < 4; ++k) {
+    const size_t other = size_t(rng() % items_.size());
+    parts[k] = {decoded(other, part_means[k], scratch, scratch.parts[k]), items_[other].boxes};
+  }
+  const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
+  const cv::Scalar* means[4] = {&part_means[0], &part_means[1], &part_means[2], &part_means[3]};
+  batch.boxes[size_t(j)] = mosaic_into(samples, means, config, rng, planes, &counts);
 }
 
 void BatchLoader::work() {
@@ -148,6 +235,7 @@ void BatchLoader::work() {
   if (options_.worker_nice > 0)  // this thread only: Linux gives each thread its own nice value
     setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), options_.worker_nice);
 #endif
+  Scratch scratch;
   for (;;) {
     uint64_t index;
     {
@@ -164,7 +252,7 @@ void BatchLoader::work() {
       if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
     }
     try {
-      make(index, batch);
+      make(index, batch, &scratch, 1);
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!failure_) failure_ = std::current_exception();
@@ -196,7 +284,7 @@ const Batch& BatchLoader::next() {
     Batch batch;
     if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
     lock.unlock();
-    make(index, batch);
+    make(index, batch, caller_scratch_.data(), options_.caller_threads);
     lock.lock();
     done_.erase(index);
     give(std::move(batch));

@@ -544,6 +544,7 @@ TrainResult Run::go() {
   // training): nice 19 against 5 and 10, 660-730 against 530-610 images/s, with the app's short
   // OpenMP spin (apps/main.cpp) that lets the step's threads sleep in its gaps.
   loader_options.worker_nice = 19;
+  loader_options.caller_threads = std::max(1, o_.threads);
   loader_options.augment = training_augment(o_.augment_config, *net_);
   planned_for_sizes_ = state_.planned;
   if (multi_scale_.on())

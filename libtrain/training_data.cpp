@@ -1,6 +1,8 @@
 #include "xyolo/train/training_data.h"
 
 #include <atomic>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <thread>
 
@@ -22,14 +24,21 @@ std::string path_of(const dataset::ImageEntry& entry) {
 // input, so a run's validation and test scores are what `xyolo eval` prints for the same model.
 // (Stretched here once with cv::resize instead, the 416x416 model of docs/benchmarks.md scored
 // 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
+void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv::Mat& bgr,
+                cv::Mat& rgb) {
+  if (!encoded.empty()) cv::imdecode(encoded, cv::IMREAD_COLOR, &bgr);
+  if (encoded.empty() || bgr.empty()) throw std::runtime_error(name + ": image cannot be read");
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+}
+
 EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names) {
   const std::string path = path_of(entry);
-  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
-  if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");
-  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
-  const int width = rgb.cols, height = rgb.rows;
-  EvalImage image{
-      entry.name, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3), width, height, {}};
+  EvalImage image{entry.name, {}, 0, 0, {}};
+  std::ifstream file(path, std::ios::binary);
+  image.encoded.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+  cv::Mat bgr, rgb;  // decoded once here, so that a bad file stops the run before it trains
+  decode_rgb(image.encoded, path, bgr, rgb);
+  const int width = image.width = rgb.cols, height = image.height = rgb.rows;
   for (const dataset::LabelBox& b : dataset::boxes_of(entry, names))
     image.truths.push_back({b.cls,
                             {float((b.cx - b.w / 2) * width), float((b.cy - b.h / 2) * height),
@@ -107,13 +116,20 @@ TrainingData load_training_data(const std::string& path, const TrainingDataOptio
   return data;
 }
 
+std::vector<uint8_t> rgb_pixels(const EvalImage& image) {
+  cv::Mat bgr, rgb;
+  decode_rgb(image.encoded, image.name, bgr, rgb);
+  return std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3);
+}
+
 infer::Evaluation evaluate_images(infer::Detector& detector, const std::vector<EvalImage>& images,
                                   const std::vector<std::string>& names) {
   std::vector<infer::ImageEvaluation> results(images.size());
   const infer::Thresholds scoring{.005f, .45f, 0};  // eval's: every box, no cap
+  cv::Mat bgr, rgb;  // reused: every image of a dataset has the same size, as a rule
   for (size_t i = 0; i < images.size(); ++i) {
-    results[i].detections =
-        detector.detect(images[i].rgb.data(), images[i].width, images[i].height, scoring);
+    decode_rgb(images[i].encoded, images[i].name, bgr, rgb);
+    results[i].detections = detector.detect(rgb.data, rgb.cols, rgb.rows, scoring);
     results[i].truths = images[i].truths;
   }
   return infer::evaluate(results, names);

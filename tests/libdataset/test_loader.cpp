@@ -1,6 +1,7 @@
 #include <set>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
 #include "xyolo/dataset/loader.h"
@@ -49,23 +50,36 @@ TEST(BatchLoader, SameSeedSameBatchesWhateverTheWorkers) {
   }
 }
 
-// The consumer makes a batch itself when the workers are starved (or there are none): the same
-// batches, in the same order. Four workers at nice 19 beside it exercise the mixed case.
+// The consumer makes a batch itself when the workers are starved (or there are none), on one
+// thread or several: the same batches, in the same order. Four workers at nice 19 beside it
+// exercise the mixed case.
 TEST(BatchLoader, BatchesTheConsumerMakesAreTheWorkersOnes) {
   LoaderOptions none = quiet_options(5, 0), niced = quiet_options(5, 4), two = quiet_options(5, 2);
-  niced.worker_nice = 19, niced.prefetch = 1;
-  BatchLoader a(items(7), none), b(items(7), two), c(items(7), niced);
+  LoaderOptions none_on_three = quiet_options(5, 0);
+  none.augment = none_on_three.augment = two.augment = niced.augment = AugmentConfig::all_effects();
+  for (LoaderOptions* o : {&none, &none_on_three, &two, &niced})
+    o->augment.output.width = 64, o->augment.output.height = 48;
+  none_on_three.caller_threads = 3;
+  niced.worker_nice = 19, niced.prefetch = 1, niced.caller_threads = 2;
+  BatchLoader a(items(7), none), b(items(7), two), c(items(7), niced), d(items(7), none_on_three);
   for (int k = 0; k < 6; ++k) {
-    const Batch x = a.next(), y = b.next();
-    const Batch& z = c.next();
+    const Batch x = a.next(), y = b.next(), z = c.next();
+    const Batch& w = d.next();
     EXPECT_EQ(x.index, uint64_t(k));
     EXPECT_EQ(x.images, y.images) << "batch " << k;
     EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
     EXPECT_EQ(z.index, uint64_t(k));
     EXPECT_EQ(z.images, y.images) << "batch " << k;
+    EXPECT_EQ(w.images, x.images) << "batch " << k << ", made on three threads";
+    EXPECT_EQ(w.boxes, x.boxes) << "batch " << k << ", made on three threads";
+    EXPECT_EQ(w.counts, x.counts) << "batch " << k << ", made on three threads";
   }
   EXPECT_EQ(a.made_by_caller(), 6u) << "no workers: every batch";
+  EXPECT_EQ(d.made_by_caller(), 6u);
   EXPECT_THROW(BatchLoader(items(2), quiet_options(2, -1)), std::invalid_argument);
+  LoaderOptions no_threads = quiet_options(2, 0);
+  no_threads.caller_threads = 0;
+  EXPECT_THROW(BatchLoader(items(2), no_threads), std::invalid_argument);
 }
 
 TEST(BatchLoader, RgbPlanesInZeroOneAndEveryItemOncePerEpoch) {
@@ -82,6 +96,36 @@ TEST(BatchLoader, RgbPlanesInZeroOneAndEveryItemOncePerEpoch) {
     }
     EXPECT_EQ(seen.size(), 6u) << "a batch the size of the data holds every item once";
   }
+}
+
+// Files are decoded into each thread's reused buffers and, while the cache has room, copied into
+// its blocks: the batches are those of the same pixels in memory, cached or not, over epochs.
+TEST(BatchLoader, FilesGiveTheBatchesOfTheirPixelsCachedOrNot) {
+  xyolo::testing::TempDir dir;
+  std::vector<LoaderItem> files = items(6), pixels = items(6);
+  cv::RNG noise(3);
+  for (size_t i = 0; i < files.size(); ++i) {
+    cv::Mat image(120 + 8 * int(i), 160, CV_8UC3);  // sizes differ: buffers are resized
+    noise.fill(image, cv::RNG::UNIFORM, 0, 256);
+    files[i].path = dir.str("image" + std::to_string(i) + (i % 2 ? ".png" : ".jpg"));
+    files[i].image = cv::Mat();
+    ASSERT_TRUE(cv::imwrite(files[i].path, image));
+    pixels[i].image = cv::imread(files[i].path, cv::IMREAD_COLOR);
+  }
+  LoaderOptions some = quiet_options(4, 2), none = quiet_options(4, 0);
+  some.augment = none.augment = AugmentConfig::all_effects();
+  for (LoaderOptions* o : {&some, &none})
+    o->augment.output.width = 64, o->augment.output.height = 48;
+  some.cache_bytes = 3 * 160 * 160 * 3;  // room for any three of the six, never four
+  none.caller_threads = 2;
+  BatchLoader from_files(files, some), from_memory(pixels, none);
+  for (int k = 0; k < 6; ++k) {
+    const Batch x = from_files.next();
+    const Batch& y = from_memory.next();
+    EXPECT_EQ(x.images, y.images) << "batch " << k;
+    EXPECT_EQ(x.boxes, y.boxes) << "batch " << k;
+  }
+  EXPECT_EQ(from_files.cached_images(), 3u);
 }
 
 TEST(BatchLoader, CacheIsBoundedAndErrorsReachTheConsumer) {

@@ -397,7 +397,7 @@ TEST(TrainingData, EvaluationImagesKeepTheirOwnSize) {
     for (const train::EvalImage& image : *images) {
       EXPECT_EQ(image.width, 320) << image.name;
       EXPECT_EQ(image.height, 240) << image.name;
-      EXPECT_EQ(image.rgb.size(), size_t(320) * 240 * 3) << image.name;
+      EXPECT_EQ(train::rgb_pixels(image).size(), size_t(320) * 240 * 3) << image.name;
       for (const auto& t : image.truths) {
         EXPECT_LE(t.box.x2, 320.f + 1e-3f) << image.name;
         EXPECT_LE(t.box.y2, 240.f + 1e-3f) << image.name;

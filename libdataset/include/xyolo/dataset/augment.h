@@ -80,6 +80,16 @@ struct AugmentCounts {
   int boxes_in = 0, boxes_out = 0;
   int dropped_invisible = 0;  // less than min_visible of the area left in the image
   int dropped_tiny = 0;       // under 1 px wide or high at network size
+
+  AugmentCounts& operator+=(const AugmentCounts& o) {
+    boxes_in += o.boxes_in, boxes_out += o.boxes_out;
+    dropped_invisible += o.dropped_invisible, dropped_tiny += o.dropped_tiny;
+    return *this;
+  }
+  bool operator==(const AugmentCounts& o) const {
+    return boxes_in == o.boxes_in && boxes_out == o.boxes_out &&
+           dropped_invisible == o.dropped_invisible && dropped_tiny == o.dropped_tiny;
+  }
 };
 
 // mean_colour: the fill for area outside the source (AlexeyAB fills with cv::mean of the image);

@@ -39,6 +39,9 @@ struct LoaderOptions {
   // Niceness of the workers (Linux): > 0 lets the training step's threads go first on shared
   // cores, so the workers fill the time the step leaves idle.
   int worker_nice = 0;
+  // Threads next() splits a batch's images over when it makes the batch itself: the step waits
+  // for it meanwhile, so its cores are free (the first epoch, where every image is decoded).
+  int caller_threads = 1;
   AugmentConfig augment;
   // The size of batch k's images (AlexeyAB's multi-scale training), called on the worker threads;
   // empty: every batch is augment.output's size.
@@ -74,16 +77,29 @@ class BatchLoader {
   size_t cached_bytes() const;
 
  private:
+  // A thread's reused buffers: a file's bytes and the decoded images of one batch image (four
+  // with mosaic). Fresh memory costs a page fault per 4 KB, which dominated the first epoch.
+  struct Scratch {
+    std::vector<unsigned char> file;
+    cv::Mat parts[4];
+  };
+  class ImageArena;
+
   void work();
-  void make(uint64_t index, Batch& batch);
+  void make(uint64_t index, Batch& batch, Scratch* scratch, int threads);
+  void make_image(uint64_t index, int j, const AugmentConfig& config, bool mosaics, Batch& batch,
+                  Scratch& scratch, AugmentCounts& counts);
   void give(Batch batch);
-  std::shared_ptr<const cv::Mat> decoded(size_t item, cv::Scalar& mean);
+  // The item's pixels: the cache's (kept until the loader goes), else decoded into `into`.
+  const cv::Mat& decoded(size_t item, cv::Scalar& mean, Scratch& scratch, cv::Mat& into);
   size_t item_of(uint64_t position);
 
   std::vector<LoaderItem> items_;
   LoaderOptions options_;
-  std::vector<std::shared_ptr<const cv::Mat>> cache_;
+  std::vector<cv::Mat> cache_;  // empty: not cached; a cached image never changes or goes
   std::vector<cv::Scalar> means_;
+  std::unique_ptr<ImageArena> arena_;    // the cached images' memory
+  std::vector<Scratch> caller_scratch_;  // next()'s threads' own
   size_t cache_used_ = 0;
   mutable std::mutex cache_mutex_;
   std::map<uint64_t, std::vector<size_t>> orders_;  // epoch -> permutation

@@ -1,6 +1,6 @@
 // A Darknet dataset as training sees it: the train list for the loader, a validation part carved
 // from it by whole groups (like the dataset's own split), and the test list, both kept in memory,
-// decoded, for the evaluator.
+// as their files' bytes, for the evaluator.
 #pragma once
 
 #include <cstdint>
@@ -13,14 +13,18 @@
 
 namespace xyolo::train {
 
-// An evaluation image at its own size (8-bit RGB, interleaved) with its truths in its pixels; the
-// detector stretches it to the network input, as `xyolo eval` does.
+// An evaluation image: its file's bytes, decoded for each evaluation at its own size (the detector
+// stretches it to the network input, as `xyolo eval` does), and its truths in its pixels. Held as
+// pixels, the validation and test images of 10,000 640x480 sources took 2.3 GB.
 struct EvalImage {
   std::string name;
-  std::vector<uint8_t> rgb;
+  std::vector<uint8_t> encoded;
   int width = 0, height = 0;
   std::vector<infer::Truth> truths;
 };
+
+// The image's pixels, 8-bit RGB interleaved, width x height, as `xyolo eval` reads its file.
+std::vector<uint8_t> rgb_pixels(const EvalImage& image);
 
 struct TrainingData {
   std::vector<dataset::LoaderItem> train;
