@@ -31,3 +31,5 @@ if(TARGET xyolo_infer_test_support)
   add_executable(bench_decode bench_decode.cpp)
   target_link_libraries(bench_decode PRIVATE xyolo_infer_test_support)
 endif()
+
+add_executable(bench_fresh_memory bench_fresh_memory.cpp)

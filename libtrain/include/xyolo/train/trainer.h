@@ -44,7 +44,9 @@ struct TrainOptions {
   // {0, 0}: a resumed run's own, else a twelfth of the budget (30 s .. 5 min).
   Every evaluate_every{0, 0};
   double validation_fraction = 0.1;  // with resume: the run's own
-  size_t cache_bytes = size_t(1) << 30;
+  // Decoded training images kept in memory. 2 GiB keeps 10,000 640x480 sources at 416x416 under
+  // 4 GiB of peak RSS (docs/benchmarks.md) and every image of robocup_ml's 573 listed twice.
+  size_t cache_bytes = size_t(2) << 30;
   bool early_abort = false;
   // Judge the curve at every validation after burn-in and show the verdict (progress line,
   // verdict.json, loss-check.png) without stopping, unless early_abort.
