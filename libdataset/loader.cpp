@@ -1,7 +1,7 @@
 #include "xyolo/dataset/loader.h"
 
 #include <algorithm>
-#include <chrono>
+#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #ifdef __linux__
@@ -161,58 +161,80 @@ const cv::Mat& BatchLoader::decoded(size_t item, cv::Scalar& mean, Scratch& scra
   return image;
 }
 
-void BatchLoader::make(uint64_t index, Batch& batch, Scratch* scratch, int threads) {
-  AugmentConfig config = options_.augment;
+struct BatchLoader::Job {
+  uint64_t index = 0;
+  AugmentConfig config;  // the batch's (its size under multi-scale)
+  bool mosaics = false;
+  Batch batch;
+  std::atomic<int> next_image{0};  // the next image to take
+  int finished = 0;                // images made, under mutex_
+};
+
+// With mutex_ held; releases it while the batch's buffers are prepared, so that a first 50 MB
+// buffer's allocation holds nobody up. Its images can be taken once it is in jobs_.
+std::shared_ptr<BatchLoader::Job> BatchLoader::start_job(std::unique_lock<std::mutex>& lock) {
+  auto job = std::make_shared<Job>();
+  job->index = next_to_make_++;
+  if (!free_.empty()) job->batch = std::move(free_.back()), free_.pop_back();
+  lock.unlock();
+  job->config = options_.augment;
   if (options_.output_size) {
-    const cv::Size size = options_.output_size(index);
-    config.output.width = size.width, config.output.height = size.height;
+    const cv::Size size = options_.output_size(job->index);
+    job->config.output.width = size.width, job->config.output.height = size.height;
   }
-  const size_t plane = size_t(config.output.width) * size_t(config.output.height);
-  batch.index = index;
-  batch.width = config.output.width, batch.height = config.output.height;
-  batch.images.resize(size_t(options_.batch) * 3 * plane);
+  Batch& batch = job->batch;
+  batch.index = job->index;
+  batch.width = job->config.output.width, batch.height = job->config.output.height;
+  batch.images.resize(size_t(options_.batch) * 3 * size_t(batch.width) * size_t(batch.height));
   batch.boxes.assign(size_t(options_.batch), {});
   batch.counts = {};
   // AlexeyAB's mosaic is decided per batch; no draw at all without it, so that the sequence of
   // every other config stays as it was.
   const double mosaic = options_.augment.mosaic.probability;
-  std::mt19937_64 batch_rng(options_.seed * 2654435761u + index);
-  const bool mosaics =
-      mosaic > 0 && std::uniform_real_distribution<double>(0, 1)(batch_rng) < mosaic;
-  // Each image has its own generator and its own slot, so threads take every threads-th image
-  // and only their counts are summed: the batch is the same for any number of threads.
-  threads = std::clamp(threads, 1, options_.batch);
-  const size_t shares = size_t(threads);
-  std::vector<AugmentCounts> counts(shares);
-  std::vector<std::exception_ptr> failures(shares);
-  const auto share = [&](int t) {
-    try {
-      for (int j = t; j < options_.batch; j += threads)
-        make_image(index, j, config, mosaics, batch, scratch[t], counts[size_t(t)]);
-    } catch (...) {
-      failures[size_t(t)] = std::current_exception();
+  std::mt19937_64 batch_rng(options_.seed * 2654435761u + job->index);
+  job->mosaics = mosaic > 0 && std::uniform_real_distribution<double>(0, 1)(batch_rng) < mosaic;
+  lock.lock();
+  jobs_.emplace(job->index, job);
+  wanted_.notify_all();  // workers may join it
+  ready_.notify_all();   // a next() may be waiting for it to start
+  return job;
+}
+
+std::shared_ptr<BatchLoader::Job> BatchLoader::open_job() const {  // with mutex_ held
+  for (const auto& [index, job] : jobs_)
+    if (job->next_image.load() < options_.batch) return job;
+  return nullptr;
+}
+
+// Each image has its own generator and its own slot, so the batch is the same whichever thread
+// makes which image; only the counts are summed. The thread that makes the last image hands the
+// batch over. Throws what making an image threw; the batch is then never finished.
+void BatchLoader::take_images(Job& job, Scratch& scratch) {
+  for (int j; (j = job.next_image++) < options_.batch;) {
+    AugmentCounts counts;
+    make_image(job, j, scratch, counts);
+    std::lock_guard<std::mutex> lock(mutex_);
+    job.batch.counts += counts;
+    if (++job.finished == options_.batch) {
+      done_.emplace(job.index, std::move(job.batch));
+      jobs_.erase(job.index);
+      ready_.notify_all();
     }
-  };
-  std::vector<std::thread> helpers;
-  for (int t = 1; t < threads; ++t) helpers.emplace_back(share, t);
-  share(0);
-  for (auto& helper : helpers) helper.join();
-  for (int t = 0; t < threads; ++t) {
-    if (failures[size_t(t)]) std::rethrow_exception(failures[size_t(t)]);
-    batch.counts += counts[size_t(t)];
+    if (stopping_) return;
   }
 }
 
-void BatchLoader::make_image(uint64_t index, int j, const AugmentConfig& config, bool mosaics,
-                             Batch& batch, Scratch& scratch, AugmentCounts& counts) {
+void BatchLoader::make_image(Job& job, int j, Scratch& scratch, AugmentCounts& counts) {
+  const AugmentConfig& config = job.config;
+  Batch& batch = job.batch;
   const size_t plane = size_t(config.output.width) * size_t(config.output.height);
-  const uint64_t position = index * uint64_t(options_.batch) + uint64_t(j);
+  const uint64_t position = job.index * uint64_t(options_.batch) + uint64_t(j);
   const size_t item = item_of(position);
   cv::Scalar mean;
   const cv::Mat& image = decoded(item, mean, scratch, scratch.parts[0]);
   std::mt19937_64 rng(options_.seed * 1000003u + position);
   float* planes = batch.images.data() + size_t(j) * 3 * plane;
-  if (!mosaics) {
+  if (!job.mosaics) {
     batch.boxes[size_t(j)] =
         augment_into({image, items_[item].boxes}, config, rng, planes, &counts, &mean);
     return;
@@ -236,67 +258,67 @@ void BatchLoader::work() {
     setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), options_.worker_nice);
 #endif
   Scratch scratch;
+  std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    uint64_t index;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      wanted_.wait(lock, [&] {
-        return stopping_ || next_to_make_ < next_to_give_ + uint64_t(options_.prefetch);
-      });
-      if (stopping_) return;
-      index = next_to_make_++;
-    }
-    Batch batch;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
-    }
+    std::shared_ptr<Job> job;
+    wanted_.wait(lock, [&] {
+      return stopping_ || failure_ || (job = open_job()) ||
+             next_to_make_ < next_to_give_ + uint64_t(options_.prefetch);
+    });
+    if (stopping_ || failure_) return;
+    if (!job) job = start_job(lock);
+    lock.unlock();
     try {
-      make(index, batch, &scratch, 1);
+      take_images(*job, scratch);
     } catch (...) {
-      std::lock_guard<std::mutex> lock(mutex_);
+      lock.lock();
       if (!failure_) failure_ = std::current_exception();
       ready_.notify_all();
       return;
     }
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (index < next_to_give_)  // the consumer made it meanwhile (next())
-      free_.push_back(std::move(batch));
-    else
-      done_.emplace(index, std::move(batch));
-    ready_.notify_all();
+    lock.lock();
   }
 }
 
+// The workers run niced (loader.h) and starve when other work fills every core: two busy loops
+// on this machine's two cores made the first batch take 30 s. So next() takes the images of the
+// batch it wants that nobody has taken yet, at the caller's priority and on caller_threads (the
+// step waits for them, so its cores are free), and then waits only for the images the workers
+// are in the middle of.
 const Batch& BatchLoader::next() {
   std::unique_lock<std::mutex> lock(mutex_);
-  const auto ready = [&] { return failure_ || done_.count(next_to_give_) > 0; };
-  // The workers run niced (loader.h) and starve when other work fills every core: two busy loops
-  // on this machine's two cores made the first batch take 30 s. So a batch is made here, at the
-  // caller's priority, when it is not ready and no worker has started it, or after a second's
-  // wait for one that has (at once while the workers are behind); it is the same batch whoever
-  // makes it.
-  const bool at_once = options_.workers == 0 || made_last_ || next_to_make_ <= next_to_give_;
-  const auto patience = std::chrono::milliseconds(at_once ? 0 : 1000);
-  if (!ready_.wait_for(lock, patience, ready)) {
-    const uint64_t index = next_to_give_;
-    next_to_make_ = std::max(next_to_make_, index + 1);  // a worker that has it makes it in vain
-    Batch batch;
-    if (!free_.empty()) batch = std::move(free_.back()), free_.pop_back();
-    lock.unlock();
-    make(index, batch, caller_scratch_.data(), options_.caller_threads);
-    lock.lock();
-    done_.erase(index);
-    give(std::move(batch));
-    made_last_ = true, ++made_by_caller_;
-    return current_;
+  const uint64_t index = next_to_give_;
+  const auto ready = [&] { return failure_ || done_.count(index) > 0; };
+  if (!ready()) {
+    ready_.wait(lock, [&] { return ready() || jobs_.count(index) || next_to_make_ == index; });
+    std::shared_ptr<Job> job;
+    if (!ready()) job = jobs_.count(index) ? jobs_[index] : start_job(lock);
+    if (job && job->next_image.load() < options_.batch) {
+      ++made_by_caller_;
+      lock.unlock();
+      std::vector<std::exception_ptr> failures(caller_scratch_.size());
+      const auto share = [&](size_t t) {
+        try {
+          take_images(*job, caller_scratch_[t]);
+        } catch (...) {
+          failures[t] = std::current_exception();
+        }
+      };
+      std::vector<std::thread> helpers;
+      for (size_t t = 1; t < caller_scratch_.size(); ++t) helpers.emplace_back(share, t);
+      share(0);
+      for (auto& helper : helpers) helper.join();
+      lock.lock();
+      for (const auto& failure : failures)
+        if (failure && !failure_) failure_ = failure;
+    }
+    ready_.wait(lock, ready);
   }
   if (failure_) std::rethrow_exception(failure_);
-  auto it = done_.find(next_to_give_);
+  auto it = done_.find(index);
   Batch batch = std::move(it->second);
   done_.erase(it);
   give(std::move(batch));
-  made_last_ = false;
   return current_;
 }
 

@@ -64,14 +64,15 @@ class BatchLoader {
   BatchLoader(const BatchLoader&) = delete;
   BatchLoader& operator=(const BatchLoader&) = delete;
 
-  // Batch first_batch, first_batch + 1, ... in order. A batch no worker has ready is made here
-  // when no worker has started it or after a second's wait (starved workers: made_by_caller()).
+  // Batch first_batch, first_batch + 1, ... in order. When it is not ready, next() makes its
+  // images that no worker has taken, on caller_threads, beside the workers (made_by_caller()).
   // Image j of batch k is item order[(k * batch + j) mod N] of a seeded shuffle per epoch,
   // augmented with its own generator, so the sequence depends on the seed only, not on the
   // workers or who made it. Rethrows a worker's error.
   const Batch& next();
 
-  // Batches next() made itself because no worker had them ready (starved workers, or none).
+  // Batches whose images next() helped make because they were not ready (starved workers, or
+  // none).
   size_t made_by_caller() const;
   size_t cached_images() const;
   size_t cached_bytes() const;
@@ -84,11 +85,14 @@ class BatchLoader {
     cv::Mat parts[4];
   };
   class ImageArena;
+  // A batch being made: its images are taken one at a time by whichever threads are free.
+  struct Job;
 
   void work();
-  void make(uint64_t index, Batch& batch, Scratch* scratch, int threads);
-  void make_image(uint64_t index, int j, const AugmentConfig& config, bool mosaics, Batch& batch,
-                  Scratch& scratch, AugmentCounts& counts);
+  std::shared_ptr<Job> start_job(std::unique_lock<std::mutex>& lock);
+  std::shared_ptr<Job> open_job() const;  // the oldest with images nobody has taken
+  void take_images(Job& job, Scratch& scratch);
+  void make_image(Job& job, int j, Scratch& scratch, AugmentCounts& counts);
   void give(Batch batch);
   // The item's pixels: the cache's (kept until the loader goes), else decoded into `into`.
   const cv::Mat& decoded(size_t item, cv::Scalar& mean, Scratch& scratch, cv::Mat& into);
@@ -107,13 +111,13 @@ class BatchLoader {
 
   mutable std::mutex mutex_;
   std::condition_variable ready_, wanted_;
+  std::map<uint64_t, std::shared_ptr<Job>> jobs_;  // started, not all images made
   std::map<uint64_t, Batch> done_;
   Batch current_;
   std::vector<Batch> free_;  // batches given back, reused: a fresh 50 MB buffer per batch cost more
                              // than augmenting it
   uint64_t next_to_make_ = 0, next_to_give_ = 0;
   bool stopping_ = false;
-  bool made_last_ = false;  // next() made the last batch itself: the workers are behind
   size_t made_by_caller_ = 0;
   std::exception_ptr failure_;
   std::vector<std::thread> workers_;
