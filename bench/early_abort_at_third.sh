@@ -1,7 +1,7 @@
 #!/bin/bash
 # The early-abort verdict at a third of each finished run's time against its outcome.
-#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2 | --own-criteria] [--at F]
-#                                      [--svg FILE] RUN_DIR...
+#   bash bench/early_abort_at_third.sh [--criteria burn-in=L1,final=L2 | --own-criteria |
+#                                      --same-recipe] [--at F] [--svg FILE] RUN_DIR...
 # For each RUN_DIR (an `xyolo train` output folder): the rows of loss.csv with elapsed_s up to a
 # third of the run's, `xyolo loss-check --json` on them (run.json beside them), and the outcome of
 # the whole run (average loss at the end of burn-in below L1 and at the end below L2; the paper's
@@ -10,7 +10,11 @@
 # were aborted, and the root mean square of error / sigma, and issue 18's restated goal: no wrong
 # verdict (no success aborted, no failure continued), and every failure ending more than 0.2 above
 # its criterion stopped by the verdict. --own-criteria judges each run by the criteria its run.json
-# records (a run trained with --early-abort and --criteria-from, a sweep's trial). --svg draws each run's prediction and
+# records (a run trained with --early-abort and --criteria-from, a sweep's trial). --same-recipe
+# judges each run of folder name sessionNN-foldK-RECIPE once per other fold's run of its RECIPE,
+# by the criteria `--criteria-from` takes from that run (1.1x its average loss at the end of
+# burn-in and at its end): the check on loss scales the paper's criteria do not fit (CIoU,
+# fine-tunes). RUN_DIR@REF_DIR judges one run by REF_DIR's criteria. --svg draws each run's prediction and
 # interval against its final loss, coloured by verdict, with the criterion on both axes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +26,7 @@ while [ $# -gt 0 ]; do
   case $1 in
     --criteria) criteria=$2; shift 2 ;;
     --own-criteria) criteria=own; shift ;;
+    --same-recipe) criteria=same; shift ;;
     --at) at=$2; shift 2 ;;
     --svg) svg=$2; shift 2 ;;
     *) break ;;
@@ -29,41 +34,73 @@ while [ $# -gt 0 ]; do
 done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for run in "$@"; do
-  # loss.csv, or loss.csv.gz as bench/data/early-abort-runs/ keeps them
-  n=$((${n:-0} + 1)) full=$work/full-$n.csv
+if [ "$criteria" = same ]; then  # every ordered pair of two folds' runs of one recipe
+  pairs=()
+  for run in "$@"; do
+    name=$(basename "$run") group=$(basename "$run" | sed 's/-fold[0-9]*-/-fold?-/')
+    [ "$group" != "$name" ] || continue
+    for ref in "$@"; do
+      other=$(basename "$ref")
+      [ "$other" != "$name" ] && [ "$(echo "$other" | sed 's/-fold[0-9]*-/-fold?-/')" = "$group" ] &&
+        pairs+=("$run@$ref")
+    done
+  done
+  criteria=paper
+  set -- "${pairs[@]}"
+fi
+[ "$criteria" = paper ] && criteria=burn-in=6,final=1.5
+# A run's loss.csv, or loss.csv.gz as bench/data/early-abort-runs/ keeps them, into $2; fails
+# (no output) when the folder has neither with its run.json, or did not run its whole plan.
+finished_run() {
+  local run=$1 full=$2
   if [ -f "$run/loss.csv" ]; then cp "$run/loss.csv" "$full"; elif [ -f "$run/loss.csv.gz" ]; then zcat "$run/loss.csv.gz" > "$full"; fi
-  [ -f "$run/run.json" ] && [ -f "$full" ] || { echo "$run: no run.json/loss.csv, skipped" >&2; continue; }
+  [ -f "$run/run.json" ] && [ -f "$full" ] || { echo "$run: no run.json/loss.csv, skipped" >&2; return 1; }
   # Only runs that ran their whole plan have an outcome: a paused or aborted one is skipped.
+  local last planned
   last=$(tail -n 1 "$full" | cut -d, -f1)
   planned=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1])).get('planned_iterations', 0))" "$run/run.json")
   if [ "$planned" -gt 0 ] && [ "$last" -lt $((planned * 98 / 100)) ]; then
     echo "$run: stopped at $last of $planned iterations (paused or aborted): no outcome, skipped" >&2
-    continue
+    return 1
+  fi
+}
+for pair in "$@"; do
+  run=${pair%@*} ref=
+  [ "$pair" = "$run" ] || ref=${pair#*@}
+  n=$((${n:-0} + 1)) full=$work/full-$n.csv
+  finished_run "$run" "$full" || continue
+  label=$run
+  if [ -n "$ref" ]; then  # the criteria --criteria-from takes from the reference run
+    mkdir -p "$work/ref-$n"
+    finished_run "$ref" "$work/ref-$n/loss.csv" || continue
+    cp "$ref/run.json" "$work/ref-$n/"
+    label="$(basename "$run") by $(basename "$ref" | sed 's/^session[0-9]*-//; s/-.*//')"
   fi
   total=$(tail -n 1 "$full" | cut -d, -f7)
   cp "$run/run.json" "$work/run.json"
   awk -F, -v t="$total" -v at="$at" 'NR == 1 || $7 <= t * at' "$full" > "$work/loss.csv"
   own=$criteria
-  if [ "$criteria" = own ]; then
+  if [ -n "$ref" ]; then
+    own=$($x loss-check "$work/ref-$n/loss.csv" --criteria-from "$work/ref-$n" --json | python3 -c "import json,sys; c=json.load(sys.stdin)['criteria']; print(f\"burn-in={c['burn_in']},final={c['final']}\")")
+  elif [ "$criteria" = own ]; then
     own=$(python3 -c "import json,sys; e=json.load(open(sys.argv[1])).get('early_abort'); print(f\"burn-in={e['burn_in']},final={e['final']}\" if e else 'burn-in=6,final=1.5')" "$run/run.json")
   fi
   json=$($x loss-check "$work/loss.csv" --json --criteria "$own" 2>&1) || true
-  printf '%s\t%s\t%s\t%s\n' "$run" "$full" "$own" "$json"
+  printf '%s\t%s\t%s\t%s\t%s\n' "$run" "$full" "$own" "$label" "$json"
 done > "$work/verdicts.tsv"
 python3 - "$criteria" "$work/verdicts.tsv" "$svg" "$at" <<'PY'
 import csv, json, math, os, sys
 def limits(text):
     c = dict(kv.split("=") for kv in text.split(","))
     return float(c["burn-in"]), float(c["final"])
-burn_in_limit, final_limit = limits(sys.argv[1]) if sys.argv[1] != "own" else (6.0, 1.5)
+burn_in_limit, final_limit = limits(sys.argv[1]) if "=" in sys.argv[1] else (6.0, 1.5)
 big_failures = [0, 0]  # failures ending more than 0.2 above their criterion, and those stopped
-print(f"{'run':<32} {'final':>7} {'outcome':<8} {'predicted [95%]':>26} {'error':>7} {'z':>6}  verdict")
+print(f"{'run':<40} {'final':>7} {'crit.':>6} {'outcome':<8} {'predicted [95%]':>26} {'error':>7} {'z':>6}  verdict")
 counts = {"success": [0, 0, 0], "failure": [0, 0, 0]}  # runs, aborted, continued
 zs = []
 points = []  # (final, low, mid, high or None, verdict) for the picture
 for line in open(sys.argv[2]):
-    run, full, own, text = line.rstrip("\n").split("\t", 3)
+    run, full, own, label, text = line.rstrip("\n").split("\t", 4)
     burn_in_limit, final_limit = limits(own)
     rows = list(csv.DictReader(open(full)))
     burn_in = json.load(open(f"{run}/run.json")).get("burn_in", 0)
@@ -90,7 +127,7 @@ for line in open(sys.argv[2]):
     else:
         pred = err = z = "-"
     points.append((final, low, mid, high, v["verdict"]) if high > low else (final, 0, 0, None, v["verdict"]))
-    print(f"{run[-32:]:<32} {final:7.3f} {outcome:<8} {pred:>26} {err:>7} {z:>6}  "
+    print(f"{label[-40:]:<40} {final:7.3f} {final_limit:6.3f} {outcome:<8} {pred:>26} {err:>7} {z:>6}  "
           f"{v['verdict']} {v['probability']:.2f}  "
           f"{v['reason'][:60] if high <= low or 'mAP' in v['reason'] else ''}")
 s, f = counts["success"], counts["failure"]
