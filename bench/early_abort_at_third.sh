@@ -97,6 +97,7 @@ burn_in_limit, final_limit = limits(sys.argv[1]) if "=" in sys.argv[1] else (6.0
 big_failures = [0, 0]  # failures ending more than 0.2 above their criterion, and those stopped
 print(f"{'run':<40} {'final':>7} {'crit.':>6} {'outcome':<8} {'predicted [95%]':>26} {'error':>7} {'z':>6}  verdict")
 counts = {"success": [0, 0, 0], "failure": [0, 0, 0]}  # runs, aborted, continued
+map_stops = {"success": 0, "failure": 0}
 zs = []
 points = []  # (final, low, mid, high or None, verdict) for the picture
 for line in open(sys.argv[2]):
@@ -113,12 +114,15 @@ for line in open(sys.argv[2]):
     except ValueError:
         print(f"{run}: loss-check said: {text.strip()}")
         continue
+    # Stops by the validation-mAP rule (nothing detected by then) are counted apart (issue 18).
+    by_map = v["verdict"] == "abort" and "validation mAP" in v["reason"]
+    map_stops[outcome] += by_map
     counts[outcome][0] += 1
-    counts[outcome][1] += v["verdict"] == "abort"
+    counts[outcome][1] += v["verdict"] == "abort" and not by_map
     counts[outcome][2] += v["verdict"] == "continue"
     if final > final_limit + 0.2:
         big_failures[0] += 1
-        big_failures[1] += v["verdict"] == "abort"
+        big_failures[1] += v["verdict"] == "abort"  # by the verdict or a rule
     low, mid, high = v["predicted_final_loss"] or (0, 0, 0)  # null: a rule decided
     if high > low:
         sigma = (high - low) / 3.92
@@ -132,6 +136,8 @@ for line in open(sys.argv[2]):
           f"{v['reason'][:60] if high <= low or 'mAP' in v['reason'] else ''}")
 s, f = counts["success"], counts["failure"]
 print(f"successes: {s[0]}, aborted {s[1]}, continued {s[2]}; failures: {f[0]}, aborted {f[1]}")
+print(f"stopped by the validation-mAP rule (counted apart): {map_stops['success']} successes, "
+      f"{map_stops['failure']} failures")
 print(f"restated goal: wrong verdicts {s[1] + f[2]} (successes aborted {s[1]}, failures continued "
       f"{f[2]}; goal 0); failures ending > 0.2 above their criterion: {big_failures[0]}, stopped "
       f"by the verdict {big_failures[1]} (goal: all)")

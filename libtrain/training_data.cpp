@@ -20,10 +20,7 @@ std::string path_of(const dataset::ImageEntry& entry) {
   return entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
 }
 
-// Decoded at its own size, as `xyolo eval` reads it: the detector stretches it to the network
-// input, so a run's validation and test scores are what `xyolo eval` prints for the same model.
-// (Stretched here once with cv::resize instead, the 416x416 model of docs/benchmarks.md scored
-// 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
+// A file's bytes as RGB pixels (imdecode gives imread's pixels).
 void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv::Mat& bgr,
                 cv::Mat& rgb) {
   if (!encoded.empty()) cv::imdecode(encoded, cv::IMREAD_COLOR, &bgr);
@@ -31,6 +28,10 @@ void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
 }
 
+// Decoded at its own size, as `xyolo eval` reads it: the detector stretches it to the network
+// input, so a run's validation and test scores are what `xyolo eval` prints for the same model.
+// (Stretched here once with cv::resize instead, the 416x416 model of docs/benchmarks.md scored
+// 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
 EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names) {
   const std::string path = path_of(entry);
   EvalImage image{entry.name, {}, 0, 0, {}};
