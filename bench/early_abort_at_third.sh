@@ -45,10 +45,8 @@ if [ "$criteria" = same ]; then  # every ordered pair of two folds' runs of one 
         pairs+=("$run@$ref")
     done
   done
-  criteria=paper
   set -- "${pairs[@]}"
 fi
-[ "$criteria" = paper ] && criteria=burn-in=6,final=1.5
 # A run's loss.csv, or loss.csv.gz as bench/data/early-abort-runs/ keeps them, into $2; fails
 # (no output) when the folder has neither with its run.json, or did not run its whole plan.
 finished_run() {

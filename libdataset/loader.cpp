@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdlib>
-#include <fstream>
 #ifdef __linux__
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -13,6 +12,8 @@
 #include <random>
 
 #include <opencv2/imgcodecs.hpp>
+
+#include "xyolo/dataset/image_file.h"
 
 namespace xyolo::dataset {
 
@@ -117,14 +118,9 @@ size_t BatchLoader::item_of(uint64_t position) {
 
 namespace {
 
-// imdecode into the thread's buffers: imread's result would be fresh memory every time.
-const cv::Mat& decode_file(const std::string& path, std::vector<unsigned char>& bytes,
-                           cv::Mat& into) {
-  std::ifstream file(path, std::ios::binary | std::ios::ate);
-  bytes.resize(file ? size_t(file.tellg()) : 0);
-  if (!file.seekg(0) ||
-      !file.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size())))
-    bytes.clear();
+// imdecode into the thread's own cv::Mat: imread's result would be fresh memory every time.
+const cv::Mat& decode_file(const std::string& path, cv::Mat& into) {
+  const std::vector<unsigned char> bytes = read_file_bytes(path);
   if (!bytes.empty()) cv::imdecode(bytes, cv::IMREAD_COLOR, &into);
   if (bytes.empty() || into.empty()) throw std::runtime_error(path + ": image cannot be decoded");
   return into;
@@ -132,8 +128,7 @@ const cv::Mat& decode_file(const std::string& path, std::vector<unsigned char>& 
 
 }  // namespace
 
-const cv::Mat& BatchLoader::decoded(size_t item, cv::Scalar& mean, Scratch& scratch,
-                                    cv::Mat& into) {
+const cv::Mat& BatchLoader::decoded(size_t item, cv::Scalar& mean, cv::Mat& into) {
   {
     std::lock_guard<std::mutex> lock(cache_mutex_);
     if (!cache_[item].empty()) {
@@ -143,8 +138,7 @@ const cv::Mat& BatchLoader::decoded(size_t item, cv::Scalar& mean, Scratch& scra
   }
   const LoaderItem& source = items_[item];
   // In-memory items are their own pixels (into must not share them: a decode writes into it).
-  const cv::Mat& image =
-      source.path.empty() ? source.image : decode_file(source.path, scratch.file, into);
+  const cv::Mat& image = source.path.empty() ? source.image : decode_file(source.path, into);
   mean = cv::mean(image);
   const size_t bytes = image.total() * image.elemSize();
   std::lock_guard<std::mutex> lock(cache_mutex_);
@@ -231,7 +225,7 @@ void BatchLoader::make_image(Job& job, int j, Scratch& scratch, AugmentCounts& c
   const uint64_t position = job.index * uint64_t(options_.batch) + uint64_t(j);
   const size_t item = item_of(position);
   cv::Scalar mean;
-  const cv::Mat& image = decoded(item, mean, scratch, scratch.parts[0]);
+  const cv::Mat& image = decoded(item, mean, scratch.parts[0]);
   std::mt19937_64 rng(options_.seed * 1000003u + position);
   float* planes = batch.images.data() + size_t(j) * 3 * plane;
   if (!job.mosaics) {
@@ -245,7 +239,7 @@ void BatchLoader::make_image(Job& job, int j, Scratch& scratch, AugmentCounts& c
   parts[0] = {image, items_[item].boxes}, part_means[0] = mean;
   for (int k = 1; k < 4; ++k) {
     const size_t other = size_t(rng() % items_.size());
-    parts[k] = {decoded(other, part_means[k], scratch, scratch.parts[k]), items_[other].boxes};
+    parts[k] = {decoded(other, part_means[k], scratch.parts[k]), items_[other].boxes};
   }
   const Sample* samples[4] = {&parts[0], &parts[1], &parts[2], &parts[3]};
   const cv::Scalar* means[4] = {&part_means[0], &part_means[1], &part_means[2], &part_means[3]};

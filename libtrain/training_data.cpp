@@ -1,8 +1,6 @@
 #include "xyolo/train/training_data.h"
 
 #include <atomic>
-#include <fstream>
-#include <iterator>
 #include <stdexcept>
 #include <thread>
 
@@ -10,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "xyolo/dataset/darknet_dataset.h"
+#include "xyolo/dataset/image_file.h"
 #include "xyolo/dataset/split.h"
 
 namespace xyolo::train {
@@ -34,9 +33,7 @@ void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv
 // 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
 EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names) {
   const std::string path = path_of(entry);
-  EvalImage image{entry.name, {}, 0, 0, {}};
-  std::ifstream file(path, std::ios::binary);
-  image.encoded.assign(std::istreambuf_iterator<char>(file), std::istreambuf_iterator<char>());
+  EvalImage image{entry.name, dataset::read_file_bytes(path), 0, 0, {}};
   cv::Mat bgr, rgb;  // decoded once here, so that a bad file stops the run before it trains
   decode_rgb(image.encoded, path, bgr, rgb);
   const int width = image.width = rgb.cols, height = image.height = rgb.rows;

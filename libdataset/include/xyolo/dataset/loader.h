@@ -78,10 +78,9 @@ class BatchLoader {
   size_t cached_bytes() const;
 
  private:
-  // A thread's reused buffers: a file's bytes and the decoded images of one batch image (four
-  // with mosaic). Fresh memory costs a page fault per 4 KB, which dominated the first epoch.
+  // A thread's reused buffers: the decoded images of one batch image (four with mosaic). Fresh
+  // memory costs a page fault per 4 KB, which dominated the first epoch.
   struct Scratch {
-    std::vector<unsigned char> file;
     cv::Mat parts[4];
   };
   class ImageArena;
@@ -95,7 +94,7 @@ class BatchLoader {
   void make_image(Job& job, int j, Scratch& scratch, AugmentCounts& counts);
   void give(Batch batch);
   // The item's pixels: the cache's (kept until the loader goes), else decoded into `into`.
-  const cv::Mat& decoded(size_t item, cv::Scalar& mean, Scratch& scratch, cv::Mat& into);
+  const cv::Mat& decoded(size_t item, cv::Scalar& mean, cv::Mat& into);
   size_t item_of(uint64_t position);
 
   std::vector<LoaderItem> items_;
