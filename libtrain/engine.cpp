@@ -42,17 +42,37 @@ Engine::Engine(infer::Network& net, int batch, Kernels kernels)
   }
 }
 
+bool Engine::can_pool_into_next(size_t i) const {
+  const auto& layers = net_.layers();
+  auto* conv = dynamic_cast<const ConvolutionalLayer*>(layers[i].get());
+  if (reference_ || !conv || !conv->batch_normalize || conv->xnor ||
+      conv->activation != infer::Activation::kLeaky || i + 1 >= layers.size())
+    return false;
+  auto* pool = dynamic_cast<const MaxpoolLayer*>(layers[i + 1].get());
+  if (!pool || pool->sources != std::vector<int>{int(i)} ||
+      !maxpool_is_2x2_stride_2(pool->in_shapes[0], pool->out_shape, pool->size, pool->stride,
+                               pool->padding))
+    return false;
+  for (size_t j = i + 2; j < layers.size(); ++j)
+    for (int source : layers[j]->sources)
+      if (source == int(i)) return false;
+  return true;
+}
+
 void Engine::plan_activations() {
   for (size_t i = 0; i < layers_.size(); ++i) {
     const infer::Layer& l = *net_.layers()[i];
     LayerState& s = layers_[i];
-    const size_t out = size_t(batch_) * l.out_shape.size();
+    s.pools_next = can_pool_into_next(i);
+    s.pool_winners.resize(s.pools_next ? batch_ * net_.layers()[i + 1]->out_shape.size() : 0);
+    const size_t out = s.pools_next ? 0 : size_t(batch_) * l.out_shape.size();
     s.output.resize(out);
     s.d_output.assign(out, 0.f);
+    const size_t planned = size_t(batch_) * l.out_shape.size();
     auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l);
     if (conv && conv->batch_normalize) {
-      s.pre_norm.resize(out);
-      if (reference_) s.normalized.resize(out);
+      s.pre_norm.resize(planned);
+      if (reference_) s.normalized.resize(planned);
     }
     if (dynamic_cast<const MaxpoolLayer*>(&l)) s.argmax.resize(out);
   }
@@ -64,11 +84,12 @@ void Engine::resize_input(int width, int height) {
   plan_activations();
 }
 
-void Engine::conv_forward(float* y, const float* x, const float* w, const ConvShape& cs) {
+void Engine::conv_forward(float* y, const float* x, const float* w, const ConvShape& cs,
+                          std::vector<double>* moments) {
   if (reference_)
     conv2d_forward(y, x, w, cs, columns_);
   else
-    conv2d_forward_fast(y, x, w, cs, workspace_);
+    conv2d_forward_fast(y, x, w, cs, workspace_, moments);
 }
 
 void Engine::conv_backward(float* d_in, float* d_w, const float* d_y, const float* x,
@@ -90,6 +111,7 @@ float* Engine::input_gradient_of(size_t i, size_t k) {
 }
 
 void Engine::forward_layer(size_t i, const float* images) {
+  if (i > 0 && layers_[i - 1].pools_next) return;  // the convolution before it did the pooling
   infer::Layer& layer = *net_.layers()[i];
   LayerState& s = layers_[i];
   const Shape in = layer.in_shapes[0], out = layer.out_shape;
@@ -101,9 +123,9 @@ void Engine::forward_layer(size_t i, const float* images) {
     if (conv->xnor) {
       binarize_input(s.binary_input, x, size_t(batch_) * in.size());
       binarize_weights(s.binary_weights, conv->weights, conv->filters);
-      conv_forward(y, s.binary_input.data(), s.binary_weights.data(), cs);
+      conv_forward(y, s.binary_input.data(), s.binary_weights.data(), cs, &moments_);
     } else {
-      conv_forward(y, x, conv->weights.data(), cs);
+      conv_forward(y, x, conv->weights.data(), cs, &moments_);
     }
     if (conv->batch_normalize && reference_) {
       batchnorm_forward_train(s.output.data(), s.normalized.data(), s.mean.data(),
@@ -112,10 +134,22 @@ void Engine::forward_layer(size_t i, const float* images) {
                               conv->rolling_variance.data(), batch_, conv->filters, spatial);
       activation_forward(s.output.data(), s.output.size(), conv->activation);
     } else if (conv->batch_normalize) {
-      batchnorm_activation_forward(s.output.data(), s.mean.data(), s.variance.data(),
-                                   s.pre_norm.data(), conv->scales.data(), conv->biases.data(),
-                                   conv->rolling_mean.data(), conv->rolling_variance.data(), batch_,
-                                   conv->filters, spatial, conv->activation);
+      if (moments_.empty())
+        moments_ = batch_moments(s.pre_norm.data(), batch_, conv->filters, spatial);
+      batchnorm_statistics(moments_.data(), double(batch_) * spatial, conv->filters, s.mean.data(),
+                           s.variance.data(), conv->rolling_mean.data(),
+                           conv->rolling_variance.data());
+      if (s.pools_next) {
+        LayerState& pool = layers_[i + 1];
+        batchnorm_leaky_maxpool(pool.output.data(), pool.argmax.data(), s.pool_winners.data(),
+                                s.pre_norm.data(), s.mean.data(), s.variance.data(),
+                                conv->scales.data(), conv->biases.data(), batch_, out,
+                                net_.layers()[i + 1]->out_shape);
+      } else {
+        batchnorm_activation_apply(s.output.data(), s.pre_norm.data(), s.mean.data(),
+                                   s.variance.data(), conv->scales.data(), conv->biases.data(),
+                                   batch_, conv->filters, spatial, conv->activation);
+      }
     } else {
       bias_forward(s.output.data(), conv->biases.data(), batch_, conv->filters, spatial);
       activation_forward(s.output.data(), s.output.size(), conv->activation);
@@ -140,6 +174,7 @@ void Engine::forward_layer(size_t i, const float* images) {
 }
 
 void Engine::backward_layer(size_t i, const float* images) {
+  if (i > 0 && layers_[i - 1].pools_next) return;  // the convolution before it reads its gradient
   infer::Layer& layer = *net_.layers()[i];
   LayerState& s = layers_[i];
   const Shape in = layer.in_shapes[0], out = layer.out_shape;
@@ -156,10 +191,20 @@ void Engine::backward_layer(size_t i, const float* images) {
                          s.variance.data(), conv->scales.data(), batch_, conv->filters, spatial);
       d_conv = pre_norm_gradient_.data();
     } else if (conv->batch_normalize) {
-      const BatchnormGradient gradient(s.d_scales.data(), s.d_biases.data(), s.d_output.data(),
-                                       s.output.data(), s.pre_norm.data(), s.mean.data(),
-                                       s.variance.data(), conv->scales.data(), conv->biases.data(),
-                                       batch_, conv->filters, spatial, conv->activation);
+      const LayerState* pool = s.pools_next ? &layers_[i + 1] : nullptr;
+      const BatchnormGradient gradient =
+          pool
+              ? BatchnormGradient(
+                    s.d_scales.data(), s.d_biases.data(),
+                    PooledGradient{
+                        pool->d_output.data(), pool->argmax.data(), s.pool_winners.data(),
+                        int(net_.layers()[i + 1]->out_shape.h * net_.layers()[i + 1]->out_shape.w)},
+                    s.pre_norm.data(), s.mean.data(), s.variance.data(), conv->scales.data(),
+                    conv->biases.data(), batch_, conv->filters, spatial)
+              : BatchnormGradient(s.d_scales.data(), s.d_biases.data(), s.d_output.data(),
+                                  s.output.data(), s.pre_norm.data(), s.mean.data(),
+                                  s.variance.data(), conv->scales.data(), conv->biases.data(),
+                                  batch_, conv->filters, spatial, conv->activation);
       if (!conv->xnor) {  // the second half fused into the convolution's backward
         const ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
         conv2d_backward_fast(input_gradient_of(i, 0), s.d_weights.data(), gradient,

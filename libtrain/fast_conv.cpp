@@ -232,18 +232,30 @@ ConvPath conv_path(const ConvShape& s) {
 }
 
 void conv2d_forward_fast(float* out, const float* in, const float* weights, const ConvShape& s,
-                         Workspace& ws) {
+                         Workspace& ws, std::vector<double>* moments) {
   prepare_slots(ws.per_thread);
   const int spatial = s.out.h * s.out.w, k = s.patch(), filters = s.out.c;
+  if (moments) moments->clear();
   if (conv_path(s) == ConvPath::kOnednn) return onednn_for(s, ws).forward(out, in, weights);
   if (conv_path(s) == ConvPath::kDirect) {
     const std::vector<float> ones(size_t(filters), 1.f), zeros(size_t(filters), 0.f);
+    const size_t count = size_t(2) * filters;
+    std::vector<double> partial(moments ? size_t(omp_get_max_threads()) * count : 0, 0.0);
 #pragma omp parallel for schedule(static)
-    for (int n = 0; n < s.batch; ++n)
+    for (int n = 0; n < s.batch; ++n) {
+      float* y = out + size_t(n) * s.out.size();
       infer::kernels::conv2d_stride1_fused(
           in + size_t(n) * s.in.size(), s.in, weights, filters, s.size, s.padding, ones.data(),
-          zeros.data(), infer::Activation::kLinear, out + size_t(n) * s.out.size(), s.out,
-          slot(ws.per_thread, 0));
+          zeros.data(), infer::Activation::kLinear, y, s.out, slot(ws.per_thread, 0));
+      // While the image is in cache: saves batch-norm a pass over the batch from memory.
+      if (moments)
+        add_channel_moments(y, filters, spatial,
+                            partial.data() + size_t(omp_get_thread_num()) * count);
+    }
+    if (moments) {
+      moments->assign(count, 0.0);
+      for (size_t i = 0; i < partial.size(); ++i) (*moments)[i % count] += partial[i];
+    }
     return;
   }
 #pragma omp parallel for schedule(static)

@@ -1,5 +1,6 @@
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -78,25 +79,35 @@ add_gradient_sums(const float* d_out, const float* x, const float* y, int spatia
 
 }  // namespace
 
-__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
-batchnorm_activation_forward(float* out, float* mean, float* variance, const float* x,
-                             const float* scale, const float* bias, float* rolling_mean,
-                             float* rolling_variance, int batch, int channels, int spatial,
-                             infer::Activation activation) {
-  const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
-    for (int c = 0; c < channels; ++c)
-      add_moments(x + (size_t(n) * channels + c) * spatial, spatial, s[c], s[channels + c]);
+void add_channel_moments(const float* image, int channels, int spatial, double* sums) {
+  for (int c = 0; c < channels; ++c)
+    add_moments(image + size_t(c) * spatial, spatial, sums[c], sums[channels + c]);
+}
+
+std::vector<double> batch_moments(const float* x, int batch, int channels, int spatial) {
+  return channel_sums(batch, channels, 2, [&](int n, double* s) {
+    add_channel_moments(x + size_t(n) * channels * spatial, channels, spatial, s);
   });
-  const double m = double(batch) * spatial;
-  std::vector<float> a(static_cast<size_t>(channels)), b(static_cast<size_t>(channels));
+}
+
+void batchnorm_statistics(const double* sums, double count, int channels, float* mean,
+                          float* variance, float* rolling_mean, float* rolling_variance) {
   for (int c = 0; c < channels; ++c) {
-    const double mu = sums[size_t(c)] / m;
+    const double mu = sums[c] / count;
     mean[c] = float(mu);
-    variance[c] = float(std::max(0.0, (sums[size_t(channels + c)] - m * mu * mu) / (m - 1)));
-    bn_affine(scale[c], bias[c], mean[c], variance[c], a[size_t(c)], b[size_t(c)]);
+    variance[c] = float(std::max(0.0, (sums[channels + c] - count * mu * mu) / (count - 1)));
     if (rolling_mean) rolling_mean[c] = .99f * rolling_mean[c] + .01f * mean[c];
     if (rolling_variance) rolling_variance[c] = .99f * rolling_variance[c] + .01f * variance[c];
   }
+}
+
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+batchnorm_activation_apply(float* out, const float* x, const float* mean, const float* variance,
+                           const float* scale, const float* bias, int batch, int channels,
+                           int spatial, infer::Activation activation) {
+  std::vector<float> a(static_cast<size_t>(channels)), b(static_cast<size_t>(channels));
+  for (int c = 0; c < channels; ++c)
+    bn_affine(scale[c], bias[c], mean[c], variance[c], a[size_t(c)], b[size_t(c)]);
 #pragma omp parallel for schedule(static)
   for (int n = 0; n < batch; ++n)
     for (int c = 0; c < channels; ++c) {
@@ -112,6 +123,17 @@ batchnorm_activation_forward(float* out, float* mean, float* variance, const flo
         for (int i = 0; i < spatial; ++i) out[at + i] = activate(x[at + i] * ac + bc, activation);
       }
     }
+}
+
+void batchnorm_activation_forward(float* out, float* mean, float* variance, const float* x,
+                                  const float* scale, const float* bias, float* rolling_mean,
+                                  float* rolling_variance, int batch, int channels, int spatial,
+                                  infer::Activation activation) {
+  const std::vector<double> sums = batch_moments(x, batch, channels, spatial);
+  batchnorm_statistics(sums.data(), double(batch) * spatial, channels, mean, variance, rolling_mean,
+                       rolling_variance);
+  batchnorm_activation_apply(out, x, mean, variance, scale, bias, batch, channels, spatial,
+                             activation);
 }
 
 BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float* d_out,
@@ -142,9 +164,64 @@ BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float*
                         forward_b_[size_t(c)], mean[c], activation, s[c], s[channels + c]);
     }
   });
-  const double count = double(batch) * spatial;
-  for (int c = 0; c < channels; ++c) {
-    const double s0 = sums[size_t(c)], s1 = sums[size_t(channels + c)];
+  finish(sums, double(batch) * spatial, d_scale, d_bias, mean, variance, scale);
+}
+
+namespace {
+
+// add_gradient_sums over the positions a 2x2 stride-2 max-pool passed a gradient to (the rest
+// have none), x there being the pool's winners.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+add_pooled_gradient_sums(const float* pooled, const float* winner, int count, float a, float b,
+                         float mu, double& sum, double& dot) {
+  double s0 = 0, s1 = 0;
+#pragma omp simd reduction(+ : s0, s1)
+  for (int k = 0; k < count; ++k) {
+    const float v = winner[k];
+    const float d = pooled[k] * (v * a + b > 0 ? 1.f : .1f);
+    s0 += d, s1 += d * (v - mu);
+  }
+  sum += s0, dot += s1;
+}
+
+}  // namespace
+
+BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const PooledGradient& d_out,
+                                     const float* x, const float* mean, const float* variance,
+                                     const float* scale, const float* bias, int batch, int channels,
+                                     int spatial)
+    : d_out_(nullptr),
+      y_(x),  // leaky's slope is recomputed from x: y is never read
+      x_(x),
+      pooled_(d_out),
+      channels_(channels),
+      spatial_(spatial),
+      activation_(infer::Activation::kLeaky),
+      forward_a_(size_t(channels)),
+      forward_b_(size_t(channels)),
+      ka_(size_t(channels)),
+      kb_(size_t(channels)),
+      kc_(size_t(channels)) {
+  for (int c = 0; c < channels; ++c)
+    bn_affine(scale[c], bias[c], mean[c], variance[c], forward_a_[size_t(c)],
+              forward_b_[size_t(c)]);
+  const int per_plane = d_out.pooled_spatial;
+  const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
+    for (int c = 0; c < channels; ++c) {
+      const size_t at = (size_t(n) * channels + c) * per_plane;
+      add_pooled_gradient_sums(d_out.pooled + at, d_out.winner + at, per_plane,
+                               forward_a_[size_t(c)], forward_b_[size_t(c)], mean[c], s[c],
+                               s[channels + c]);
+    }
+  });
+  finish(sums, double(batch) * spatial, d_scale, d_bias, mean, variance, scale);
+}
+
+void BatchnormGradient::finish(const std::vector<double>& sums, double count, float* d_scale,
+                               float* d_bias, const float* mean, const float* variance,
+                               const float* scale) {
+  for (int c = 0; c < channels_; ++c) {
+    const double s0 = sums[size_t(c)], s1 = sums[size_t(channels_ + c)];
     d_bias[c] += float(s0);
     d_scale[c] += float(s1 / (std::sqrt(double(variance[c])) + .000001f));
     const double v = double(variance[c] + .00001f);
@@ -176,11 +253,19 @@ bn_input_gradient(float* d_x, const float* d_out, const float* x, const float* y
 }  // namespace
 
 void BatchnormGradient::image(int n, float* d_x) const {
+  if (pooled_.pooled) {  // the pool's gradient spread over the image, then d_x in place
+    const size_t plane = size_t(channels_) * spatial_, image_base = size_t(n) * plane;
+    std::fill(d_x, d_x + plane, 0.f);
+    const size_t first = size_t(n) * channels_ * pooled_.pooled_spatial;
+    for (size_t k = first; k < first + size_t(channels_) * pooled_.pooled_spatial; ++k)
+      d_x[size_t(pooled_.argmax[k]) - image_base] = pooled_.pooled[k];
+  }
   for (int c = 0; c < channels_; ++c) {
     const size_t at = (size_t(n) * channels_ + c) * spatial_, local = size_t(c) * spatial_;
     const size_t k = size_t(c);
-    bn_input_gradient(d_x + local, d_out_ + at, x_ + at, y_ + at, spatial_, forward_a_[k],
-                      forward_b_[k], ka_[k], kb_[k], kc_[k], activation_);
+    const float* d_out = pooled_.pooled ? d_x + local : d_out_ + at;
+    bn_input_gradient(d_x + local, d_out, x_ + at, y_ + at, spatial_, forward_a_[k], forward_b_[k],
+                      ka_[k], kb_[k], kc_[k], activation_);
   }
 }
 
@@ -234,11 +319,14 @@ __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) vo
 
 }  // namespace
 
+bool maxpool_is_2x2_stride_2(infer::Shape in, infer::Shape out, int size, int stride, int padding) {
+  const int offset = -padding / 2;
+  return size == 2 && stride == 2 && offset == 0 && 2 * out.h <= in.h && 2 * out.w <= in.w;
+}
+
 void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batch, infer::Shape s,
                           infer::Shape o, int size, int stride, int padding) {
-  const int offset = -padding / 2;
-  const bool two_by_two =
-      size == 2 && stride == 2 && offset == 0 && 2 * o.h <= s.h && 2 * o.w <= s.w;
+  const bool two_by_two = maxpool_is_2x2_stride_2(s, o, size, stride, padding);
 #pragma omp parallel for schedule(static)
   for (int nc = 0; nc < batch * o.c; ++nc) {
     if (!two_by_two) {
@@ -250,6 +338,53 @@ void maxpool_forward_fast(float* out, int32_t* argmax, const float* in, int batc
       const size_t top = in_base + size_t(2 * y) * s.w;
       maxpool2x2_row(in + top, in + top + s.w, int32_t(top), s.w, o.w,
                      out + out_base + size_t(y) * o.w, argmax + out_base + size_t(y) * o.w);
+    }
+  }
+}
+
+namespace {
+
+// One pooled row of leaky(x * a + b) from the two rows of x under it: what
+// batchnorm_activation_apply's arithmetic then maxpool2x2_row give, with winner = x at each
+// window's maximum (the backward's gradient sums read it there instead of gathering from x).
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void leaky_pool_row(
+    const float* top, const float* bottom, float a, float b, int32_t top_index, int32_t row_stride,
+    int width, float* out, int32_t* argmax, float* winner) {
+  const auto leaky = [](float v) { return v > 0 ? v : .1f * v; };
+#pragma omp simd
+  for (int x = 0; x < width; ++x) {
+    const float pa = top[2 * x], pb = top[2 * x + 1], pc = bottom[2 * x], pd = bottom[2 * x + 1];
+    const float va = leaky(pa * a + b), vb = leaky(pb * a + b), vc = leaky(pc * a + b),
+                vd = leaky(pd * a + b);
+    const int32_t at = top_index + 2 * x;
+    float best = va, from = pa;
+    int32_t where = at;
+    bool wins = vb > best;
+    where = wins ? at + 1 : where, from = wins ? pb : from, best = wins ? vb : best;
+    wins = vc > best;
+    where = wins ? at + row_stride : where, from = wins ? pc : from, best = wins ? vc : best;
+    wins = vd > best;
+    where = wins ? at + row_stride + 1 : where, from = wins ? pd : from, best = wins ? vd : best;
+    out[x] = best, argmax[x] = where, winner[x] = from;
+  }
+}
+
+}  // namespace
+
+void batchnorm_leaky_maxpool(float* out, int32_t* argmax, float* winner, const float* x,
+                             const float* mean, const float* variance, const float* scale,
+                             const float* bias, int batch, infer::Shape s, infer::Shape o) {
+  std::vector<float> a(size_t(o.c)), b(size_t(o.c));
+  for (int c = 0; c < o.c; ++c)
+    bn_affine(scale[c], bias[c], mean[c], variance[c], a[size_t(c)], b[size_t(c)]);
+#pragma omp parallel for schedule(static)
+  for (int nc = 0; nc < batch * o.c; ++nc) {
+    const size_t c = size_t(nc % o.c);
+    const size_t in_base = size_t(nc) * s.h * s.w, out_base = size_t(nc) * o.h * o.w;
+    for (int y = 0; y < o.h; ++y) {
+      const size_t top = in_base + size_t(2 * y) * s.w, at = out_base + size_t(y) * o.w;
+      leaky_pool_row(x + top, x + top + s.w, a[c], b[c], int32_t(top), s.w, o.w, out + at,
+                     argmax + at, winner + at);
     }
   }
 }

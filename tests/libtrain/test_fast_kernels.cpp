@@ -67,8 +67,19 @@ TEST(FastKernels, ConvolutionForwardAndBackwardOnEveryPath) {
       std::vector<float> out_ref(d_out.size()), out_fast(d_out.size()), columns;
       Workspace ws;
       conv2d_forward(out_ref.data(), in.data(), w.data(), s, columns);
-      conv2d_forward_fast(out_fast.data(), in.data(), w.data(), s, ws);
+      std::vector<double> moments = {1.0};
+      conv2d_forward_fast(out_fast.data(), in.data(), w.data(), s, ws, &moments);
       expect_close(out_fast, out_ref, 1e-5, what + " forward");
+      // The moments taken on the way: batch_moments' on the direct path, none on the others.
+      if (conv_path(s) == ConvPath::kDirect) {
+        const std::vector<double> expected =
+            batch_moments(out_fast.data(), s.batch, s.out.c, s.out.h * s.out.w);
+        ASSERT_EQ(moments.size(), expected.size()) << what;
+        for (size_t k = 0; k < expected.size(); ++k)
+          EXPECT_NEAR(moments[k], expected[k], 1e-9 * (1 + std::fabs(expected[k]))) << what;
+      } else {
+        EXPECT_TRUE(moments.empty()) << what;
+      }
 
       // Accumulating: both start from the same non-zero gradients.
       std::vector<float> d_in_ref = random_vector(in.size(), rng), d_in_fast = d_in_ref;
@@ -150,6 +161,77 @@ TEST(FastKernels, MaxPoolForward) {
     maxpool_forward_fast(y.data(), a.data(), x.data(), 2, in, out, size, stride, padding);
     EXPECT_EQ(y, y_ref) << size << " " << stride << " " << h;
     EXPECT_EQ(a, a_ref) << size << " " << stride << " " << h;
+  }
+}
+
+// Batch-norm, leaky and a 2x2 stride-2 pool in one pass give what the three give one after the
+// other, to the bit (the same float operations), ties and an odd height included.
+TEST(FastKernels, BatchNormLeakyMaxPoolInOnePass) {
+  std::mt19937 rng(13);
+  const int batch = 3;
+  const xyolo::infer::Shape in{4, 11, 12}, out{4, 5, 6};
+  ASSERT_TRUE(maxpool_is_2x2_stride_2(in, out, 2, 2, 0));
+  EXPECT_FALSE(maxpool_is_2x2_stride_2(in, {4, 11, 12}, 2, 1, 1));
+  std::vector<float> x = random_vector(size_t(batch) * in.size(), rng, -2, 3);
+  x[1] = x[0], x[12] = x[0];  // ties in the first window
+  const std::vector<float> scale = random_vector(in.c, rng, -1.5f, 1.5f),  // negative: min wins
+      bias = random_vector(in.c, rng);
+  std::vector<float> y(x.size()), mean(in.c), var(in.c), pooled_ref(size_t(batch) * out.size());
+  std::vector<int32_t> argmax_ref(pooled_ref.size());
+  batchnorm_activation_forward(y.data(), mean.data(), var.data(), x.data(), scale.data(),
+                               bias.data(), nullptr, nullptr, batch, in.c, in.h * in.w,
+                               Activation::kLeaky);
+  maxpool_forward_fast(pooled_ref.data(), argmax_ref.data(), y.data(), batch, in, out, 2, 2, 0);
+
+  std::vector<float> mean2(in.c), var2(in.c), pooled(pooled_ref.size()), winner(pooled.size());
+  std::vector<int32_t> argmax(pooled.size());
+  const std::vector<double> sums = batch_moments(x.data(), batch, in.c, in.h * in.w);
+  batchnorm_statistics(sums.data(), double(batch) * in.h * in.w, in.c, mean2.data(), var2.data(),
+                       nullptr, nullptr);
+  EXPECT_EQ(mean2, mean);
+  EXPECT_EQ(var2, var);
+  batchnorm_leaky_maxpool(pooled.data(), argmax.data(), winner.data(), x.data(), mean.data(),
+                          var.data(), scale.data(), bias.data(), batch, in, out);
+  EXPECT_EQ(pooled, pooled_ref);
+  EXPECT_EQ(argmax, argmax_ref);
+  for (size_t k = 0; k < winner.size(); ++k) ASSERT_EQ(winner[k], x[size_t(argmax[k])]) << k;
+
+  // The backward from the pool's gradient: what the pool's backward, then the dense batch-norm
+  // gradient give.
+  const std::vector<float> d_pooled = random_vector(pooled.size(), rng);
+  std::vector<float> d_y(x.size(), 0.f);
+  maxpool_backward_batched(d_y.data(), d_pooled.data(), argmax.data(), batch, out.size());
+  std::vector<float> d_scale_ref(in.c, .3f), d_bias_ref(in.c, -.2f), d_scale(in.c, .3f),
+      d_bias(in.c, -.2f);
+  const BatchnormGradient dense(d_scale_ref.data(), d_bias_ref.data(), d_y.data(), y.data(),
+                                x.data(), mean.data(), var.data(), scale.data(), bias.data(), batch,
+                                in.c, in.h * in.w, Activation::kLeaky);
+  const BatchnormGradient from_pool(
+      d_scale.data(), d_bias.data(),
+      PooledGradient{d_pooled.data(), argmax.data(), winner.data(), out.h * out.w}, x.data(),
+      mean.data(), var.data(), scale.data(), bias.data(), batch, in.c, in.h * in.w);
+  expect_close(d_scale, d_scale_ref, 1e-6, "scale gradient");
+  expect_close(d_bias, d_bias_ref, 1e-6, "bias gradient");
+  std::vector<float> d_x_ref(x.size()), d_x(x.size(), 123.f);
+  dense.all(d_x_ref.data(), batch);
+  from_pool.all(d_x.data(), batch);
+  expect_close(d_x, d_x_ref, 1e-6, "d_x");
+}
+
+// Which convolutions the engine runs with the pool after them: xYOLO's 2x2 stride-2 pools, but
+// not layer 8's (a route reads layer 8 as well), nor layer 10's stride-1 pool, nor XNOR layers
+// or the reference kernels.
+TEST(FastKernels, TheEnginePoolsIntoTheNextLayerWhereNothingElseReads) {
+  XyoloCfgOptions o;
+  o.width = o.height = 96;
+  o.xnor = XnorLayers::kNone;
+  xyolo::infer::Network net =
+      xyolo::infer::Network::from_cfg(xyolo::infer::parse_cfg(xyolo_cfg(o), "t"));
+  Engine fast(net, 2), reference(net, 2, Kernels::kReference);
+  for (size_t i = 0; i < net.layers().size(); ++i) {
+    EXPECT_EQ(fast.pools_into_next(i), i == 0 || i == 2 || i == 4 || i == 6) << i;
+    EXPECT_FALSE(reference.pools_into_next(i)) << i;
+    EXPECT_EQ(fast.output(i).empty(), fast.pools_into_next(i)) << i;
   }
 }
 

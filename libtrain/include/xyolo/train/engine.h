@@ -46,6 +46,7 @@ class Engine {
 
   int batch() const { return batch_; }
   // The output of layer i for the whole batch ([batch][c][h][w]) and its gradient (dL/d output).
+  // Both are empty for a convolution that pools_into_next: its output is never stored.
   const std::vector<float>& output(size_t layer) const { return layers_[layer].output; }
   const std::vector<float>& gradient(size_t layer) const { return layers_[layer].d_output; }
   // A convolution's parameter gradients: weights, biases, batch-norm scales.
@@ -53,6 +54,10 @@ class Engine {
   const std::vector<float>& bias_gradient(size_t layer) const { return layers_[layer].d_biases; }
   const std::vector<float>& scale_gradient(size_t layer) const { return layers_[layer].d_scales; }
   const std::vector<YoloStats>& yolo_stats() const { return yolo_stats_; }
+  // Whether the fast kernels run layer i, a batch-normalised leaky convolution, together with the
+  // 2x2 stride-2 max-pool after it, its only consumer (xYOLO's layers 0-9): the full-resolution
+  // output is never written, nor its gradient (the pool's time counts in the convolution's).
+  bool pools_into_next(size_t layer) const { return layers_[layer].pools_next; }
 
   // Wall seconds spent per layer in forward and backward since construction (the loss counts in
   // its [yolo] layer's backward), for benchmarks and `xyolo train --profile`.
@@ -78,12 +83,16 @@ class Engine {
     std::vector<int32_t> argmax;                      // max-pool
     std::vector<float> d_weights, d_biases, d_scales;
     std::vector<float> v_weights, v_biases, v_scales;  // momentum
+    bool pools_next = false;                           // see pools_into_next
+    std::vector<float> pool_winners;  // then: the pre-norm value at each pooled maximum
   };
+  bool can_pool_into_next(size_t i) const;
   void plan_activations();  // the buffers of batch x a layer's output, from its shapes
   void forward_layer(size_t i, const float* images);
   void backward_layer(size_t i, const float* images);
   const float* input_of(size_t i, size_t k, const float* images) const;
-  void conv_forward(float* y, const float* x, const float* w, const ConvShape& cs);
+  void conv_forward(float* y, const float* x, const float* w, const ConvShape& cs,
+                    std::vector<double>* moments);
   void conv_backward(float* d_in, float* d_w, const float* d_y, const float* x, const float* w,
                      const ConvShape& cs);
   float* input_gradient_of(size_t i, size_t k);
@@ -95,6 +104,7 @@ class Engine {
   std::vector<float> columns_;  // the reference kernels' scratch
   bool reference_ = false;
   std::vector<float> scratch_, pre_norm_gradient_;  // reused by every layer, every step
+  std::vector<double> moments_;                     // batch-norm's sums, every layer
   std::vector<YoloStats> yolo_stats_;
   std::vector<double> forward_seconds_, backward_seconds_;
 };

@@ -41,9 +41,11 @@ struct Workspace {
 enum class ConvPath { kDirect, kOnednn, kGemm };
 ConvPath conv_path(const ConvShape& s);
 
-// As conv2d_forward.
+// As conv2d_forward. With `moments`, also batch-norm's per-channel moments of the output (as
+// batch_moments below gives them) when the direct path runs, taken from each image while it is in
+// cache; on the other paths `moments` is left empty.
 void conv2d_forward_fast(float* out, const float* in, const float* weights, const ConvShape& s,
-                         Workspace& ws);
+                         Workspace& ws, std::vector<double>* moments = nullptr);
 // As conv2d_backward (accumulates; d_in may be null).
 void conv2d_backward_fast(float* d_in, float* d_weights, const float* d_out, const float* in,
                           const float* weights, const ConvShape& s, Workspace& ws);
@@ -62,6 +64,29 @@ void set_training_threads(int threads);
 }  // namespace xyolo::train
 
 namespace xyolo::train {
+
+// Batch-norm's per-channel moments of one image (channels x spatial), in double: sums[c] += the
+// sum of channel c, sums[channels + c] += the sum of its squares.
+void add_channel_moments(const float* image, int channels, int spatial, double* sums);
+// Those moments over a batch (2 x channels), in parallel.
+std::vector<double> batch_moments(const float* x, int batch, int channels, int spatial);
+// The batch statistics from the moments of `count` values per channel: the mean, Darknet's
+// unbiased variance, and its update of the rolling statistics (which may be null).
+void batchnorm_statistics(const double* sums, double count, int channels, float* mean,
+                          float* variance, float* rolling_mean, float* rolling_variance);
+// out = act((x - mean) / (sqrt(variance) + .000001f) * scale + bias), statistics given.
+void batchnorm_activation_apply(float* out, const float* x, const float* mean,
+                                const float* variance, const float* scale, const float* bias,
+                                int batch, int channels, int spatial, infer::Activation activation);
+// With leaky activation, that output max-pooled 2x2 with stride 2 on the way out and never
+// written itself: out and argmax are what maxpool_forward_fast of it gives (argmax indexes x's
+// batch), winner is x at each window's maximum. For a convolution whose only consumer is such a
+// pool (maxpool_is_2x2_stride_2), xYOLO's layers 0-9: the full-resolution plane is neither
+// written nor read again.
+void batchnorm_leaky_maxpool(float* out, int32_t* argmax, float* winner, const float* x,
+                             const float* mean, const float* variance, const float* scale,
+                             const float* bias, int batch, infer::Shape in, infer::Shape pooled);
+bool maxpool_is_2x2_stride_2(infer::Shape in, infer::Shape out, int size, int stride, int padding);
 
 // Batch-norm in training mode fused with the activation, in two passes over x: per-channel sums
 // (double) for the mean and the unbiased variance, then out = act((x - mean) / (sqrt(variance) +
@@ -86,19 +111,40 @@ void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, co
 // convolution's backward (conv2d_backward_fast below): the gradient at the convolution's output is
 // then never a batch-sized tensor written out and read back. The constructor is the first pass
 // (per-channel sums over the batch; accumulates d_scale and d_bias); the pointers must outlive it.
+// The gradient at the output of a 2x2 stride-2 max-pool that is the layer's only consumer: the
+// gradient at the layer's output is pooled[k] at argmax[k] (indices into the batch) and 0
+// elsewhere, since such windows do not overlap. It is never written out whole.
+struct PooledGradient {
+  const float* pooled;
+  const int32_t* argmax;
+  const float* winner;  // x at argmax, as batchnorm_leaky_maxpool gives it
+  int pooled_spatial;
+};
+
 class BatchnormGradient {
  public:
   BatchnormGradient(float* d_scale, float* d_bias, const float* d_out, const float* y,
                     const float* x, const float* mean, const float* variance, const float* scale,
                     const float* bias, int batch, int channels, int spatial,
                     infer::Activation activation);
+  // The same with the gradient given by a max-pool after the layer; leaky activation only (y is
+  // not kept, and leaky's slope is recomputed from x).
+  BatchnormGradient(float* d_scale, float* d_bias, const PooledGradient& d_out, const float* x,
+                    const float* mean, const float* variance, const float* scale, const float* bias,
+                    int batch, int channels, int spatial);
   // dL/dx of image n (channels x spatial) into d_x.
   void image(int n, float* d_x) const;
   // Every image, in parallel: d_x is batch x channels x spatial.
   void all(float* d_x, int batch) const;
 
  private:
+  // From the sums S0 = sum d and S1 = sum d (x - mean), d = dL/d(pre-activation): the
+  // parameters' gradients and the per-channel coefficients of d_x.
+  void finish(const std::vector<double>& sums, double count, float* d_scale, float* d_bias,
+              const float* mean, const float* variance, const float* scale);
+
   const float *d_out_, *y_, *x_;
+  PooledGradient pooled_{};
   int channels_, spatial_;
   infer::Activation activation_;
   std::vector<float> forward_a_, forward_b_, ka_, kb_, kc_;
