@@ -1,6 +1,7 @@
 // What memory the process has never touched costs on this machine: the first write to a fresh
-// 1.5 GB block against a second write to it, with 4 KB pages and with transparent huge pages
-// (madvise), as the loader's image cache takes them. On a virtual machine the first touch can
+// 1.5 GB block against a second write to it, with 4 KB pages, with transparent huge pages
+// (madvise), and with huge pages that madvise(MADV_POPULATE_WRITE) faults in at once, as the
+// loader's image cache takes them (the populating counts in the first write). On a virtual machine the first touch can
 // cost far more than the kernel's page clearing, and it lands in the first epoch, which fills
 // the cache. Usage: bench_fresh_memory [megabytes]
 #include <chrono>
@@ -31,20 +32,24 @@ int main(int argc, char** argv) {
       std::printf("%s\n", line.c_str());
       break;
     }
-  for (const bool huge_pages : {false, true}) {
+  enum Pages { kSmall, kHuge, kHugePopulated };
+  for (const Pages pages : {kSmall, kHuge, kHugePopulated}) {
     char* block = static_cast<char*>(std::aligned_alloc(huge, bytes));
     if (!block) return 1;
-#ifdef __linux__
-    if (huge_pages) madvise(block, bytes, MADV_HUGEPAGE);
-#endif
     auto start = std::chrono::steady_clock::now();
+#ifdef __linux__
+    if (pages != kSmall) madvise(block, bytes, MADV_HUGEPAGE);
+#ifdef MADV_POPULATE_WRITE
+    if (pages == kHugePopulated) madvise(block, bytes, MADV_POPULATE_WRITE);
+#endif
+#endif
     std::memset(block, 1, bytes);
     const double first = ms_since(start);
     start = std::chrono::steady_clock::now();
     std::memset(block, 2, bytes);
     const double second = ms_since(start);
     std::printf("%s pages: first write of %zu MB %.0f ms (%.2f ms per MB), second %.0f ms: %.0fx\n",
-                huge_pages ? "huge" : "4 KB", megabytes, first, first / double(megabytes), second,
+                pages == kSmall ? "4 KB" : pages == kHuge ? "huge" : "populated huge", megabytes, first, first / double(megabytes), second,
                 first / second);
     std::free(block);
   }
