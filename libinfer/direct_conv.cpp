@@ -142,6 +142,45 @@ __attribute__((always_inline)) inline void conv_all(const float* padded, int cha
                                             ow, filters);
 }
 
+// Stores a 16-filter x 8-pixel tile, r[p] holding pixel p's 16 filters, as each filter's 8 pixels
+// (dst + l * plane): three rounds of two-source shuffles, each swapping a bit of the pixel index
+// with a bit of the lane index between vector pairs (the last also puts each vector's lanes in
+// the order filter-pair-then-pixel), then two 8-float stores per vector. Storing lane by lane
+// took 128 scalar stores a tile, about a tenth of an 8x8 map's 3x3 layer (docs/benchmarks.md).
+typedef int Int16 __attribute__((vector_size(16 * sizeof(int))));
+
+struct TransposeMasks {
+  Int16 round[3][2];  // per round: the low and the high output of a pair
+  TransposeMasks() {
+    for (int k = 0; k < 16; ++k)
+      for (int r = 0; r < 2; ++r) {  // bit 3, then bit 2: lane bit r swapped with pixel bit 2 - r
+        const int bit = 8 >> r, from_high = (k & bit) ? 16 : 0;
+        round[r][0][k] = (k & ~bit) + from_high, round[r][1][k] = (k | bit) + from_high;
+      }
+    for (int k = 0; k < 16; ++k) {  // bit 1, and lanes (p2 p1 p0 f0) -> (f0 p2 p1 p0)
+      const int f0 = k >> 3, p = k & 7;
+      round[2][0][k] = ((p & 1) ? 16 : 0) + ((p >> 2) & 1) * 8 + ((p >> 1) & 1) * 4 + f0;
+      round[2][1][k] = round[2][0][k] + 2;
+    }
+  }
+};
+
+__attribute__((always_inline)) inline void store_transposed(Vec16 r[8], float* dst, size_t plane) {
+  static const TransposeMasks masks;
+  for (int round = 0, step = 4; round < 3; ++round, step /= 2)
+    for (int v = 0; v < 8; ++v) {
+      if (v & step) continue;
+      const Vec16 low = __builtin_shuffle(r[v], r[v + step], masks.round[round][0]);
+      const Vec16 high = __builtin_shuffle(r[v], r[v + step], masks.round[round][1]);
+      r[v] = low, r[v + step] = high;
+    }
+  for (int m = 0; m < 8; ++m) {  // r[m]: filter 2m's 8 pixels, then filter 2m + 1's
+    const float* lanes = reinterpret_cast<const float*>(&r[m]);
+    std::memcpy(dst + size_t(2 * m) * plane, lanes, 8 * sizeof(float));
+    std::memcpy(dst + size_t(2 * m + 1) * plane, lanes + 8, 8 * sizeof(float));
+  }
+}
+
 // The filter-vectorised path, for layers of 16 filters or more: a vector holds L filters of one
 // output pixel, and NV such vectors x P pixels of a row stay in registers over every channel and
 // tap; each input value is broadcast once for NV multiply-adds, each weight vector loaded once for
@@ -187,11 +226,19 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
       const int valid = std::min(P, ow - x0);
       for (int v = 0; v < NV; ++v) {
         float* dst = out + size_t(f0 + v * L) * pixels + size_t(y) * ow + x0;
+        for (int p = 0; p < P; ++p) {
+          acc[v][p] = acc[v][p] * a[v] + b[v];
+          if (act == Activation::kLeaky) acc[v][p] = acc[v][p] > 0 ? acc[v][p] : .1f * acc[v][p];
+        }
+        if constexpr (L == 16 && P == 8) {
+          if (valid == P) {
+            store_transposed(acc[v], dst, pixels);
+            continue;
+          }
+        }
         for (int p = 0; p < valid; ++p) {
-          Vec r = acc[v][p] * a[v] + b[v];
-          if (act == Activation::kLeaky) r = r > 0 ? r : .1f * r;
           float lanes[L];
-          std::memcpy(lanes, &r, sizeof r);
+          std::memcpy(lanes, &acc[v][p], sizeof lanes);
           for (int l = 0; l < L; ++l) dst[size_t(l) * pixels + p] = lanes[l];
         }
       }
