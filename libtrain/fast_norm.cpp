@@ -136,14 +136,14 @@ void batchnorm_activation_forward(float* out, float* mean, float* variance, cons
                              activation);
 }
 
-BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float* d_out,
-                                     const float* y, const float* x, const float* mean,
+BatchnormGradient::BatchnormGradient(const float* d_out, const float* y, const float* x,
+                                     const PooledGradient& pooled, const float* mean,
                                      const float* variance, const float* scale, const float* bias,
-                                     int batch, int channels, int spatial,
-                                     infer::Activation activation)
+                                     int channels, int spatial, infer::Activation activation)
     : d_out_(d_out),
       y_(y),
       x_(x),
+      pooled_(pooled),
       channels_(channels),
       spatial_(spatial),
       activation_(activation),
@@ -155,6 +155,15 @@ BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float*
   for (int c = 0; c < channels; ++c)
     bn_affine(scale[c], bias[c], mean[c], variance[c], forward_a_[size_t(c)],
               forward_b_[size_t(c)]);
+}
+
+BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const float* d_out,
+                                     const float* y, const float* x, const float* mean,
+                                     const float* variance, const float* scale, const float* bias,
+                                     int batch, int channels, int spatial,
+                                     infer::Activation activation)
+    : BatchnormGradient(d_out, y, x, PooledGradient{}, mean, variance, scale, bias, channels,
+                        spatial, activation) {
   // S0 = sum d, S1 = sum d (x - mean), with d = dL/d(pre-activation); sum d * normalized is
   // S1 / (sqrt(variance) + .000001f).
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
@@ -190,21 +199,9 @@ BatchnormGradient::BatchnormGradient(float* d_scale, float* d_bias, const Pooled
                                      const float* x, const float* mean, const float* variance,
                                      const float* scale, const float* bias, int batch, int channels,
                                      int spatial)
-    : d_out_(nullptr),
-      y_(x),  // leaky's slope is recomputed from x: y is never read
-      x_(x),
-      pooled_(d_out),
-      channels_(channels),
-      spatial_(spatial),
-      activation_(infer::Activation::kLeaky),
-      forward_a_(size_t(channels)),
-      forward_b_(size_t(channels)),
-      ka_(size_t(channels)),
-      kb_(size_t(channels)),
-      kc_(size_t(channels)) {
-  for (int c = 0; c < channels; ++c)
-    bn_affine(scale[c], bias[c], mean[c], variance[c], forward_a_[size_t(c)],
-              forward_b_[size_t(c)]);
+    // leaky's slope is recomputed from x: y is never read
+    : BatchnormGradient(nullptr, x, x, d_out, mean, variance, scale, bias, channels, spatial,
+                        infer::Activation::kLeaky) {
   const int per_plane = d_out.pooled_spatial;
   const std::vector<double> sums = channel_sums(batch, channels, 2, [&](int n, double* s) {
     for (int c = 0; c < channels; ++c) {

@@ -138,6 +138,11 @@ class BatchnormGradient {
   void all(float* d_x, int batch) const;
 
  private:
+  // The members both constructors share, and the forward's affine map.
+  BatchnormGradient(const float* d_out, const float* y, const float* x,
+                    const PooledGradient& pooled, const float* mean, const float* variance,
+                    const float* scale, const float* bias, int channels, int spatial,
+                    infer::Activation activation);
   // From the sums S0 = sum d and S1 = sum d (x - mean), d = dL/d(pre-activation): the
   // parameters' gradients and the per-channel coefficients of d_x.
   void finish(const std::vector<double>& sums, double count, float* d_scale, float* d_bias,
