@@ -10,6 +10,7 @@ add_library(xyolo_train STATIC
   training_data.cpp
   charts.cpp
   trainer.cpp
+  model_folder.cpp
   run_lock.cpp
   yolo_loss.cpp
   xnor.cpp

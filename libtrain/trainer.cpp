@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model_folder.h"
 #include "run_lock.h"
 #include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/dataset.h"
@@ -114,6 +115,14 @@ class Run {
   void finish(TrainResult& result);
   void draw_chart();
   void show_progress(float loss, float rate, double images_per_s, bool final);
+  int build_network();
+  void load_data();
+  void plan_from_state();
+  dataset::LoaderOptions loader_options(int mini_batch);
+  std::string stop_reason() const;
+  float step(dataset::BatchLoader& loader, std::vector<std::vector<TruthBox>>& truths);
+  bool after_step(float loss, double& evaluating);
+  std::string summary(const TrainResult& result) const;
   double elapsed() const { return state_.elapsed_s + seconds_since(start_); }
   double time_left() const;
 
@@ -143,6 +152,10 @@ class Run {
   int last_plan_iteration_ = 0;
   int last_eval_iteration_ = 0, last_checkpoint_iteration_ = 0;
   bool terminal_ = false;
+  float rate_ = 0;  // the last step's learning rate
+  double images_per_s_ = 0;
+  int warmup_iterations_ = 0;  // the plan waits for these and a few seconds of this session
+  Clock::time_point session_start_ = Clock::now();
   std::string abort_reason_;
   std::unique_ptr<RunLock> lock_;  // held from open_folder() on
 };
@@ -418,59 +431,24 @@ void Run::finish(TrainResult& result) {
   if (!data_.test.empty()) {
     const infer::Evaluation e = evaluate_images(*detector_, data_.test, data_.class_names);
     result.test_map = e.map;
-    metrics = {{"split", "test"},          {"images", data_.test.size()},
-               {"map50", e.map},           {"precision", e.precision},
-               {"recall", e.recall},       {"f1", e.f1},
-               {"avg_iou", e.average_iou}, {"per_class", nlohmann::json::array()}};
-    for (const auto& c : e.per_class)
-      metrics["per_class"].push_back({{"name", c.name}, {"ap50", c.ap}, {"truths", c.truths}});
+    metrics = test_metrics(e, data_.test.size());
   }
-  // The model folder, built beside and renamed into place.
-  const fs::path model = dir_ / "model", building = dir_ / "model.tmp";
-  fs::remove_all(building);
-  fs::create_directories(building);
-  fs::copy_file(dir_ / "train.cfg", building / "model.cfg");
-  fs::copy_file(dir_ / "best.weights", building / "model.weights");
-  std::string names;
-  for (const auto& n : data_.class_names) names += n + "\n";
-  dataset::write_file_atomically((building / "obj.names").string(), names);
-  std::vector<float> anchors;
-  for (const auto& layer : net_->layers())
-    if (auto* yolo = dynamic_cast<const infer::YoloLayer*>(layer.get())) anchors = yolo->anchors;
-  nlohmann::json manifest = {
-      {"version", 1},
-      {"cfg", "model.cfg"},
-      {"weights", "model.weights"},
-      {"weights_sha256", dataset::sha256_file((building / "model.weights").string())},
-      {"classes", data_.class_names},
-      {"input",
-       {{"width", net_->options().width},
-        {"height", net_->options().height},
-        {"letterbox", net_->options().letter_box}}},
-      {"anchors", anchors},
-      {"thresholds", {{"confidence", .25}, {"nms", .45}, {"max_detections", 100}}},
-      {"training",
-       {{"iterations", state_.iteration},
-        {"images", state_.images},
-        {"seconds", state_.elapsed_s},
-        {"best_iteration", state_.best_iteration},
-        {"validation_map50", state_.best_map},
-        {"dataset", o_.dataset},
-        {"seed", o_.seed}}}};
-  if (!metrics.is_null()) manifest["metrics"] = metrics;
-  dataset::write_file_atomically((building / "model.json").string(), manifest.dump(2) + "\n");
-  fs::remove_all(model);
-  fs::rename(building, model);
+  ModelProvenance provenance;
+  provenance.iterations = state_.iteration, provenance.images = state_.images;
+  provenance.seconds = state_.elapsed_s, provenance.best_iteration = state_.best_iteration;
+  provenance.validation_map50 = state_.best_map;
+  provenance.dataset = o_.dataset, provenance.seed = o_.seed;
+  write_model_folder(dir_ / "model", dir_ / "train.cfg", dir_ / "best.weights", *net_,
+                     data_.class_names, provenance, metrics);
   draw_chart();
   result.iterations = state_.iteration, result.planned = state_.planned;
   result.avg_loss = state_.avg_loss, result.best_map = state_.best_map;
   result.elapsed_s = state_.elapsed_s;
 }
 
-TrainResult Run::go() {
-  terminal_ = o_.progress == &std::cerr && isatty(STDERR_FILENO);
-  open_folder();
-  set_training_threads(o_.threads);
+// The network from the cfg (with --init-from's weights, or the checkpoint's state), its engine
+// and the detector that evaluates it. Returns the mini-batch.
+int Run::build_network() {
   net_ = std::make_unique<infer::Network>(infer::Network::from_cfg_file(o_.cfg));
   const infer::NetOptions& cfg = net_->options();
   if (cfg.batch % cfg.subdivisions)
@@ -492,7 +470,11 @@ TrainResult Run::go() {
   fixed_iterations_ = o_.budget_s > 0 ? 0 : o_.iterations > 0 ? o_.iterations : cfg.max_batches;
   if (o_.budget_s <= 0 && fixed_iterations_ <= 0)
     throw std::invalid_argument(o_.cfg + ": no budget, no --iterations and no max_batches");
+  return mini_batch;
+}
 
+// The dataset's splits, checked against the cfg's classes, and what run.json records of them.
+void Run::load_data() {
   TrainingDataOptions data_options;
   data_options.validation_fraction = o_.validation_fraction;
   data_options.seed = o_.seed;
@@ -507,6 +489,7 @@ TrainResult Run::go() {
     throw std::runtime_error(o_.cfg + ": the cfg has " + std::to_string(classes) +
                              " classes, the dataset " + std::to_string(data_.class_names.size()) +
                              " (xyolo init-cfg writes a cfg for the dataset)");
+  const infer::NetOptions& cfg = net_->options();
   run_json_["images"] = {{"train", data_.train.size()},
                          {"validation", data_.validation.size()},
                          {"test", data_.test.size()}};
@@ -523,142 +506,129 @@ TrainResult Run::go() {
                                 {"final", o_.criteria.final_loss},
                                 {"criteria_source", o_.criteria_source},
                                 {"stops", o_.early_abort}};
+}
 
+// The learning-rate schedule: the fixed iteration count's, or a resumed run's own plan.
+void Run::plan_from_state() {
   if (state_.planned == 0 && fixed_iterations_ > 0) state_.planned = fixed_iterations_;
-  schedule_ = state_.planned ? scale_schedule(cfg, state_.planned) : cfg;
+  schedule_ = state_.planned ? scale_schedule(net_->options(), state_.planned) : net_->options();
   if (state_.planned && fixed_iterations_ == 0) {  // resumed: the plan stays as it was
     schedule_.burn_in = state_.burn_in, schedule_.steps = state_.steps;
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
   last_plan_s_ = elapsed(), last_plan_iteration_ = state_.iteration;
-  write_run_json();
-  prepare_loss_log();
+}
 
-  dataset::LoaderOptions loader_options;
-  loader_options.batch = mini_batch;
-  loader_options.workers = std::max(1, o_.threads);
-  loader_options.seed = o_.seed;
-  loader_options.first_batch = uint64_t(state_.iteration) * uint64_t(cfg.subdivisions);
-  loader_options.cache_bytes = o_.cache_bytes;
+dataset::LoaderOptions Run::loader_options(int mini_batch) {
+  dataset::LoaderOptions options;
+  options.batch = mini_batch;
+  options.workers = std::max(1, o_.threads);
+  options.seed = o_.seed;
+  options.first_batch = uint64_t(state_.iteration) * uint64_t(net_->options().subdivisions);
+  options.cache_bytes = o_.cache_bytes;
   // The step's OpenMP threads first; the workers fill its gaps. Measured (docs/benchmarks.md,
   // training): nice 19 against 5 and 10, 660-730 against 530-610 images/s, with the app's short
   // OpenMP spin (apps/main.cpp) that lets the step's threads sleep in its gaps.
-  loader_options.worker_nice = 19;
-  loader_options.caller_threads = std::max(1, o_.threads);
-  loader_options.augment = training_augment(o_.augment_config, *net_);
+  options.worker_nice = 19;
+  options.caller_threads = std::max(1, o_.threads);
+  options.augment = training_augment(o_.augment_config, *net_);
   planned_for_sizes_ = state_.planned;
   if (multi_scale_.on())
-    loader_options.output_size = [this, subdivisions = cfg.subdivisions](uint64_t batch) {
+    options.output_size = [this, subdivisions = net_->options().subdivisions](uint64_t batch) {
       const InputSize size = multi_scale_size(multi_scale_, o_.seed, int(batch / subdivisions),
                                               planned_for_sizes_.load());
       return cv::Size(size.width, size.height);
     };
-  dataset::BatchLoader loader(data_.train, loader_options);
+  return options;
+}
 
-  start_ = Clock::now();
-  last_eval_s_ = last_checkpoint_s_ = elapsed();
-  last_eval_iteration_ = last_checkpoint_iteration_ = state_.iteration;
-  const int warmup_iterations = state_.iteration + 5;
-  const Clock::time_point session_start = Clock::now();
-  std::vector<std::vector<TruthBox>> truths(static_cast<size_t>(mini_batch));
-  TrainResult result;
-  float loss = 0, rate = 0;
-  double images_per_s = 0;
-  for (;;) {
-    if (o_.stop && o_.stop->load()) {
-      result.outcome = "interrupted";
-      break;
-    }
-    if (state_.planned > 0 && state_.iteration >= state_.planned) {
-      result.outcome = "finished";
-      break;
-    }
-    if (o_.budget_s > 0 && time_left() <= 0) {
-      result.outcome = "budget";
-      break;
-    }
-    if ((o_.stop_at.iterations > 0 && state_.iteration >= o_.stop_at.iterations) ||
-        (o_.stop_at.seconds > 0 && elapsed() >= o_.stop_at.seconds)) {
-      result.outcome = "paused";
-      break;
-    }
-    const auto step_start = Clock::now();
-    double evaluating = 0;  // seconds of this turn spent on the validation images
-    loss = 0;
-    for (int s = 0; s < cfg.subdivisions; ++s) {
-      const dataset::Batch& batch = loader.next();
-      engine_->resize_input(batch.width, batch.height);  // multi-scale: the batch's size
-      for (int b = 0; b < mini_batch; ++b) {
-        truths[size_t(b)].clear();
-        for (const auto& box : batch.boxes[size_t(b)])
-          truths[size_t(b)].push_back(
-              {box.cls, float(box.cx), float(box.cy), float(box.w), float(box.h)});
-      }
-      loss += engine_->forward_backward(batch.images.data(), truths) / float(cfg.subdivisions);
-    }
-    ++state_.iteration;
-    state_.images += uint64_t(cfg.batch);
-    rate = learning_rate(schedule_, state_.iteration);
-    engine_->update(rate, cfg.batch);
-    if (!std::isfinite(loss) || loss > 1e6)
-      throw TrainingDiverged(
-          "the loss became " +
-          std::string(std::isfinite(loss) ? "explosive (" + std::to_string(loss) + ")" : "NaN") +
-          " at iteration " + std::to_string(state_.iteration) + " (learning rate " +
-          cv::format("%.3g", rate) +
-          "): lower learning_rate or raise burn_in in the cfg, and check the labels (xyolo "
-          "validate); the last checkpoint in " +
-          dir_.string() + " is kept");
-    state_.avg_loss = state_.avg_loss < 0 ? loss : state_.avg_loss * .9 + loss * .1;
-    const double step = seconds_since(step_start);
-    step_seconds_.push_back(step);
-    step_pixels_.push_back(double(net_->input_shape().w) * net_->input_shape().h);
-    if (step_seconds_.size() > 50) step_seconds_.erase(step_seconds_.begin());
-    if (step_pixels_.size() > 50) step_pixels_.erase(step_pixels_.begin());
-    images_per_s = cfg.batch / median(step_seconds_);
+// Why the loop ends before this iteration ("" while it goes on), as TrainResult::outcome says it.
+std::string Run::stop_reason() const {
+  if (o_.stop && o_.stop->load()) return "interrupted";
+  if (state_.planned > 0 && state_.iteration >= state_.planned) return "finished";
+  if (o_.budget_s > 0 && time_left() <= 0) return "budget";
+  if ((o_.stop_at.iterations > 0 && state_.iteration >= o_.stop_at.iterations) ||
+      (o_.stop_at.seconds > 0 && elapsed() >= o_.stop_at.seconds))
+    return "paused";
+  return "";
+}
 
-    double map = -1;
-    const auto evaluate = [&] {
-      const auto start = Clock::now();
-      map = evaluate_validation();
-      evaluating += seconds_since(start);
-    };
-    if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
-    const bool warm = state_.iteration >= warmup_iterations &&
-                      seconds_since(session_start) >= std::min(20.0, o_.budget_s * .03);
-    // Planned after the warm-up, then again at each evaluation, every 5 s and every twentieth of
-    // the plan until the last learning-rate step, and at every iteration of burn-in: the machine's
-    // speed changes (other work, the first epoch's decoding), and burn-in's length and the steps
-    // come from the plan. Fixed at the first step, a run slowed early by other work finished 9 of
-    // its 45 minutes early; revised less often during burn-in, a plan made on a short run's slow
-    // first steps ended its burn-in after 16 and 28 iterations (a sixth of that plan) and the runs
-    // diverged.
-    const int last_step =
-        schedule_.steps.empty() ? state_.planned * 9 / 10 : schedule_.steps.back();
-    const bool revise =
-        state_.iteration < last_step &&
-        (map >= 0 || state_.iteration < schedule_.burn_in || elapsed() - last_plan_s_ >= 5 ||
-         state_.iteration - last_plan_iteration_ >= std::max(1, state_.planned / 20));
-    if (o_.budget_s > 0 && warm && (state_.planned == 0 || revise)) {
-      if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
-      plan(std::max(median(step_seconds_), mean(turn_seconds_)));
+// One iteration: the mini-batches' forward and backward, Darknet's update, the average loss and
+// the step's time. Returns the iteration's loss.
+float Run::step(dataset::BatchLoader& loader, std::vector<std::vector<TruthBox>>& truths) {
+  const auto start = Clock::now();
+  const infer::NetOptions& cfg = net_->options();
+  float loss = 0;
+  for (int s = 0; s < cfg.subdivisions; ++s) {
+    const dataset::Batch& batch = loader.next();
+    engine_->resize_input(batch.width, batch.height);  // multi-scale: the batch's size
+    for (size_t b = 0; b < truths.size(); ++b) {
+      truths[b].clear();
+      for (const auto& box : batch.boxes[b])
+        truths[b].push_back({box.cls, float(box.cx), float(box.cy), float(box.w), float(box.h)});
     }
-    planned_for_sizes_ = state_.planned;
-    log_row(loss, rate, images_per_s, map);
-    if (map >= 0) draw_chart();
-    if (due(o_.checkpoint_every, last_checkpoint_s_, last_checkpoint_iteration_))
-      save_checkpoint_now();
-    if (map >= 0 && check_early_abort()) {
-      result.outcome = "aborted";
-      break;
-    }
-    show_progress(loss, rate, images_per_s, false);
-    turn_seconds_.push_back(seconds_since(step_start) - evaluating);
-    if (turn_seconds_.size() > 50) turn_seconds_.erase(turn_seconds_.begin());
+    loss += engine_->forward_backward(batch.images.data(), truths) / float(cfg.subdivisions);
   }
-  engine_->resize_input(multi_scale_.cfg.width, multi_scale_.cfg.height);  // the model's size
-  finish(result);
-  show_progress(loss, rate, images_per_s, true);
+  ++state_.iteration;
+  state_.images += uint64_t(cfg.batch);
+  rate_ = learning_rate(schedule_, state_.iteration);
+  engine_->update(rate_, cfg.batch);
+  if (!std::isfinite(loss) || loss > 1e6)
+    throw TrainingDiverged(
+        "the loss became " +
+        std::string(std::isfinite(loss) ? "explosive (" + std::to_string(loss) + ")" : "NaN") +
+        " at iteration " + std::to_string(state_.iteration) + " (learning rate " +
+        cv::format("%.3g", rate_) +
+        "): lower learning_rate or raise burn_in in the cfg, and check the labels (xyolo "
+        "validate); the last checkpoint in " +
+        dir_.string() + " is kept");
+  state_.avg_loss = state_.avg_loss < 0 ? loss : state_.avg_loss * .9 + loss * .1;
+  step_seconds_.push_back(seconds_since(start));
+  step_pixels_.push_back(double(net_->input_shape().w) * net_->input_shape().h);
+  if (step_seconds_.size() > 50) step_seconds_.erase(step_seconds_.begin());
+  if (step_pixels_.size() > 50) step_pixels_.erase(step_pixels_.begin());
+  images_per_s_ = cfg.batch / median(step_seconds_);
+  return loss;
+}
+
+// What follows a step: the validation at its interval, the plan revised, the loss log, the chart,
+// the checkpoint, the verdict. Returns whether the verdict stops the run; `evaluating` gets the
+// seconds spent on the validation images.
+bool Run::after_step(float loss, double& evaluating) {
+  double map = -1;
+  const auto evaluate = [&] {
+    const auto start = Clock::now();
+    map = evaluate_validation();
+    evaluating += seconds_since(start);
+  };
+  if (due(o_.evaluate_every, last_eval_s_, last_eval_iteration_)) evaluate();
+  const bool warm = state_.iteration >= warmup_iterations_ &&
+                    seconds_since(session_start_) >= std::min(20.0, o_.budget_s * .03);
+  // Planned after the warm-up, then again at each evaluation, every 5 s and every twentieth of
+  // the plan until the last learning-rate step, and at every iteration of burn-in: the machine's
+  // speed changes (other work, the first epoch's decoding), and burn-in's length and the steps
+  // come from the plan. Fixed at the first step, a run slowed early by other work finished 9 of
+  // its 45 minutes early; revised less often during burn-in, a plan made on a short run's slow
+  // first steps ended its burn-in after 16 and 28 iterations (a sixth of that plan) and the runs
+  // diverged.
+  const int last_step = schedule_.steps.empty() ? state_.planned * 9 / 10 : schedule_.steps.back();
+  const bool revise =
+      state_.iteration < last_step &&
+      (map >= 0 || state_.iteration < schedule_.burn_in || elapsed() - last_plan_s_ >= 5 ||
+       state_.iteration - last_plan_iteration_ >= std::max(1, state_.planned / 20));
+  if (o_.budget_s > 0 && warm && (state_.planned == 0 || revise)) {
+    if (eval_seconds_ == 0 && !data_.validation.empty()) evaluate();
+    plan(std::max(median(step_seconds_), mean(turn_seconds_)));
+  }
+  planned_for_sizes_ = state_.planned;
+  log_row(loss, rate_, images_per_s_, map);
+  if (map >= 0) draw_chart();
+  if (due(o_.checkpoint_every, last_checkpoint_s_, last_checkpoint_iteration_))
+    save_checkpoint_now();
+  return map >= 0 && check_early_abort();
+}
+
+std::string Run::summary(const TrainResult& result) const {
   char text[512];
   std::snprintf(text, sizeof text,
                 "%s after %d of %d iterations in %s: avg loss %.3f, best validation mAP@0.5 %s, "
@@ -668,8 +638,46 @@ TrainResult Run::go() {
                 result.best_map < 0 ? "-" : cv::format("%.1f%%", 100 * result.best_map).c_str(),
                 result.test_map < 0 ? "-" : cv::format("%.1f%%", 100 * result.test_map).c_str(),
                 (dir_ / "model").c_str());
-  result.message = text;
-  if (!abort_reason_.empty()) result.message += "; early abort: " + abort_reason_;
+  std::string message = text;
+  if (!abort_reason_.empty()) message += "; early abort: " + abort_reason_;
+  return message;
+}
+
+TrainResult Run::go() {
+  terminal_ = o_.progress == &std::cerr && isatty(STDERR_FILENO);
+  open_folder();
+  set_training_threads(o_.threads);
+  const int mini_batch = build_network();
+  load_data();
+  plan_from_state();
+  write_run_json();
+  prepare_loss_log();
+  dataset::BatchLoader loader(data_.train, loader_options(mini_batch));
+
+  start_ = Clock::now();
+  last_eval_s_ = last_checkpoint_s_ = elapsed();
+  last_eval_iteration_ = last_checkpoint_iteration_ = state_.iteration;
+  warmup_iterations_ = state_.iteration + 5;
+  session_start_ = Clock::now();
+  std::vector<std::vector<TruthBox>> truths(static_cast<size_t>(mini_batch));
+  TrainResult result;
+  float loss = 0;
+  while ((result.outcome = stop_reason()).empty()) {
+    const auto turn_start = Clock::now();
+    double evaluating = 0;  // seconds of this turn spent on the validation images
+    loss = step(loader, truths);
+    if (after_step(loss, evaluating)) {
+      result.outcome = "aborted";
+      break;
+    }
+    show_progress(loss, rate_, images_per_s_, false);
+    turn_seconds_.push_back(seconds_since(turn_start) - evaluating);
+    if (turn_seconds_.size() > 50) turn_seconds_.erase(turn_seconds_.begin());
+  }
+  engine_->resize_input(multi_scale_.cfg.width, multi_scale_.cfg.height);  // the model's size
+  finish(result);
+  show_progress(loss, rate_, images_per_s_, true);
+  result.message = summary(result);
   return result;
 }
 
