@@ -68,11 +68,11 @@ void Engine::plan_activations() {
     const size_t out = s.pools_next ? 0 : size_t(batch_) * l.out_shape.size();
     s.output.resize(out);
     s.d_output.assign(out, 0.f);
-    const size_t planned = size_t(batch_) * l.out_shape.size();
+    const size_t whole = size_t(batch_) * l.out_shape.size();  // stored or not
     auto* conv = dynamic_cast<const ConvolutionalLayer*>(&l);
     if (conv && conv->batch_normalize) {
-      s.pre_norm.resize(planned);
-      if (reference_) s.normalized.resize(planned);
+      s.pre_norm.resize(whole);
+      if (reference_) s.normalized.resize(whole);
     }
     if (dynamic_cast<const MaxpoolLayer*>(&l)) s.argmax.resize(out);
   }
@@ -120,12 +120,14 @@ void Engine::forward_layer(size_t i, const float* images) {
     ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
     const float* x = input_of(i, 0, images);
     float* y = conv->batch_normalize ? s.pre_norm.data() : s.output.data();
+    std::vector<double>* moments = conv->batch_normalize ? &moments_ : nullptr;
+    moments_.clear();
     if (conv->xnor) {
       binarize_input(s.binary_input, x, size_t(batch_) * in.size());
       binarize_weights(s.binary_weights, conv->weights, conv->filters);
-      conv_forward(y, s.binary_input.data(), s.binary_weights.data(), cs, &moments_);
+      conv_forward(y, s.binary_input.data(), s.binary_weights.data(), cs, moments);
     } else {
-      conv_forward(y, x, conv->weights.data(), cs, &moments_);
+      conv_forward(y, x, conv->weights.data(), cs, moments);
     }
     if (conv->batch_normalize && reference_) {
       batchnorm_forward_train(s.output.data(), s.normalized.data(), s.mean.data(),

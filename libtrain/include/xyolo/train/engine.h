@@ -55,8 +55,9 @@ class Engine {
   const std::vector<float>& scale_gradient(size_t layer) const { return layers_[layer].d_scales; }
   const std::vector<YoloStats>& yolo_stats() const { return yolo_stats_; }
   // Whether the fast kernels run layer i, a batch-normalised leaky convolution, together with the
-  // 2x2 stride-2 max-pool after it, its only consumer (xYOLO's layers 0-9): the full-resolution
-  // output is never written, nor its gradient (the pool's time counts in the convolution's).
+  // 2x2 stride-2 max-pool after it, its only consumer (xYOLO's layers 0, 2, 4 and 6): the
+  // full-resolution output is never written, nor its gradient (the pool's time counts in the
+  // convolution's).
   bool pools_into_next(size_t layer) const { return layers_[layer].pools_next; }
 
   // Wall seconds spent per layer in forward and backward since construction (the loss counts in

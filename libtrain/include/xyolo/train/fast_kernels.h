@@ -81,7 +81,7 @@ void batchnorm_activation_apply(float* out, const float* x, const float* mean,
 // With leaky activation, that output max-pooled 2x2 with stride 2 on the way out and never
 // written itself: out and argmax are what maxpool_forward_fast of it gives (argmax indexes x's
 // batch), winner is x at each window's maximum. For a convolution whose only consumer is such a
-// pool (maxpool_is_2x2_stride_2), xYOLO's layers 0-9: the full-resolution plane is neither
+// pool (maxpool_is_2x2_stride_2), xYOLO's layers 0-7: the full-resolution plane is neither
 // written nor read again.
 void batchnorm_leaky_maxpool(float* out, int32_t* argmax, float* winner, const float* x,
                              const float* mean, const float* variance, const float* scale,
@@ -107,10 +107,6 @@ void batchnorm_activation_backward(float* d_x, float* d_scale, float* d_bias, co
                                    int batch, int channels, int spatial,
                                    infer::Activation activation);
 
-// That backward in its two halves, so that the second can run one image at a time inside the
-// convolution's backward (conv2d_backward_fast below): the gradient at the convolution's output is
-// then never a batch-sized tensor written out and read back. The constructor is the first pass
-// (per-channel sums over the batch; accumulates d_scale and d_bias); the pointers must outlive it.
 // The gradient at the output of a 2x2 stride-2 max-pool that is the layer's only consumer: the
 // gradient at the layer's output is pooled[k] at argmax[k] (indices into the batch) and 0
 // elsewhere, since such windows do not overlap. It is never written out whole.
@@ -121,6 +117,10 @@ struct PooledGradient {
   int pooled_spatial;
 };
 
+// That backward in its two halves, so that the second can run one image at a time inside the
+// convolution's backward (conv2d_backward_fast below): the gradient at the convolution's output is
+// then never a batch-sized tensor written out and read back. The constructor is the first pass
+// (per-channel sums over the batch; accumulates d_scale and d_bias); the pointers must outlive it.
 class BatchnormGradient {
  public:
   BatchnormGradient(float* d_scale, float* d_bias, const float* d_out, const float* y,
