@@ -24,7 +24,7 @@ namespace {
 // Output pixels per register block: one 16-float vector, or 8 for maps 8 wide (xYOLO's last
 // layers), where 16 would leave half the lanes idle.
 constexpr int kBlock = 16;
-constexpr int kFilterRow = 16;  // the filter-vectorised path's widest run of pixels
+constexpr int kFilterRow = 16;  // the filter-vectorised path pads its rows to a multiple of this
 typedef float Vec16 __attribute__((vector_size(16 * sizeof(float))));
 typedef float Vec8 __attribute__((vector_size(8 * sizeof(float))));
 typedef float Vec4 __attribute__((vector_size(4 * sizeof(float))));
@@ -142,42 +142,59 @@ __attribute__((always_inline)) inline void conv_all(const float* padded, int cha
                                             ow, filters);
 }
 
-// Stores a 16-filter x 8-pixel tile, r[p] holding pixel p's 16 filters, as each filter's 8 pixels
-// (dst + l * plane): three rounds of two-source shuffles, each swapping a bit of the pixel index
-// with a bit of the lane index between vector pairs (the last also puts each vector's lanes in
-// the order filter-pair-then-pixel), then two 8-float stores per vector. Storing lane by lane
-// took 128 scalar stores a tile, about a tenth of an 8x8 map's 3x3 layer (docs/benchmarks.md).
+// Stores an L-filter x P-pixel tile (L = 2P: 16 x 8 on AVX-512, 8 x 4 on AVX2), r[p] holding
+// pixel p's L filters, as each filter's P pixels (dst + l * plane): rounds of two-source shuffles,
+// each swapping a bit of the pixel index with a bit of the lane index between vector pairs (the
+// last also puts each vector's lanes in the order filter-pair-then-pixel), then two P-float stores
+// per vector. Storing lane by lane took 128 scalar stores a 16 x 8 tile, about a tenth of an 8x8
+// map's 3x3 layer on AVX-512 (docs/benchmarks.md).
 typedef int Int16 __attribute__((vector_size(16 * sizeof(int))));
+typedef int Int8 __attribute__((vector_size(8 * sizeof(int))));
+template <int L>
+struct IntFor;
+template <>
+struct IntFor<16> {
+  using type = Int16;
+};
+template <>
+struct IntFor<8> {
+  using type = Int8;
+};
 
+template <int L, int Rounds>
 struct TransposeMasks {
-  Int16 round[3][2];  // per round: the low and the high output of a pair
+  typename IntFor<L>::type round[Rounds][2];  // per round: the low and the high output of a pair
   TransposeMasks() {
-    for (int k = 0; k < 16; ++k)
-      for (int r = 0; r < 2; ++r) {  // bit 3, then bit 2: lane bit r swapped with pixel bit 2 - r
-        const int bit = 8 >> r, from_high = (k & bit) ? 16 : 0;
+    constexpr int P = L / 2;
+    for (int r = 0; r + 1 < Rounds; ++r)  // lane bit L/4, L/8, ... swapped with pixel bit P/2, ...
+      for (int k = 0; k < L; ++k) {
+        const int bit = (L / 2) >> r, from_high = (k & bit) ? L : 0;
         round[r][0][k] = (k & ~bit) + from_high, round[r][1][k] = (k | bit) + from_high;
       }
-    for (int k = 0; k < 16; ++k) {  // bit 1, and lanes (p2 p1 p0 f0) -> (f0 p2 p1 p0)
-      const int f0 = k >> 3, p = k & 7;
-      round[2][0][k] = ((p & 1) ? 16 : 0) + ((p >> 2) & 1) * 8 + ((p >> 1) & 1) * 4 + f0;
-      round[2][1][k] = round[2][0][k] + 2;
+    for (int k = 0; k < L; ++k) {  // lane bit 1, and lanes (p.. f1 f0) -> (f0 p..)
+      const int f0 = k / P, p = k % P;
+      round[Rounds - 1][0][k] = ((p & 1) ? L : 0) + ((p >> 1) << 2) + f0;
+      round[Rounds - 1][1][k] = round[Rounds - 1][0][k] + 2;
     }
   }
 };
 
-__attribute__((always_inline)) inline void store_transposed(Vec16 r[8], float* dst, size_t plane) {
-  static const TransposeMasks masks;
-  for (int round = 0, step = 4; round < 3; ++round, step /= 2)
-    for (int v = 0; v < 8; ++v) {
+template <typename V, int L, int P>
+__attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, size_t plane) {
+  static_assert(L == 2 * P && (P == 8 || P == 4));
+  constexpr int rounds = P == 8 ? 3 : 2;
+  static const TransposeMasks<L, rounds> masks;
+  for (int round = 0, step = P / 2; round < rounds; ++round, step /= 2)
+    for (int v = 0; v < P; ++v) {
       if (v & step) continue;
-      const Vec16 low = __builtin_shuffle(r[v], r[v + step], masks.round[round][0]);
-      const Vec16 high = __builtin_shuffle(r[v], r[v + step], masks.round[round][1]);
+      const V low = __builtin_shuffle(r[v], r[v + step], masks.round[round][0]);
+      const V high = __builtin_shuffle(r[v], r[v + step], masks.round[round][1]);
       r[v] = low, r[v + step] = high;
     }
-  for (int m = 0; m < 8; ++m) {  // r[m]: filter 2m's 8 pixels, then filter 2m + 1's
+  for (int m = 0; m < P; ++m) {  // r[m]: filter 2m's P pixels, then filter 2m + 1's
     const float* lanes = reinterpret_cast<const float*>(&r[m]);
-    std::memcpy(dst + size_t(2 * m) * plane, lanes, 8 * sizeof(float));
-    std::memcpy(dst + size_t(2 * m + 1) * plane, lanes + 8, 8 * sizeof(float));
+    std::memcpy(dst + size_t(2 * m) * plane, lanes, P * sizeof(float));
+    std::memcpy(dst + size_t(2 * m + 1) * plane, lanes + P, P * sizeof(float));
   }
 }
 
@@ -230,9 +247,9 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
           acc[v][p] = acc[v][p] * a[v] + b[v];
           if (act == Activation::kLeaky) acc[v][p] = acc[v][p] > 0 ? acc[v][p] : .1f * acc[v][p];
         }
-        if constexpr (L == 16 && P == 8) {
+        if constexpr (L == 2 * P && (P == 8 || P == 4)) {
           if (valid == P) {
-            store_transposed(acc[v], dst, pixels);
+            store_transposed<Vec, L, P>(acc[v], dst, pixels);
             continue;
           }
         }
@@ -309,6 +326,14 @@ struct Choice {
   const char* name;
   Variant conv;         // pixel-vectorised, any filter count
   Variant conv_blocks;  // filter-vectorised, whole blocks of 16 filters
+  // Where the filter-vectorised path is the faster one, measured against oneDNN per layer
+  // (bench_onednn, docs/benchmarks.md): maps up to this wide, and 1x1 layers of any width (their
+  // map taken as one row). On AVX-512 the pixel path won on xYOLO's 32x32 map (the filter path
+  // took 4x as long) and on its 1x1 layers (0.82-1.05 of oneDNN against 0.86-1.30); on AVX2 the
+  // filter path took the 32x32 layer from 0.57 to 0.95-0.97 of oneDNN and the 1x1 layers from
+  // 0.48-0.71 to 0.62-0.97.
+  int filter_path_widest = 16;
+  bool filter_path_1x1 = false;
 };
 
 Choice choose() {
@@ -320,7 +345,7 @@ Choice choose() {
     return {"avx512", conv_avx512, conv_avx512_blocks};
   if ((want.empty() || want == "avx2" || want == "avx512") && __builtin_cpu_supports("avx2") &&
       __builtin_cpu_supports("fma"))
-    return {"avx2", conv_avx2, conv_avx2_blocks};
+    return {"avx2", conv_avx2, conv_avx2_blocks, 32, true};
 #endif
 #if defined(__aarch64__)
   if (want.empty() || want == "neon")
@@ -390,22 +415,23 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   if (size == 1 && padding == 0 && s.h > 1) {
     s = {s.c, 1, s.h * s.w}, o = {o.c, 1, o.h * o.w};
   }
-  // Vectorised over filters only where the pixel-vectorised path leaves lanes idle: maps up to
-  // 16 wide (on layer 6's 32x32 map the filter path took 4x as long).
-  const int blocks = filter_major && o.w <= kFilterRow ? filters / kFilterBlock : 0;
+  // Vectorised over filters where the pixel-vectorised path leaves lanes idle (Choice says where).
+  const Choice& choice = chosen();
+  const bool by_filters = o.w <= choice.filter_path_widest || (size == 1 && choice.filter_path_1x1);
+  const int blocks = filter_major && by_filters ? filters / kFilterBlock : 0;
   // Zero-padded input, wide enough that the last register block reads inside the buffer: the
   // pixel-vectorised path reads blocks of up to 64 pixels, the filter-vectorised one of up to 16.
   const int widest = blocks > 0 && blocks * kFilterBlock == filters ? kFilterRow : 4 * kBlock;
   const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + size - 1;
   pad_planes(in, s, padding, pw, padded);
   if (blocks > 0)
-    chosen().conv_blocks(padded.data(), s.c, ph, pw, filter_major, size, scale, shift, act, out,
-                         o.h, o.w, blocks);
+    choice.conv_blocks(padded.data(), s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h,
+                       o.w, blocks);
   const int done = blocks * kFilterBlock;  // the rest, pixel-vectorised
   if (done < filters)
-    chosen().conv(padded.data(), s.c, ph, pw, weights + size_t(done) * s.c * size * size, size,
-                  scale + done, shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w,
-                  filters - done);
+    choice.conv(padded.data(), s.c, ph, pw, weights + size_t(done) * s.c * size * size, size,
+                scale + done, shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w,
+                filters - done);
 }
 
 }  // namespace xyolo::infer::kernels
