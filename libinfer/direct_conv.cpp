@@ -192,9 +192,9 @@ __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, 
       r[v] = low, r[v + step] = high;
     }
   for (int m = 0; m < P; ++m) {  // r[m]: filter 2m's P pixels, then filter 2m + 1's
-    const float* lanes = reinterpret_cast<const float*>(&r[m]);
+    const char* lanes = reinterpret_cast<const char*>(&r[m]);  // bytes: any object's may be read
     std::memcpy(dst + size_t(2 * m) * plane, lanes, P * sizeof(float));
-    std::memcpy(dst + size_t(2 * m + 1) * plane, lanes + P, P * sizeof(float));
+    std::memcpy(dst + size_t(2 * m + 1) * plane, lanes + P * sizeof(float), P * sizeof(float));
   }
 }
 
@@ -329,9 +329,9 @@ struct Choice {
   // Where the filter-vectorised path is the faster one, measured against oneDNN per layer
   // (bench_onednn, docs/benchmarks.md): maps up to this wide, and 1x1 layers of any width (their
   // map taken as one row). On AVX-512 the pixel path won on xYOLO's 32x32 map (the filter path
-  // took 4x as long) and on its 1x1 layers (0.82-1.05 of oneDNN against 0.86-1.30); on AVX2 the
-  // filter path took the 32x32 layer from 0.57 to 0.95-0.97 of oneDNN and the 1x1 layers from
-  // 0.48-0.71 to 0.62-0.97.
+  // took 4x as long) and on its 1x1 layers (0.78-1.05 of oneDNN by filters, 0.86-1.34 by
+  // pixels); on AVX2 the filter path took the 32x32 layer from 0.57 to 0.86-0.97 of oneDNN and
+  // the 1x1 layers from 0.48-0.71 to 0.61-0.97.
   int filter_path_widest = 16;
   bool filter_path_1x1 = false;
 };
