@@ -179,6 +179,20 @@ struct TransposeMasks {
   }
 };
 
+// Lane k of the result: a[mask[k]] for mask[k] < L, else b[mask[k] - L]. GCC has a builtin for
+// it; clang has none with a mask known only at run time, so there (the fuzzers' builds) lane by
+// lane.
+template <int L, typename V, typename M>
+__attribute__((always_inline)) inline V shuffle_two(V a, V b, M mask) {
+#if defined(__clang__)
+  V r;
+  for (int k = 0; k < L; ++k) r[k] = mask[k] < L ? a[mask[k]] : b[mask[k] - L];
+  return r;
+#else
+  return __builtin_shuffle(a, b, mask);
+#endif
+}
+
 template <typename V, int L, int P>
 __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, size_t plane) {
   static_assert(L == 2 * P && (P == 8 || P == 4));
@@ -187,8 +201,8 @@ __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, 
   for (int round = 0, step = P / 2; round < rounds; ++round, step /= 2)
     for (int v = 0; v < P; ++v) {
       if (v & step) continue;
-      const V low = __builtin_shuffle(r[v], r[v + step], masks.round[round][0]);
-      const V high = __builtin_shuffle(r[v], r[v + step], masks.round[round][1]);
+      const V low = shuffle_two<L>(r[v], r[v + step], masks.round[round][0]);
+      const V high = shuffle_two<L>(r[v], r[v + step], masks.round[round][1]);
       r[v] = low, r[v + step] = high;
     }
   for (int m = 0; m < P; ++m) {  // r[m]: filter 2m's P pixels, then filter 2m + 1's
