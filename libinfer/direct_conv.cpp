@@ -142,28 +142,10 @@ __attribute__((always_inline)) inline void conv_all(const float* padded, int cha
                                             ow, filters);
 }
 
-// Stores an L-filter x P-pixel tile (L = 2P: 16 x 8 on AVX-512, 8 x 4 on AVX2), r[p] holding
-// pixel p's L filters, as each filter's P pixels (dst + l * plane): rounds of two-source shuffles,
-// each swapping a bit of the pixel index with a bit of the lane index between vector pairs (the
-// last also puts each vector's lanes in the order filter-pair-then-pixel), then two P-float stores
-// per vector. Storing lane by lane took 128 scalar stores a 16 x 8 tile, about a tenth of an 8x8
-// map's 3x3 layer on AVX-512 (docs/benchmarks.md).
-typedef int Int16 __attribute__((vector_size(16 * sizeof(int))));
-typedef int Int8 __attribute__((vector_size(8 * sizeof(int))));
-template <int L>
-struct IntFor;
-template <>
-struct IntFor<16> {
-  using type = Int16;
-};
-template <>
-struct IntFor<8> {
-  using type = Int8;
-};
-
-template <int L, int Rounds>
+// The shuffles' masks: int vectors of V's lanes, the type V's comparisons give.
+template <typename V, int L, int Rounds>
 struct TransposeMasks {
-  typename IntFor<L>::type round[Rounds][2];  // per round: the low and the high output of a pair
+  decltype(V{} < V{}) round[Rounds][2];  // per round: the low and the high output of a pair
   TransposeMasks() {
     constexpr int P = L / 2;
     for (int r = 0; r + 1 < Rounds; ++r)  // lane bit L/4, L/8, ... swapped with pixel bit P/2, ...
@@ -193,11 +175,17 @@ __attribute__((always_inline)) inline V shuffle_two(V a, V b, M mask) {
 #endif
 }
 
+// Stores an L-filter x P-pixel tile (L = 2P: 16 x 8 on AVX-512, 8 x 4 on AVX2), r[p] holding
+// pixel p's L filters, as each filter's P pixels (dst + l * plane): rounds of two-source shuffles,
+// each swapping a bit of the pixel index with a bit of the lane index between vector pairs (the
+// last also puts each vector's lanes in the order filter-pair-then-pixel), then two P-float stores
+// per vector. Storing lane by lane took 128 scalar stores a 16 x 8 tile, about a tenth of an 8x8
+// map's 3x3 layer on AVX-512 (docs/benchmarks.md).
 template <typename V, int L, int P>
 __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, size_t plane) {
   static_assert(L == 2 * P && (P == 8 || P == 4));
   constexpr int rounds = P == 8 ? 3 : 2;
-  static const TransposeMasks<L, rounds> masks;
+  static const TransposeMasks<V, L, rounds> masks;
   for (int round = 0, step = P / 2; round < rounds; ++round, step /= 2)
     for (int v = 0; v < P; ++v) {
       if (v & step) continue;
