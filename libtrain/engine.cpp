@@ -120,8 +120,8 @@ void Engine::forward_layer(size_t i, const float* images) {
     ConvShape cs{batch_, in, out, conv->size, conv->stride, conv->padding};
     const float* x = input_of(i, 0, images);
     float* y = conv->batch_normalize ? s.pre_norm.data() : s.output.data();
+    // The fast path fills it where it can take the moments on the way, else empties it.
     std::vector<double>* moments = conv->batch_normalize ? &moments_ : nullptr;
-    moments_.clear();
     if (conv->xnor) {
       binarize_input(s.binary_input, x, size_t(batch_) * in.size());
       binarize_weights(s.binary_weights, conv->weights, conv->filters);

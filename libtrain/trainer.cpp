@@ -118,7 +118,7 @@ class Run {
   int build_network();
   void load_data();
   void plan_from_state();
-  dataset::LoaderOptions loader_options(int mini_batch);
+  dataset::LoaderOptions loader_options(int mini_batch) const;
   std::string stop_reason() const;
   float step(dataset::BatchLoader& loader, std::vector<std::vector<TruthBox>>& truths);
   bool after_step(float loss, double& evaluating);
@@ -517,9 +517,10 @@ void Run::plan_from_state() {
   }
   state_.burn_in = schedule_.burn_in, state_.steps = schedule_.steps;
   last_plan_s_ = elapsed(), last_plan_iteration_ = state_.iteration;
+  planned_for_sizes_ = state_.planned;
 }
 
-dataset::LoaderOptions Run::loader_options(int mini_batch) {
+dataset::LoaderOptions Run::loader_options(int mini_batch) const {
   dataset::LoaderOptions options;
   options.batch = mini_batch;
   options.workers = std::max(1, o_.threads);
@@ -532,7 +533,6 @@ dataset::LoaderOptions Run::loader_options(int mini_batch) {
   options.worker_nice = 19;
   options.caller_threads = std::max(1, o_.threads);
   options.augment = training_augment(o_.augment_config, *net_);
-  planned_for_sizes_ = state_.planned;
   if (multi_scale_.on())
     options.output_size = [this, subdivisions = net_->options().subdivisions](uint64_t batch) {
       const InputSize size = multi_scale_size(multi_scale_, o_.seed, int(batch / subdivisions),
