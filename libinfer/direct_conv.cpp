@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #if defined(__arm__) && !defined(__aarch64__)
 #include <asm/hwcap.h>
@@ -50,9 +51,22 @@ __attribute__((always_inline)) inline V load(const float* p) {
   return v;
 }
 
+// Lanes S.. of v followed by the first S lanes of next: the input S pixels on from v, made in a
+// register from two vectors already loaded.
+template <int S, typename V, size_t... I>
+__attribute__((always_inline)) inline V shifted(V v, V next, std::index_sequence<I...>) {
+  return __builtin_shufflevector(v, next, (int(I) + S)...);
+}
+
 // F filters x X blocks of B pixels of accumulators stay in registers over all channels and taps.
 // F x X is at least 8, so 8 independent FMA chains hide the FMA latency (with F x X = 4, layer m of
 // the float variant ran at half the speed).
+// On AVX-512 (B = 16) a 3x3 kernel row loads its X + 1 vectors once and shifts them in registers
+// for taps 1 and 2: loading each tap's vectors (as the other targets do) made every load cross a
+// cache line, and the loads, not the multiply-adds, bounded xYOLO's first two layers (3 -> 2
+// filters at 256x256 took 0.127 ms a frame, now 0.077; 2 -> 4 at 128x128 0.041, now 0.021; the
+// wider layers did not move; docs/benchmarks.md). This reads B floats past a row's last block:
+// conv2d_stride1_fused pads the rows for it.
 template <int F, int K, int B, int X>
 __attribute__((always_inline)) inline void conv_rows(const float* padded, int channels,
                                                      int padded_h, int padded_w,
@@ -62,6 +76,7 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   using Vec = typename VecFor<B>::type;
   static_assert(sizeof(Vec) == B * sizeof(float));
   constexpr int taps = K * K;
+  constexpr bool kShift = B == 16 && K == 3;
   const float* w = weights + size_t(f0) * channels * taps;
   const size_t filter_stride = size_t(channels) * taps;
   for (int y = 0; y < out_h; ++y) {
@@ -70,15 +85,28 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
       for (int c = 0; c < channels; ++c) {
         const float* plane = padded + (size_t(c) * padded_h + y) * padded_w + x0;
         const float* wc = w + size_t(c) * taps;
-        for (int i = 0; i < K; ++i)
+        for (int i = 0; i < K; ++i) {
+          Vec row[X + 1];
+          if constexpr (kShift)
+            for (int x = 0; x <= X; ++x) row[x] = load<Vec>(plane + i * padded_w + x * B);
           for (int j = 0; j < K; ++j) {
             Vec src[X];
-            for (int x = 0; x < X; ++x) src[x] = load<Vec>(plane + i * padded_w + j + x * B);
+            for (int x = 0; x < X; ++x) {
+              if constexpr (!kShift)
+                src[x] = load<Vec>(plane + i * padded_w + j + x * B);
+              else if (j == 0)
+                src[x] = row[x];
+              else if (j == 1)
+                src[x] = shifted<1>(row[x], row[x + 1], std::make_index_sequence<B>());
+              else
+                src[x] = shifted<2>(row[x], row[x + 1], std::make_index_sequence<B>());
+            }
             for (int f = 0; f < F; ++f) {
               const float weight = wc[f * filter_stride + i * K + j];
               for (int x = 0; x < X; ++x) acc[f][x] += weight * src[x];
             }
           }
+        }
       }
       for (int f = 0; f < F; ++f)
         for (int x = 0; x < X; ++x) {
@@ -424,7 +452,9 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   // Zero-padded input, wide enough that the last register block reads inside the buffer: the
   // pixel-vectorised path reads blocks of up to 64 pixels, the filter-vectorised one of up to 16.
   const int widest = blocks > 0 && blocks * kFilterBlock == filters ? kFilterRow : 4 * kBlock;
-  const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + size - 1;
+  // The pixel path's shifted rows read a vector past their last block (conv_rows).
+  const int tail = widest == kFilterRow ? size - 1 : std::max(size - 1, kBlock);
+  const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + tail;
   pad_planes(in, s, padding, pw, padded);
   if (blocks > 0)
     choice.conv_blocks(padded.data(), s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h,

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include <dnnl.h>
 
@@ -91,7 +92,17 @@ __attribute__((always_inline)) inline V load(const float* p) {
   return v;
 }
 
-template <typename V, int F>
+// Lanes S.. of v followed by the first S lanes of next: the input S pixels on from v.
+template <int S, typename V, size_t... I>
+__attribute__((always_inline)) inline V shifted(V v, V next, std::index_sequence<I...>) {
+  return __builtin_shufflevector(v, next, (int(I) + S)...);
+}
+
+// With Shift, each kernel row's two vectors are loaded once and the taps 1 and 2 made from them
+// in registers (AVX-512): loading each tap made every load cross a cache line, and the loads bound
+// the pass. It reads a vector past a row's last pixel: the rows are padded for it
+// (kWeightGradientTail).
+template <typename V, int F, bool Shift>
 __attribute__((always_inline)) inline void weight_gradient_3x3(const float* d_out,
                                                                const float* padded, int channels,
                                                                int pw, Shape o, double* dw) {
@@ -106,7 +117,15 @@ __attribute__((always_inline)) inline void weight_gradient_3x3(const float* d_ou
           for (int f = 0; f < F; ++f) g[f] = load<V>(d_out + (size_t(f0 + f) * o.h + y) * o.w + x0);
           for (int i = 0; i < 3; ++i) {
             const float* row = padded + (size_t(c) * ph + y + i) * pw + x0;
-            const V p0 = load<V>(row), p1 = load<V>(row + 1), p2 = load<V>(row + 2);
+            V p0, p1, p2;
+            if constexpr (Shift) {
+              const V next = load<V>(row + B);
+              p0 = load<V>(row);
+              p1 = shifted<1>(p0, next, std::make_index_sequence<B>());
+              p2 = shifted<2>(p0, next, std::make_index_sequence<B>());
+            } else {
+              p0 = load<V>(row), p1 = load<V>(row + 1), p2 = load<V>(row + 2);
+            }
             for (int f = 0; f < F; ++f)
               acc[f][i][0] += g[f] * p0, acc[f][i][1] += g[f] * p1, acc[f][i][2] += g[f] * p2;
           }
@@ -128,12 +147,12 @@ __attribute__((target("avx512f,fma"))) void weight_gradient_3x3_avx512(const flo
                                                                        const float* padded,
                                                                        int channels, int pw,
                                                                        Shape o, double* dw) {
-  weight_gradient_3x3<Vec16, 2>(d_out, padded, channels, pw, o, dw);
+  weight_gradient_3x3<Vec16, 2, true>(d_out, padded, channels, pw, o, dw);
 }
 __attribute__((target("avx2,fma"))) void weight_gradient_3x3_avx2(const float* d_out,
                                                                   const float* padded, int channels,
                                                                   int pw, Shape o, double* dw) {
-  weight_gradient_3x3<Vec8, 1>(d_out, padded, channels, pw, o, dw);
+  weight_gradient_3x3<Vec8, 1, false>(d_out, padded, channels, pw, o, dw);
 }
 
 void weight_gradient(const float* d_out, const float* padded, int channels, int pw, Shape o,
@@ -147,9 +166,15 @@ void weight_gradient(const float* d_out, const float* padded, int channels, int 
   direct_weight_gradient(d_out, padded, channels, pw, o, size, dw);
 }
 
-// The input zero-padded by `padding` on every side: channels x (h + 2p) x (w + 2p).
-void pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
-  infer::kernels::pad_planes(in, s, padding, s.w + 2 * padding, padded);
+// Zeros after each padded row, for the shifted rows' read past the row (weight_gradient_3x3).
+constexpr int kWeightGradientTail = 16;
+
+// The input zero-padded by `padding` on every side, and kWeightGradientTail more on the right:
+// channels x (h + 2p) x (w + 2p + tail); returns the row stride.
+int pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
+  const int pw = s.w + 2 * padding + kWeightGradientTail;
+  infer::kernels::pad_planes(in, s, padding, pw, padded);
+  return pw;
 }
 
 OnednnConvolution& onednn_for(const ConvShape& s, Workspace& ws) {
@@ -197,9 +222,8 @@ void direct_backward(float* d_in, float* d_weights, const float* in, const float
     const size_t t = size_t(omp_get_thread_num());
     const float* g = gradient_of(n);
     std::vector<float>& padded = ws.gradients[t];
-    pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
-    weight_gradient(g, padded.data(), s.in.c, s.in.w + 2 * s.padding, s.out, s.size,
-                    partial[t].data());
+    const int pw = pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
+    weight_gradient(g, padded.data(), s.in.c, pw, s.out, s.size, partial[t].data());
     if (!d_in) continue;
     std::vector<float>& dx = ws.input_gradient_slots[t];
     dx.resize(s.in.size());

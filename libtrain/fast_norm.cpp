@@ -247,22 +247,45 @@ bn_input_gradient(float* d_x, const float* d_out, const float* x, const float* y
   }
 }
 
+// d_x = x b + k: batch-norm's input gradient where dL/dy is 0.
+__attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default"))) void
+bn_affine_gradient(float* d_x, const float* x, int spatial, float b, float k) {
+#pragma omp simd
+  for (int i = 0; i < spatial; ++i) d_x[i] = x[i] * b + k;
+}
+
+// d_x[argmax - base] += d slope(winner) a for one plane of a 2x2 stride-2 pool's gradient.
+void add_winner_gradients(float* d_x, const float* pooled, const float* winner,
+                          const int32_t* argmax, int count, size_t base, float forward_a,
+                          float forward_b, float a) {
+  for (int k = 0; k < count; ++k)
+    d_x[size_t(argmax[k]) - base] +=
+        pooled[k] * (winner[k] * forward_a + forward_b > 0 ? 1.f : .1f) * a;
+}
+
 }  // namespace
 
 void BatchnormGradient::image(int n, float* d_x) const {
-  if (pooled_.pooled) {  // the pool's gradient spread over the image, then d_x in place
-    const size_t plane = size_t(channels_) * spatial_, image_base = size_t(n) * plane;
-    std::fill(d_x, d_x + plane, 0.f);
-    const size_t first = size_t(n) * channels_ * pooled_.pooled_spatial;
-    for (size_t k = first; k < first + size_t(channels_) * pooled_.pooled_spatial; ++k)
-      d_x[size_t(pooled_.argmax[k]) - image_base] = pooled_.pooled[k];
-  }
+  if (pooled_.pooled) return pooled_image(n, d_x);
   for (int c = 0; c < channels_; ++c) {
     const size_t at = (size_t(n) * channels_ + c) * spatial_, local = size_t(c) * spatial_;
     const size_t k = size_t(c);
-    const float* d_out = pooled_.pooled ? d_x + local : d_out_ + at;
-    bn_input_gradient(d_x + local, d_out, x_ + at, y_ + at, spatial_, forward_a_[k], forward_b_[k],
-                      ka_[k], kb_[k], kc_[k], activation_);
+    bn_input_gradient(d_x + local, d_out_ + at, x_ + at, y_ + at, spatial_, forward_a_[k],
+                      forward_b_[k], ka_[k], kb_[k], kc_[k], activation_);
+  }
+}
+
+// Where the pool passed no gradient, d_x is x b + k; its winners add their d slope a: one pass
+// over the image and a scatter of a quarter of it, where spreading the pool's gradient over a
+// zeroed image and then taking every position's slope took a memset and two passes.
+void BatchnormGradient::pooled_image(int n, float* d_x) const {
+  for (int c = 0; c < channels_; ++c) {
+    const size_t at = (size_t(n) * channels_ + c) * spatial_, k = size_t(c);
+    bn_affine_gradient(d_x + size_t(c) * spatial_, x_ + at, spatial_, kb_[k], kc_[k]);
+    const size_t first = (size_t(n) * channels_ + c) * pooled_.pooled_spatial;
+    add_winner_gradients(d_x, pooled_.pooled + first, pooled_.winner + first,
+                         pooled_.argmax + first, pooled_.pooled_spatial,
+                         size_t(n) * channels_ * spatial_, forward_a_[k], forward_b_[k], ka_[k]);
   }
 }
 

@@ -147,6 +147,8 @@ class BatchnormGradient {
   // parameters' gradients and the per-channel coefficients of d_x.
   void finish(const std::vector<double>& sums, double count, float* d_scale, float* d_bias,
               const float* mean, const float* variance, const float* scale);
+  // image() where a 2x2 stride-2 pool passed the gradient.
+  void pooled_image(int n, float* d_x) const;
 
   const float *d_out_, *y_, *x_;
   PooledGradient pooled_{};
