@@ -21,7 +21,11 @@
 #   synth: --size 320x416   `xyolo synth` flags of the base's 2,000 flat synthetic scenes (default:
 #                      synth's own, 416x320 landscape; robocup_ml's frames are 608x800 portrait)
 #   train-on: v100     what the run trains on: bv (B + V, default), v100 (100 images of V), r10
-#                      (10% of B + V), or none (the base itself is scored: no fine-tuning)
+#                      (10% of B + V), bvp (B + V and 1,000 of its frames with more balls placed
+#                      on their ground, `xyolo synth --place-balls`), or none (the base itself is
+#                      scored: no fine-tuning)
+#   place: --ball examples/meshes/ball-yellow.gltf   more `xyolo synth --place-balls` flags of
+#                      bvp's placed frames (drawn from B + V only, seed 1001)
 #   base-on: m         what the base trains on: bs (B + synthetic, default), bsb (the same with B
 #                      listed as often as matches the synthetic count), b (B only), s (2,000
 #                      flat synthetic scenes only) or m (2,000 mesh scenes of
@@ -107,11 +111,31 @@ ensure_synth() {
     -o "$dir/synth-ds$tag.tmp" --quiet $flags > /dev/null
   mv "$dir/synth-ds$tag.tmp" "$dir/synth-ds$tag"
 }
+# ensure_placed K CONVERT_FLAGS PLACE_FLAGS: $data/placed-fold$K$(synth_tag PLACE_FLAGS), 1,000
+# frames of fold K's B + V (never T) with balls placed on their ground, converted.
+ensure_placed() {
+  local k=$1 flags=$2 place_flags=$3 tag parts t_pattern frames
+  tag=$(synth_tag "$place_flags")
+  [ -f "$data/placed-fold$k$tag/obj.data" ] && return
+  parts=$(fold_parts "$k"); t_pattern=$(echo "${parts%|*}" | sed 's/ /|/g')
+  frames=$out/placed-fold$k$tag
+  if [ ! -f "$frames/annotations.yaml" ]; then
+    grep -v -E "^($t_pattern)_" "$shared/robocup_ml.imagetagger.txt" > "$out/placed-fold$k$tag.txt"
+    rm -rf "$frames"
+    "$x" synth --place-balls "$out/placed-fold$k$tag.txt" --images "$shared/robocup_ml/images" \
+      --ball-diameter 0.22 -n 1000 --seed 1001 $place_flags -o "$frames" --quiet > /dev/null
+  fi
+  rm -rf "$data/placed-fold$k$tag.tmp"
+  "$x" convert "$frames/annotations.yaml" --images "$frames/images" --test-fraction 0 \
+    -o "$data/placed-fold$k$tag.tmp" --quiet $flags > /dev/null
+  mv "$data/placed-fold$k$tag.tmp" "$data/placed-fold$k$tag"
+}
 data_folder() {  # data_folder FLAGS: where a conversion with FLAGS lives
   if [ -z "$1" ]; then echo "$out/data"; else echo "$out/data-$(echo "$1" | md5sum | cut -c1-8)"; fi
 }
-make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V), r10 (10% of B + V), bs (B + synthetic), bsb (B repeated + synthetic), s / m (flat / mesh synthetic only); test T
-  # The flat synthetic scenes are those of $synth_tag (run_one sets it).
+make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 images of V), r10 (10% of B + V), bvp (B + V + placed frames), bs (B + synthetic), bsb (B repeated + synthetic), s / m (flat / mesh synthetic only); test T
+  # The flat synthetic scenes are those of $synth_tag, the placed frames those of $place_tag
+  # (run_one sets them).
   local k=$1 part=$2 dir=$3 parts test venue
   parts=$(fold_parts "$k"); test=${parts%|*}; venue=${parts#*|}
   [ -f "$dir/obj.data" ] && return
@@ -121,6 +145,7 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
   # A dataset names only files inside its folder: the synthetic sets are linked in.
   ln -sfn "$data/synth-ds${synth_tag:-}" "$dir.tmp/synth"
   ln -sfn "$data/synth-mesh-ds" "$dir.tmp/synth-mesh"
+  [ "$part" = bvp ] && ln -sfn "$data/placed-fold$k${place_tag:-}" "$dir.tmp/placed"
   cp "$data/all/obj.names" "$dir.tmp/"
   printf 'classes = 2\ntrain = train.txt\nvalid = test.txt\nnames = obj.names\nbackup = backup/\n' > "$dir.tmp/obj.data"
   cat "$data/all/train.txt" "$data/all/test.txt" | sort > "$dir.tmp/all.txt"
@@ -146,6 +171,8 @@ make_fold() {  # make_fold K PART DIR: PART = bv (B + V), b (B), v100 (100 image
          rm "$dir.tmp/bv.txt" ;;
     s) sed "s|^|synth/|" "$synth_list" > "$dir.tmp/train.txt" ;;
     m) sed "s|^|synth-mesh/|" "$data/synth-mesh-ds/train.txt" > "$dir.tmp/train.txt" ;;
+    bvp) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt"
+         sed "s|^|placed/|" "$data/placed-fold$k${place_tag:-}/train.txt" >> "$dir.tmp/train.txt" ;;
     *) grep -v -E "images/($t_pattern)_" "$dir.tmp/all.txt" > "$dir.tmp/train.txt" ;;
   esac
   rm "$dir.tmp/all.txt" "$dir.tmp/b.txt"
@@ -210,7 +237,7 @@ train_run() {
 }
 
 run_one() {  # run_one RECIPE_FILE FOLD
-  local recipe=$1 k=$2 name dir ds base base_model="" part data conversion synth_tag
+  local recipe=$1 k=$2 name dir ds base base_model="" part data conversion synth_tag place_tag
   name=$(basename "$recipe" .recipe)
   dir=$out/runs/$name/fold$k
   [ -f "$dir/eval.json" ] && return
@@ -218,6 +245,7 @@ run_one() {  # run_one RECIPE_FILE FOLD
   data=$(data_folder "$conversion")  # make_fold reads it
   ensure_data "$data" "$conversion"
   synth_tag=$(synth_tag "$(recipe_value "$recipe" synth)")  # make_fold reads it
+  place_tag=$(synth_tag "$(recipe_value "$recipe" place)")  # and this
   base=$(recipe_value "$recipe" base)
   if [ -n "$base" ]; then  # the fold's base, trained once per base recipe and budget
     local base_recipe base_dir base_on
@@ -271,7 +299,12 @@ for recipe in "$@"; do
   conversion=$(recipe_value "$recipe" convert)
   ensure_data "$(data_folder "$conversion")" "$conversion"
   ensure_synth "$(data_folder "$conversion")" "$conversion" "$(recipe_value "$recipe" synth)"
-  for k in ${folds//,/ }; do queue+=("$recipe $k"); done
+  for k in ${folds//,/ }; do
+    if [ "$(recipe_value "$recipe" train-on)" = bvp ]; then
+      data=$(data_folder "$conversion") ensure_placed "$k" "$conversion" "$(recipe_value "$recipe" place)"
+    fi
+    queue+=("$recipe $k")
+  done
 done
 for item in "${queue[@]}"; do
   while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do sleep 5; done

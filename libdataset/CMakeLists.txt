@@ -32,6 +32,7 @@ add_library(xyolo_dataset STATIC
   raster.cpp
   shapes.cpp
   scene.cpp
+  real_frames.cpp
 )
 target_include_directories(xyolo_dataset PUBLIC include)
 find_package(assimp REQUIRED)  # 3-D meshes for synthetic scenes (mesh.cpp)

@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "scene_parts.h"
 #include "text_util.h"
 #include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/error.h"
@@ -157,7 +158,7 @@ CameraProfile read_camera_calibration(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // Placing and drawing
 
-namespace {
+namespace scene_parts {
 
 double uniform(std::mt19937_64& rng, double a, double b) {
   return a + (b - a) * std::uniform_real_distribution<double>(0, 1)(rng);
@@ -176,7 +177,6 @@ cv::Matx44d translation(const cv::Vec3d& t) {
   return cv::Matx44d(1, 0, 0, t[0], 0, 1, 0, t[1], 0, 0, 1, t[2], 0, 0, 0, 1);
 }
 
-// Rodrigues' formula: a turn by |axis_angle| radians about its direction.
 cv::Matx44d rotation(const cv::Vec3d& axis_angle) {
   const double angle = cv::norm(axis_angle);
   const cv::Vec3d k = angle > 0 ? axis_angle / angle : cv::Vec3d(0, 0, 1);
@@ -186,18 +186,11 @@ cv::Matx44d rotation(const cv::Vec3d& axis_angle) {
                      r(2, 2), 0, 0, 0, 0, 1);
 }
 
-// Object ids in the id buffer.
-constexpr int kField = 0, kGoalFrame = 1, kFirstLabelled = 10;
+cv::Matx44d random_turn(std::mt19937_64& rng) {
+  const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
+  return rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin))));
+}
 
-struct Placed {
-  const Mesh* mesh;
-  cv::Matx44d to_world;
-  std::string type;  // "" for the goal frame, which is not labelled
-  cv::Vec3d foot;    // a post's foot, on the ground
-};
-
-// The pixels a mesh can cover: its projected vertices' box, or the whole image when a vertex is
-// behind the camera (its projection is unbounded).
 cv::Rect screen_bounds(const Mesh& mesh, const cv::Matx44d& to_world, const CameraProfile& camera,
                        const CameraPose& pose) {
   const cv::Rect image(0, 0, camera.width, camera.height);
@@ -214,6 +207,32 @@ cv::Rect screen_bounds(const Mesh& mesh, const cv::Matx44d& to_world, const Came
       cv::Point(int(std::ceil(std::min(1e6, x1))) + 1, int(std::ceil(std::min(1e6, y1))) + 1));
   return box & image;
 }
+
+Mesh fitted(const std::string& path, const cv::Matx44d& turn, double size, bool by_height) {
+  Mesh mesh = load_mesh(path);
+  try {
+    fit_to_size(mesh, turn, size, by_height);
+  } catch (const std::invalid_argument& e) {
+    throw InputError({path, 0}, e.what());
+  }
+  return mesh;
+}
+
+}  // namespace scene_parts
+
+using namespace scene_parts;
+
+namespace {
+
+// Object ids in the id buffer (kFirstLabelled and up: the labelled objects).
+constexpr int kField = 0, kGoalFrame = 1;
+
+struct Placed {
+  const Mesh* mesh;
+  cv::Matx44d to_world;
+  std::string type;  // "" for the goal frame, which is not labelled
+  cv::Vec3d foot;    // a post's foot, on the ground
+};
 
 // A wall, boards and people beyond the field: a photograph when the config has some.
 void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
@@ -241,17 +260,6 @@ void paint_background(cv::Mat& colour, const std::vector<std::string>& photos,
                   cv::Scalar(uniform(rng, 0, 255), uniform(rng, 0, 255), uniform(rng, 0, 255)),
                   cv::FILLED);
   }
-}
-
-// Meshes come in any unit: a file's mesh scaled to the size the scene gives.
-Mesh fitted(const std::string& path, const cv::Matx44d& turn, double size, bool by_height) {
-  Mesh mesh = load_mesh(path);
-  try {
-    fit_to_size(mesh, turn, size, by_height);
-  } catch (const std::invalid_argument& e) {
-    throw InputError({path, 0}, e.what());
-  }
-  return mesh;
 }
 
 Point clamped(const cv::Point2d& p, const CameraProfile& camera) {
@@ -368,10 +376,8 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
       const cv::Vec3d at = somewhere(c.ball_distance.min, c.ball_distance.max, c.ball_in_view);
       if (!free_at(at, c.ball_diameter)) continue;
       taken.push_back(at);
-      const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
       objects.push_back({&ball_,
-                         translation(at + cv::Vec3d(0, 0, c.ball_diameter / 2)) *
-                             rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin)))),
+                         translation(at + cv::Vec3d(0, 0, c.ball_diameter / 2)) * random_turn(rng),
                          "ball", at});
       break;
     }
@@ -488,185 +494,6 @@ Scene MeshSceneRenderer::render(std::mt19937_64& rng, SceneTruth* truth) const {
     scene.annotations.push_back(a);
     if (truth) truth->objects.push_back(label);
   }
-  return scene;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Real frames with a new ball
-
-namespace {
-
-// A ball's box that can be painted over: in the image, not concealed, at least 4 px, clear of the
-// border (a cut box says nothing of the ball's size or centre). Unknown sizes (0) do not cut.
-bool paintable_box(const Annotation& a, int width, int height, cv::Rect2d& box) {
-  if (a.type != "ball" || !a.in_image || a.concealed || a.vector.size() < 2) return false;
-  const double x1 = std::min(a.vector[0].x, a.vector[1].x),
-               x2 = std::max(a.vector[0].x, a.vector[1].x);
-  const double y1 = std::min(a.vector[0].y, a.vector[1].y),
-               y2 = std::max(a.vector[0].y, a.vector[1].y);
-  box = cv::Rect2d(x1, y1, x2 - x1, y2 - y1);
-  const bool inside =
-      x1 > 1 && y1 > 1 && (width <= 0 || x2 < width - 1) && (height <= 0 || y2 < height - 1);
-  return box.width >= 4 && box.height >= 4 && inside;
-}
-
-// The old ball's motion blur: a blurred ball's box is the ball stretched along its motion, so its
-// shorter side is the ball and the rest the smear (only along x or y: a diagonal smear stretches
-// both sides and is not told from a larger ball). 0 where the box is round within 15%, or the
-// smear under 2 px (a 1-px line blurs nothing).
-int smear_length(const Annotation& a, const cv::Rect2d& box, bool& along_x) {
-  along_x = box.width >= box.height;
-  const double longer = std::max(box.width, box.height), shorter = std::min(box.width, box.height);
-  const int length = int(std::lround(longer - shorter));
-  return a.blurred && longer >= 1.15 * shorter && length >= 2 ? length : 0;
-}
-
-// The painted ball (ids == id in `tight`) smeared by a line of `length` pixels along one axis:
-// its colour weighted by its coverage and the coverage itself are blurred, then laid over what
-// was under it (the frame under the ball, the target elsewhere). The ball's ids are cleared, so
-// that the edge smoothing leaves the smear alone. Returns the smear's box as the old label was
-// drawn, around all of it: where the coverage is above 2% (at half, it would be the sharp ball's).
-cv::Rect smear_ball(RenderTarget& target, const cv::Mat& frame, const cv::Rect& tight, int id,
-                    bool along_x, int length) {
-  const cv::Rect region =
-      (along_x ? cv::Rect(tight.x - length, tight.y, tight.width + 2 * length, tight.height)
-               : cv::Rect(tight.x, tight.y - length, tight.width, tight.height + 2 * length)) &
-      cv::Rect(0, 0, frame.cols, frame.rows);
-  const cv::Mat ball_mask = target.ids(region) == id;
-  cv::Mat coverage, colour, under;
-  ball_mask.convertTo(coverage, CV_32F, 1 / 255.0);
-  target.colour(region).convertTo(colour, CV_32FC3);
-  target.colour(region).copyTo(under);
-  frame(region).copyTo(under, ball_mask);
-  under.convertTo(under, CV_32FC3);
-  cv::Mat coverage3;
-  cv::merge(std::vector<cv::Mat>(3, coverage), coverage3);
-  cv::Mat weighted = colour.mul(coverage3);
-  const cv::Mat line =
-      (along_x ? cv::Mat::ones(1, length, CV_32F) : cv::Mat::ones(length, 1, CV_32F)) /
-      double(length);
-  cv::filter2D(weighted, weighted, -1, line, {-1, -1}, 0, cv::BORDER_CONSTANT);
-  cv::filter2D(coverage, coverage, -1, line, {-1, -1}, 0, cv::BORDER_CONSTANT);
-  cv::merge(std::vector<cv::Mat>(3, coverage), coverage3);
-  const cv::Mat smeared = weighted + under.mul(cv::Scalar::all(1) - coverage3);
-  smeared.convertTo(target.colour(region), CV_8UC3);
-  target.ids(region).setTo(-1, ball_mask);
-  return cv::boundingRect(coverage > 0.02f) + region.tl();
-}
-
-}  // namespace
-
-BallRepainter::BallRepainter(Export frames, RepaintOptions options)
-    : frames_(std::move(frames)), options_(std::move(options)) {
-  if (!(options_.ball_diameter > 0))
-    throw std::invalid_argument("the ball's diameter must be positive");
-  if (!(options_.horizontal_fov_deg > 10 && options_.horizontal_fov_deg < 170))
-    throw std::invalid_argument("the field of view must lie between 10 and 170 degrees");
-  if (!(options_.cover >= 1 && options_.cover <= 2))
-    throw std::invalid_argument("cover: 1 to 2 times the old ball's box");
-  ball_ = options_.ball_mesh.empty()
-              ? make_football(options_.ball_diameter)
-              : fitted(options_.ball_mesh, cv::Matx44d::eye(), options_.ball_diameter, false);
-  std::vector<ImageEntry> kept;
-  for (ImageEntry& e : frames_.images) {
-    size_t balls = 0;
-    cv::Rect2d box;
-    for (const Annotation& a : e.annotations) balls += paintable_box(a, e.width, e.height, box);
-    if (balls == 0) continue;
-    paintable_ += balls;
-    kept.push_back(std::move(e));
-  }
-  frames_.images = std::move(kept);
-  if (frames_.images.empty())
-    throw InputError({frames_.path, 0},
-                     "no labelled ball to paint over (concealed balls, balls under 4 px and balls "
-                     "cut by the border are left as they are)");
-}
-
-Scene BallRepainter::render(std::mt19937_64& rng) const {
-  const ImageEntry& e = frames_.images[rng() % frames_.images.size()];
-  const std::string path =
-      e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
-  const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
-  if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
-  const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, options_.k1,
-                             options_.k2};
-  const double f = camera.focal_px();
-  const CameraPose pose;  // at the origin: the world is the camera's axes (x right, y down)
-  RenderTarget target = make_target(camera, cv::Scalar(0, 0, 0));
-  frame.copyTo(target.colour);
-  const cv::Rect image(0, 0, frame.cols, frame.rows);
-  Scene scene;
-  int id = kFirstLabelled;
-  for (const Annotation& a : e.annotations) {
-    cv::Rect2d box;
-    if (!paintable_box(a, frame.cols, frame.rows, box)) {
-      scene.annotations.push_back(a);
-      continue;
-    }
-    // The ball's centre on the ray through the box's centre, at the distance where it spans
-    // `cover` x the box's larger side (its shorter one where the old ball was smeared, which the
-    // new one then is too): f x D / distance pixels near the axis, then corrected once by the
-    // same side of its measured outline (off the axis a sphere looks larger, and the lens
-    // squeezes it).
-    const cv::Point2d centre(box.x + box.width / 2, box.y + box.height / 2);
-    const cv::Vec3d ray = ray_through(camera, centre);
-    bool smear_along_x = true;
-    const int smear = smear_length(a, box, smear_along_x);
-    const auto side = [&](double width, double height) {
-      return smear > 0 ? std::min(width, height) : std::max(width, height);
-    };
-    const double wanted = options_.cover * side(box.width, box.height);
-    const cv::Vec3d spin(uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, -1, 1));
-    const cv::Matx44d turn = rotation(spin * (CV_PI / std::max(1e-9, cv::norm(spin))));
-    double distance = f * options_.ball_diameter / wanted;
-    const cv::Rect measured =
-        screen_bounds(ball_, translation(ray * distance) * turn, camera, pose);
-    if (measured.width > 0) distance *= side(measured.width, measured.height) / wanted;
-    const cv::Matx44d to_world = translation(ray * distance) * turn;
-    // A sun somewhere above (camera y points down), light as in the mesh scenes.
-    const double elevation = radians(uniform(rng, 25, 80)), azimuth = uniform(rng, 0, 2 * CV_PI);
-    Light light;
-    light.towards_sun = {std::cos(elevation) * std::cos(azimuth), -std::sin(elevation),
-                         std::cos(elevation) * std::sin(azimuth)};
-    light.ambient = uniform(rng, 0.3, 0.55);
-    light.sun = (1 - light.ambient) * uniform(rng, 0.85, 1.15);
-    draw_mesh(ball_, to_world, id, camera, pose, light, target);
-    const cv::Rect bounds = screen_bounds(ball_, to_world, camera, pose) & image;
-    const cv::Mat mine = bounds.empty() ? cv::Mat() : cv::Mat(target.ids(bounds) == id);
-    if (mine.empty() || cv::countNonZero(mine) == 0) {
-      scene.annotations.push_back(a);
-      continue;
-    }
-    // The frame's exposure there: the new ball's mean brought to the old ball's (the ellipse in
-    // its box), within 0.6-1.6x, so that a ball in shade stays in shade.
-    // Drawn in the box's pixels only, shifted by whole pixels: the same ellipse as in the frame.
-    const cv::Rect around =
-        cv::Rect(cv::Point(int(box.x) - 1, int(box.y) - 1),
-                 cv::Point(int(box.x + box.width) + 2, int(box.y + box.height) + 2)) &
-        image;
-    cv::Mat old_ball = cv::Mat::zeros(around.size(), CV_8U);
-    cv::ellipse(old_ball, cv::RotatedRect(centre - cv::Point2d(around.tl()), box.size(), 0), 255,
-                cv::FILLED);
-    const cv::Scalar old_mean = cv::mean(frame(around), old_ball),
-                     new_mean = cv::mean(target.colour(bounds), mine);
-    const double old_level = (old_mean[0] + old_mean[1] + old_mean[2]) / 3,
-                 new_level = (new_mean[0] + new_mean[1] + new_mean[2]) / 3;
-    const double gain = std::clamp(old_level / std::max(1.0, new_level), 0.6, 1.6);
-    cv::Mat lit;
-    target.colour(bounds).convertTo(lit, -1, gain);
-    lit.copyTo(target.colour(bounds), mine);
-    cv::Rect tight = cv::boundingRect(mine) + bounds.tl();
-    if (smear > 0) tight = smear_ball(target, frame, tight, id, smear_along_x, smear);
-    Annotation painted = a;
-    painted.vector = {{double(tight.x), double(tight.y)},
-                      {double(tight.x + tight.width), double(tight.y + tight.height)}};
-    painted.blurred = smear > 0;  // smeared as the old ball was, else drawn sharp
-    scene.annotations.push_back(painted);
-    ++id;
-  }
-  smooth_object_edges(target);
-  scene.image = target.colour;
   return scene;
 }
 

@@ -40,6 +40,7 @@ xyolo_test(test_dataset
   libdataset/test_loader.cpp
   libdataset/test_mesh_raster.cpp
   libdataset/test_scene.cpp
+  libdataset/test_real_frames.cpp
 )
 target_link_libraries(test_dataset PRIVATE xyolo_dataset)
 

@@ -92,38 +92,4 @@ class MeshSceneRenderer : public SceneRenderer {
   cv::Mat noise_;  // N(0, 1) per channel, a little larger than the image
 };
 
-// Real frames with a new ball (a ball design before it is photographed): every labelled ball of
-// an export, unless it is concealed or cut by the frame's border, is painted over by the ball
-// mesh at the same place and size, through the frames' lens, turned at random, lit by a random sun
-// and matched to the frame's brightness there. A ball labelled blurred whose box is stretched along
-// x or y gets the same smear: the new ball spans the box's shorter side and is blurred along the
-// longer one by the difference. Its label becomes the painted ball's exact box (all of the smear);
-// every other label is kept as it was. The frame is picked at random; the old balls that are left
-// stay labelled.
-struct RepaintOptions {
-  std::string ball_mesh;  // empty: the generated football
-  double ball_diameter = 0.15;
-  // The frames' lens: robocup_ml's fisheye by default (examples/scenes/robocup-ml.yaml, from
-  // scripts/estimate-camera-profile.py). The new ball is drawn through it, so that near the
-  // corners it is squeezed as the old one was.
-  double horizontal_fov_deg = 67;
-  double k1 = -0.285, k2 = 0.04;
-  double cover = 1.1;  // the new ball's size over the old box, so that no rim shows
-};
-
-class BallRepainter : public SceneRenderer {
- public:
-  // Frames: an export's images (names relative to images_dir) with their annotations.
-  BallRepainter(Export frames, RepaintOptions options);
-  Scene render(std::mt19937_64& rng) const override;
-  // The balls of the export that can be painted over (for the command's summary and tests).
-  size_t paintable_balls() const { return paintable_; }
-
- private:
-  Export frames_;
-  RepaintOptions options_;
-  Mesh ball_;
-  size_t paintable_ = 0;
-};
-
 }  // namespace xyolo::dataset
