@@ -77,25 +77,41 @@ fold_parts() {
 
 # One conversion of the whole export (convert's defaults, or a recipe's `convert:` flags) per data
 # folder; each fold is a folder of lists over its images (symlinked), so that every fold sees the
-# same labels. ensure_data DIR FLAGS also converts the fold bases' synthetic scenes (the shipped
-# bases' seed, never the demo's) with the same flags.
+# same labels.
 ensure_data() {
   local dir=$1 flags=$2
-  if [ ! -f "$dir/all/obj.data" ]; then
-    rm -rf "$dir/all.tmp" && mkdir -p "$dir"
-    "$x" convert "$shared/robocup_ml.imagetagger.txt" --images "$shared/robocup_ml/images" \
-      -o "$dir/all.tmp" --quiet $flags > /dev/null
-    mv "$dir/all.tmp" "$dir/all"
+  [ -f "$dir/all/obj.data" ] && return
+  rm -rf "$dir/all.tmp" && mkdir -p "$dir"
+  "$x" convert "$shared/robocup_ml.imagetagger.txt" --images "$shared/robocup_ml/images" \
+    -o "$dir/all.tmp" --quiet $flags > /dev/null
+  mv "$dir/all.tmp" "$dir/all"
+}
+# ensure_scenes RECIPE_FILE DIR FLAGS: the synthetic scenes the recipe's parts (train-on, base-on)
+# use, drawn (the shipped bases' seed, never the demo's) and converted with FLAGS; none for the
+# others (2,000 scenes take minutes).
+ensure_scenes() {
+  local recipe=$1 dir=$2 flags=$3 part parts
+  parts=$(recipe_value "$recipe" train-on)
+  if [ -n "$(recipe_value "$recipe" base)" ]; then
+    part=$(recipe_value "$recipe" base-on); parts="$parts ${part:-bs}"
   fi
-  if [ ! -f "$dir/synth-mesh-ds/obj.data" ]; then
-    [ -f "$out/synth-mesh/annotations.yaml" ] ||
-      "$x" synth --scene "$root/examples/scenes/robocup-ml.yaml" -n 2000 --seed 1001 -o "$out/synth-mesh" --quiet
-    rm -rf "$dir/synth-mesh-ds.tmp"
-    "$x" convert "$out/synth-mesh/annotations.yaml" --images "$out/synth-mesh/images" --test-fraction 0 \
-      -o "$dir/synth-mesh-ds.tmp" --quiet $flags > /dev/null
-    mv "$dir/synth-mesh-ds.tmp" "$dir/synth-mesh-ds"
-  fi
-  ensure_synth "$dir" "$flags" ""
+  for part in $parts; do
+    case $part in
+      m) ensure_mesh "$dir" "$flags" ;;
+      s | bs | bsb) ensure_synth "$dir" "$flags" "$(recipe_value "$recipe" synth)" ;;
+    esac
+  done
+}
+# ensure_mesh DIR FLAGS: DIR/synth-mesh-ds, 2,000 mesh scenes of examples/scenes/robocup-ml.yaml.
+ensure_mesh() {
+  local dir=$1 flags=$2
+  [ -f "$dir/synth-mesh-ds/obj.data" ] && return
+  [ -f "$out/synth-mesh/annotations.yaml" ] ||
+    "$x" synth --scene "$root/examples/scenes/robocup-ml.yaml" -n 2000 --seed 1001 -o "$out/synth-mesh" --quiet
+  rm -rf "$dir/synth-mesh-ds.tmp"
+  "$x" convert "$out/synth-mesh/annotations.yaml" --images "$out/synth-mesh/images" --test-fraction 0 \
+    -o "$dir/synth-mesh-ds.tmp" --quiet $flags > /dev/null
+  mv "$dir/synth-mesh-ds.tmp" "$dir/synth-mesh-ds"
 }
 # ensure_synth DIR CONVERT_FLAGS SYNTH_FLAGS: DIR/synth-ds$(synth_tag SYNTH_FLAGS), the fold bases'
 # flat synthetic scenes drawn with SYNTH_FLAGS.
@@ -244,6 +260,7 @@ run_one() {  # run_one RECIPE_FILE FOLD
   conversion=$(recipe_value "$recipe" convert)
   data=$(data_folder "$conversion")  # make_fold reads it
   ensure_data "$data" "$conversion"
+  ensure_scenes "$recipe" "$data" "$conversion"
   synth_tag=$(synth_tag "$(recipe_value "$recipe" synth)")  # make_fold reads it
   place_tag=$(synth_tag "$(recipe_value "$recipe" place)")  # and this
   base=$(recipe_value "$recipe" base)
@@ -298,7 +315,7 @@ for recipe in "$@"; do
   recipe=$(recipe_file "$recipe")
   conversion=$(recipe_value "$recipe" convert)
   ensure_data "$(data_folder "$conversion")" "$conversion"
-  ensure_synth "$(data_folder "$conversion")" "$conversion" "$(recipe_value "$recipe" synth)"
+  ensure_scenes "$recipe" "$(data_folder "$conversion")" "$conversion"
   for k in ${folds//,/ }; do
     if [ "$(recipe_value "$recipe" train-on)" = bvp ]; then
       data=$(data_folder "$conversion") ensure_placed "$k" "$conversion" "$(recipe_value "$recipe" place)"
