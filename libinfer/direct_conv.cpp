@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -76,7 +77,7 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   using Vec = typename VecFor<B>::type;
   static_assert(sizeof(Vec) == B * sizeof(float));
   constexpr int taps = K * K;
-  constexpr bool kShift = B == 16 && K == 3;
+  constexpr bool kShift = (B == 16 || B == 8) && K == 3;
   const float* w = weights + size_t(f0) * channels * taps;
   const size_t filter_stride = size_t(channels) * taps;
   for (int y = 0; y < out_h; ++y) {
@@ -408,11 +409,15 @@ void use_reference_kernels(bool reference) {
   forced_reference = reference;
 }
 
-void pad_planes(const float* in, Shape s, int padding, int pw, std::vector<float>& padded) {
+float* pad_planes(const float* in, Shape s, int padding, int pw, std::vector<float>& padded) {
   const int ph = s.h + 2 * padding;
-  padded.resize(size_t(s.c) * ph * pw);
+  constexpr size_t kAlign = 64 / sizeof(float);  // a cache line
+  padded.resize(size_t(s.c) * ph * pw + kAlign);
+  const size_t skip =
+      (kAlign - reinterpret_cast<uintptr_t>(padded.data()) / sizeof(float) % kAlign) % kAlign;
+  float* const start = padded.data() + skip;
   for (int c = 0; c < s.c; ++c) {
-    float* plane = padded.data() + size_t(c) * ph * pw;
+    float* plane = start + size_t(c) * ph * pw;
     std::fill(plane, plane + size_t(padding) * pw, 0.f);
     std::fill(plane + size_t(padding + s.h) * pw, plane + size_t(ph) * pw, 0.f);
     for (int y = 0; y < s.h; ++y) {
@@ -422,6 +427,7 @@ void pad_planes(const float* in, Shape s, int padding, int pw, std::vector<float
       std::fill(row + padding + s.w, row + pw, 0.f);
     }
   }
+  return start;
 }
 
 void pack_filter_major(const float* weights, int filters, int channels, int size,
@@ -455,15 +461,14 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   // The pixel path's shifted rows read a vector past their last block (conv_rows).
   const int tail = widest == kFilterRow ? size - 1 : std::max(size - 1, kBlock);
   const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + tail;
-  pad_planes(in, s, padding, pw, padded);
+  const float* planes = pad_planes(in, s, padding, pw, padded);
   if (blocks > 0)
-    choice.conv_blocks(padded.data(), s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h,
-                       o.w, blocks);
+    choice.conv_blocks(planes, s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h, o.w,
+                       blocks);
   const int done = blocks * kFilterBlock;  // the rest, pixel-vectorised
   if (done < filters)
-    choice.conv(padded.data(), s.c, ph, pw, weights + size_t(done) * s.c * size * size, size,
-                scale + done, shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w,
-                filters - done);
+    choice.conv(planes, s.c, ph, pw, weights + size_t(done) * s.c * size * size, size, scale + done,
+                shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w, filters - done);
 }
 
 }  // namespace xyolo::infer::kernels

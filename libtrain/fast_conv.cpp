@@ -100,8 +100,7 @@ __attribute__((always_inline)) inline V shifted(V v, V next, std::index_sequence
 
 // With Shift, each kernel row's two vectors are loaded once and the taps 1 and 2 made from them
 // in registers (AVX-512): loading each tap made every load cross a cache line, and the loads bound
-// the pass. It reads a vector past a row's last pixel: the rows are padded for it
-// (kWeightGradientTail).
+// the pass. It reads a vector past a row's last pixel: the rows are padded for it (pad_input).
 template <typename V, int F, bool Shift>
 __attribute__((always_inline)) inline void weight_gradient_3x3(const float* d_out,
                                                                const float* padded, int channels,
@@ -166,15 +165,12 @@ void weight_gradient(const float* d_out, const float* padded, int channels, int 
   direct_weight_gradient(d_out, padded, channels, pw, o, size, dw);
 }
 
-// Zeros after each padded row, for the shifted rows' read past the row (weight_gradient_3x3).
-constexpr int kWeightGradientTail = 16;
-
-// The input zero-padded by `padding` on every side, and kWeightGradientTail more on the right:
-// channels x (h + 2p) x (w + 2p + tail); returns the row stride.
-int pad_input(const float* in, Shape s, int padding, std::vector<float>& padded) {
-  const int pw = s.w + 2 * padding + kWeightGradientTail;
-  infer::kernels::pad_planes(in, s, padding, pw, padded);
-  return pw;
+// The input zero-padded by `padding` on every side, with rows a multiple of 16 floats (aligned,
+// as pad_planes starts them) and at least 16 zeros past the last pixel, for the shifted rows'
+// read past the row (weight_gradient_3x3): channels x (h + 2p) x pw at the returned pointer.
+const float* pad_input(const float* in, Shape s, int padding, std::vector<float>& padded, int& pw) {
+  pw = (std::max(s.w + 2 * padding, s.w + 16) + 15) / 16 * 16;
+  return infer::kernels::pad_planes(in, s, padding, pw, padded);
 }
 
 OnednnConvolution& onednn_for(const ConvShape& s, Workspace& ws) {
@@ -222,8 +218,9 @@ void direct_backward(float* d_in, float* d_weights, const float* in, const float
     const size_t t = size_t(omp_get_thread_num());
     const float* g = gradient_of(n);
     std::vector<float>& padded = ws.gradients[t];
-    const int pw = pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded);
-    weight_gradient(g, padded.data(), s.in.c, pw, s.out, s.size, partial[t].data());
+    int pw = 0;
+    const float* planes = pad_input(in + size_t(n) * s.in.size(), s.in, s.padding, padded, pw);
+    weight_gradient(g, planes, s.in.c, pw, s.out, s.size, partial[t].data());
     if (!d_in) continue;
     std::vector<float>& dx = ws.input_gradient_slots[t];
     dx.resize(s.in.size());

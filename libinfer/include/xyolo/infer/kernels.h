@@ -35,9 +35,11 @@ void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_
                  int size, int stride, int padding, int words, float* out, Shape out_shape);
 
 // `in` (C x H x W) zero-padded by `padding` rows above and below and `padding` columns on the left,
-// each row `width` wide (>= W + 2 padding; the rest zero): C x (H + 2 padding) x width. Only the
-// border is zeroed; the interior is copied over.
-void pad_planes(const float* in, Shape s, int padding, int width, std::vector<float>& padded);
+// each row `width` wide (>= W + 2 padding; the rest zero): C x (H + 2 padding) x width, starting at
+// the returned pointer, the first cache-line boundary in `padded` (so that rows of a multiple of 16
+// floats start aligned, and whole-vector loads do not cross cache lines). Only the border is
+// zeroed; the interior is copied over.
+float* pad_planes(const float* in, Shape s, int padding, int width, std::vector<float>& padded);
 
 // The weights [n][c][k][k] regrouped for the fast convolution's filter-vectorised path: whole
 // blocks of kFilterBlock filters, [n / 16][c][k][k][16]; the filters after the last whole block
