@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include <opencv2/imgcodecs.hpp>
@@ -218,8 +219,7 @@ namespace {
 // cone of rays about the ray to its centre, of half-angle asin(r / distance); the rays through
 // the middles of a box's four sides are taken to lie on it (they touch the outline where it is
 // widest and tallest), so their mean is the axis and their mean angle from it the half-angle.
-// (The ray through the box's centre and the box's width alone put balls off the axis of a fisheye
-// several centimetres from where they are.)
+// Through a fisheye the box's centre is not the centre's image, nor its width the diameter's.
 std::vector<cv::Vec3d> ball_centres(const std::vector<cv::Rect2d>& balls,
                                     const CameraProfile& camera, double diameter) {
   std::vector<cv::Vec3d> centres;
