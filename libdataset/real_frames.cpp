@@ -118,19 +118,31 @@ void bring_to_level(RenderTarget& target, const cv::Rect& bounds, const cv::Mat&
   lit.copyTo(target.colour(bounds), mine);
 }
 
+// The checks both renderers make of the ball and the lens.
+void check(const RealFrameOptions& o) {
+  if (!(o.ball_diameter > 0)) throw std::invalid_argument("the ball's diameter must be positive");
+  if (!(o.horizontal_fov_deg > 10 && o.horizontal_fov_deg < 170))
+    throw std::invalid_argument("the field of view must lie between 10 and 170 degrees");
+}
+
+// A ball mesh scaled to the diameter: the generated football where none is named.
+Mesh ball_mesh(const std::string& path, double diameter) {
+  return path.empty() ? make_football(diameter) : fitted(path, cv::Matx44d::eye(), diameter, false);
+}
+
+// Where a frame's image is.
+std::string frame_path(const ImageEntry& e) {
+  return e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
+}
+
 }  // namespace
 
 BallRepainter::BallRepainter(Export frames, RepaintOptions options)
     : frames_(std::move(frames)), options_(std::move(options)) {
-  if (!(options_.ball_diameter > 0))
-    throw std::invalid_argument("the ball's diameter must be positive");
-  if (!(options_.horizontal_fov_deg > 10 && options_.horizontal_fov_deg < 170))
-    throw std::invalid_argument("the field of view must lie between 10 and 170 degrees");
+  check(options_);
   if (!(options_.cover >= 1 && options_.cover <= 2))
     throw std::invalid_argument("cover: 1 to 2 times the old ball's box");
-  ball_ = options_.ball_mesh.empty()
-              ? make_football(options_.ball_diameter)
-              : fitted(options_.ball_mesh, cv::Matx44d::eye(), options_.ball_diameter, false);
+  ball_ = ball_mesh(options_.ball_mesh, options_.ball_diameter);
   std::vector<ImageEntry> kept;
   for (ImageEntry& e : frames_.images) {
     size_t balls = 0;
@@ -149,8 +161,7 @@ BallRepainter::BallRepainter(Export frames, RepaintOptions options)
 
 Scene BallRepainter::render(std::mt19937_64& rng) const {
   const ImageEntry& e = frames_.images[rng() % frames_.images.size()];
-  const std::string path =
-      e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
+  const std::string path = frame_path(e);
   const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
   if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
   const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, options_.k1,
@@ -310,19 +321,14 @@ PlaceOptions place_options_from(const SceneConfig& scene) {
 }
 
 BallPlacer::BallPlacer(Export frames, PlaceOptions options) : options_(std::move(options)) {
-  if (!(options_.ball_diameter > 0))
-    throw std::invalid_argument("the ball's diameter must be positive");
-  if (!(options_.horizontal_fov_deg > 10 && options_.horizontal_fov_deg < 170))
-    throw std::invalid_argument("the field of view must lie between 10 and 170 degrees");
+  check(options_);
   if (!(options_.count.min >= 1 && options_.count.max >= options_.count.min))
     throw std::invalid_argument("count: at least one new ball a frame");
   if (!(options_.distance.min > 0 && options_.distance.max > options_.distance.min))
     throw std::invalid_argument("distance: a range of metres above 0");
   if (options_.ball_meshes.empty()) options_.ball_meshes = {options_.ball_mesh};
   for (const std::string& mesh : options_.ball_meshes)
-    balls_.push_back(mesh.empty()
-                         ? make_football(options_.ball_diameter)
-                         : fitted(mesh, cv::Matx44d::eye(), options_.ball_diameter, false));
+    balls_.push_back(ball_mesh(mesh, options_.ball_diameter));
   const Range& heights = options_.camera_height;
   for (ImageEntry& e : frames.images) {
     const auto sharp_balls = [&] {
@@ -335,8 +341,7 @@ BallPlacer::BallPlacer(Export frames, PlaceOptions options) : options_(std::move
     if (sharp_balls().empty()) continue;
     if (e.width <= 0 || e.height <= 0) {  // the lens needs the frame's size (the line format
                                           // does not record it): from the file's header
-      const std::string path =
-          e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
+      const std::string path = frame_path(e);
       const ImageHeader header = inspect_image_bytes(read_file_bytes(path));
       if (header.width <= 0 || header.height <= 0)
         throw InputError({path, 0}, "not a JPEG or PNG image");
@@ -370,8 +375,7 @@ constexpr double kDarkestGround = 30;
 Scene BallPlacer::render(std::mt19937_64& rng) const {
   const Frame& f = frames_[rng() % frames_.size()];
   const ImageEntry& e = f.entry;
-  const std::string path =
-      e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
+  const std::string path = frame_path(e);
   const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
   if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
   if (frame.cols != e.width || frame.rows != e.height)
