@@ -21,9 +21,9 @@
 #   synth: --size 320x416   `xyolo synth` flags of the base's 2,000 flat synthetic scenes (default:
 #                      synth's own, 416x320 landscape; robocup_ml's frames are 608x800 portrait)
 #   train-on: v100     what the run trains on: bv (B + V, default), v100 (100 images of V), r10
-#                      (10% of B + V), bvp (B + V and 1,000 of its frames with more balls placed
-#                      on their ground, `xyolo synth --place-balls`), or none (the base itself is
-#                      scored: no fine-tuning)
+#                      (10% of B + V), bvp (B + V and 1,000 of its frames, or place's -n, with
+#                      more balls placed on their ground, `xyolo synth --place-balls`), or none
+#                      (the base itself is scored: no fine-tuning)
 #   place: --ball examples/meshes/ball-yellow.gltf   more `xyolo synth --place-balls` flags of
 #                      bvp's placed frames (drawn from B + V only, seed 1001)
 #   base-on: m         what the base trains on: bs (B + synthetic, default), bsb (the same with B
@@ -128,9 +128,11 @@ ensure_synth() {
   mv "$dir/synth-ds$tag.tmp" "$dir/synth-ds$tag"
 }
 # ensure_placed K CONVERT_FLAGS PLACE_FLAGS: $data/placed-fold$K$(synth_tag PLACE_FLAGS), 1,000
-# frames of fold K's B + V (never T) with balls placed on their ground, converted.
+# frames (or PLACE_FLAGS' -n) of fold K's B + V (never T) with balls placed on their ground,
+# converted.
 ensure_placed() {
-  local k=$1 flags=$2 place_flags=$3 tag parts t_pattern frames
+  local k=$1 flags=$2 place_flags=$3 tag parts t_pattern frames count="-n 1000"
+  [[ " $place_flags " == *" -n "* ]] && count=""
   tag=$(synth_tag "$place_flags")
   [ -f "$data/placed-fold$k$tag/obj.data" ] && return
   parts=$(fold_parts "$k"); t_pattern=$(echo "${parts%|*}" | sed 's/ /|/g')
@@ -139,7 +141,7 @@ ensure_placed() {
     grep -v -E "^($t_pattern)_" "$shared/robocup_ml.imagetagger.txt" > "$out/placed-fold$k$tag.txt"
     rm -rf "$frames"
     "$x" synth --place-balls "$out/placed-fold$k$tag.txt" --images "$shared/robocup_ml/images" \
-      --ball-diameter 0.22 -n 1000 --seed 1001 $place_flags -o "$frames" --quiet > /dev/null
+      --ball-diameter 0.22 $count --seed 1001 $place_flags -o "$frames" --quiet > /dev/null
   fi
   rm -rf "$data/placed-fold$k$tag.tmp"
   "$x" convert "$frames/annotations.yaml" --images "$frames/images" --test-fraction 0 \
@@ -297,6 +299,7 @@ run_one() {  # run_one RECIPE_FILE FOLD
     echo "(the base, not fine-tuned) $base_model" > "$dir/command.txt"
   else
     ds=$data/fold$k-$part
+    [ "$part" = bvp ] && ds=$ds${place_tag:-}  # recipes with other placed frames get their own
     make_fold "$k" "$part" "$ds"
     local run_budget
     run_budget=$(recipe_value "$recipe" budget)
