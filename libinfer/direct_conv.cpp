@@ -19,6 +19,7 @@
 #endif
 
 #include "xyolo/infer/kernels.h"
+#include "xyolo/infer/simd.h"
 
 namespace xyolo::infer::kernels {
 namespace {
@@ -27,9 +28,7 @@ namespace {
 // layers), where 16 would leave half the lanes idle.
 constexpr int kBlock = 16;
 constexpr int kFilterRow = 16;  // the filter-vectorised path pads its rows to a multiple of this
-typedef float Vec16 __attribute__((vector_size(16 * sizeof(float))));
-typedef float Vec8 __attribute__((vector_size(8 * sizeof(float))));
-typedef float Vec4 __attribute__((vector_size(4 * sizeof(float))));
+using simd::Vec16, simd::Vec8, simd::Vec4, simd::load, simd::shifted;
 template <int B>
 struct VecFor;  // (an alias template would drop vector_size: GCC ignores it on dependent types)
 template <>
@@ -44,20 +43,6 @@ template <>
 struct VecFor<4> {
   using type = Vec4;
 };
-
-template <typename V>
-__attribute__((always_inline)) inline V load(const float* p) {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-// Lanes S.. of v followed by the first S lanes of next: the input S pixels on from v, made in a
-// register from two vectors already loaded.
-template <int S, typename V, size_t... I>
-__attribute__((always_inline)) inline V shifted(V v, V next, std::index_sequence<I...>) {
-  return __builtin_shufflevector(v, next, (int(I) + S)...);
-}
 
 // F filters x X blocks of B pixels of accumulators stay in registers over all channels and taps.
 // F x X is at least 8, so 8 independent FMA chains hide the FMA latency (with F x X = 4, layer m of
@@ -230,72 +215,103 @@ __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, 
 }
 
 // The filter-vectorised path, for layers of 16 filters or more: a vector holds L filters of one
-// output pixel, and NV such vectors x P pixels of a row stay in registers over every channel and
-// tap; each input value is broadcast once for NV multiply-adds, each weight vector loaded once for
-// P. The pixel-vectorised path above leaves half of AVX-512's lanes idle on an 8-wide map, and
-// oneDNN, which vectorises over filters, was 2-3x faster on such layers (docs/benchmarks.md).
-// Weights are pack_filter_major's blocks of 16 filters; NV x L filters span one block, or two.
-// A row's last P pixels may reach past its end, into the padding (the row is padded to a multiple
-// of kFilterRow, which P divides): computed and not stored.
-template <int L, int NV, int P, int K>
+// output pixel, and NV such vectors x P pixels stay in registers over every channel and tap; each
+// input value is broadcast once for NV multiply-adds, each weight vector loaded once for P. The
+// pixel-vectorised path above leaves half of AVX-512's lanes idle on an 8-wide map, and oneDNN,
+// which vectorises over filters, was 2-3x faster on such layers (docs/benchmarks.md). Weights are
+// pack_filter_major's blocks of 16 filters; NV x L filters span one block, or two.
+// Pixels `begin` .. `end` - 1: of every row (x), where a block may reach past the row's end into
+// its padding (padded to a multiple of kFilterRow), computed and not stored; or, kAcrossRows, of
+// the map in row-major order, in blocks that may span rows (a block past `end` repeats the
+// last pixel, not stored), so that a block size need not divide the row.
+template <int L, int NV, int P, int K, bool kAcrossRows>
 __attribute__((always_inline)) inline void conv_filter_group(const float* padded, int channels,
                                                              int ph, int pw, const float* packed,
                                                              const float* scale, const float* shift,
                                                              Activation act, float* out, int oh,
-                                                             int ow, int block0) {
+                                                             int ow, int block0, int begin,
+                                                             int end) {
   using Vec = typename VecFor<L>::type;
-  static_assert(kFilterRow % P == 0 && (NV * L) % kFilterBlock == 0);
+  static_assert((NV * L) % kFilterBlock == 0);
   constexpr int taps = K * K, per_block = kFilterBlock / L;
   const size_t block_stride = size_t(channels) * taps * kFilterBlock, plane = size_t(ph) * pw;
   const size_t pixels = size_t(oh) * ow;
   const int f0 = block0 * kFilterBlock;
   const float* group = packed + size_t(block0) * block_stride;
+  std::ptrdiff_t tap_offset[taps];  // tap (i, j)'s input: i rows down, j columns on
+  for (int t = 0; t < taps; ++t) tap_offset[t] = std::ptrdiff_t(t / K) * pw + t % K;
   Vec a[NV], b[NV];
   for (int v = 0; v < NV; ++v)
     a[v] = load<Vec>(scale + f0 + v * L), b[v] = load<Vec>(shift + f0 + v * L);
-  for (int y = 0; y < oh; ++y)
-    for (int x0 = 0; x0 < ow; x0 += P) {
-      Vec acc[NV][P] = {};
-      for (int c = 0; c < channels; ++c) {
-        const float* in_c = padded + size_t(c) * plane + size_t(y) * pw + x0;
-        const float* w_c = group + size_t(c) * taps * kFilterBlock;
-        for (int i = 0; i < K; ++i)
-          for (int j = 0; j < K; ++j) {
-            const float* w_t = w_c + (i * K + j) * kFilterBlock;
-            Vec w[NV];
-            for (int v = 0; v < NV; ++v)
-              w[v] = load<Vec>(w_t + (v / per_block) * block_stride + (v % per_block) * L);
-            const float* in_t = in_c + i * pw + j;
-            for (int p = 0; p < P; ++p)
-              for (int v = 0; v < NV; ++v) acc[v][p] += w[v] * in_t[p];
-          }
-      }
-      // Channel-major out: each vector's lanes go to L planes.
-      const int valid = std::min(P, ow - x0);
-      for (int v = 0; v < NV; ++v) {
-        float* dst = out + size_t(f0 + v * L) * pixels + size_t(y) * ow + x0;
+
+  // One block: pixel p's tap (0, 0) input at in[at[p]] (in[p] without kAcrossRows); its P
+  // outputs from pixel `first` of each plane, `valid` of them stored.
+  auto block = [&](const float* in, const std::ptrdiff_t* at, size_t first, int valid)
+      __attribute__((always_inline)) {
+    Vec acc[NV][P] = {};
+    for (int c = 0; c < channels; ++c) {
+      const float* in_c = in + size_t(c) * plane;
+      const float* w_c = group + size_t(c) * taps * kFilterBlock;
+      auto tap = [&](const float* w_t, const float* in_t) __attribute__((always_inline)) {
+        Vec w[NV];
+        for (int v = 0; v < NV; ++v)
+          w[v] = load<Vec>(w_t + (v / per_block) * block_stride + (v % per_block) * L);
         for (int p = 0; p < P; ++p) {
-          acc[v][p] = acc[v][p] * a[v] + b[v];
-          if (act == Activation::kLeaky) acc[v][p] = acc[v][p] > 0 ? acc[v][p] : .1f * acc[v][p];
+          const float value = kAcrossRows ? in_t[at[p]] : in_t[p];
+          for (int v = 0; v < NV; ++v) acc[v][p] += w[v] * value;
         }
-        if constexpr (L == 2 * P && (P == 8 || P == 4)) {
-          if (valid == P) {
-            store_transposed<Vec, L, P>(acc[v], dst, pixels);
-            continue;
-          }
-        }
-        for (int p = 0; p < valid; ++p) {
-          float lanes[L];
-          std::memcpy(lanes, &acc[v][p], sizeof lanes);
-          for (int l = 0; l < L; ++l) dst[size_t(l) * pixels + p] = lanes[l];
-        }
+      };
+      if constexpr (L == 8 && NV * P > 8) {
+        // With 12 accumulators in AVX2's 16 registers, the taps stay a loop: unrolled, GCC
+        // keeps a kernel row's 8 inputs in registers and spills accumulators instead (28 stack
+        // moves per 36 multiply-adds).
+#pragma GCC unroll 1
+        for (int t = 0; t < taps; ++t) tap(w_c + t * kFilterBlock, in_c + tap_offset[t]);
+      } else {  // unrolled: a kernel row's taps share their inputs' loads
+        for (int i = 0; i < K; ++i)
+          for (int j = 0; j < K; ++j) tap(w_c + (i * K + j) * kFilterBlock, in_c + i * pw + j);
       }
     }
+    // Channel-major out: each vector's lanes go to L planes.
+    for (int v = 0; v < NV; ++v) {
+      float* dst = out + size_t(f0 + v * L) * pixels + first;
+      for (int p = 0; p < P; ++p) {
+        acc[v][p] = acc[v][p] * a[v] + b[v];
+        if (act == Activation::kLeaky) acc[v][p] = acc[v][p] > 0 ? acc[v][p] : .1f * acc[v][p];
+      }
+      int p = 0;
+      constexpr int T = L / 2;  // pixels per transposed tile
+      if constexpr (T == 8 || T == 4)
+        for (; p + T <= valid; p += T) store_transposed<Vec, L, T>(acc[v] + p, dst + p, pixels);
+      for (; p < valid; ++p) {
+        float lanes[L];
+        std::memcpy(lanes, &acc[v][p], sizeof lanes);
+        for (int l = 0; l < L; ++l) dst[size_t(l) * pixels + p] = lanes[l];
+      }
+    }
+  };
+
+  if constexpr (kAcrossRows) {
+    for (int q0 = begin; q0 < end; q0 += P) {
+      const int y0 = q0 / ow, x0 = q0 % ow;
+      std::ptrdiff_t at[P];
+      for (int p = 0; p < P; ++p) {
+        const int q = std::min(q0 + p, end - 1);
+        at[p] = std::ptrdiff_t(q / ow - y0) * pw + (q % ow - x0);
+      }
+      block(padded + size_t(y0) * pw + x0, at, size_t(q0), std::min(P, end - q0));
+    }
+  } else {
+    for (int y = 0; y < oh; ++y)
+      for (int x0 = begin; x0 < end; x0 += P)
+        block(padded + size_t(y) * pw + x0, nullptr, size_t(y) * ow + x0, std::min(P, end - x0));
+  }
 }
 
 // Every whole block of 16 filters, in the groups the target's registers hold: pairs of blocks in
-// 16-float vectors x 8 pixels (AVX-512: 16 of its 32 registers accumulate), or one block of 2 x 8
-// floats x 4 pixels (AVX2: 8 of 16), or 4 x 4 floats x 2 pixels (NEON, SSE2: 8 of 16).
+// 16-float vectors x 8 pixels of a row (AVX-512: 16 of its 32 registers accumulate), or one block
+// of 2 x 8 floats x 6 pixels (AVX2: 12 of 16), or 4 x 4 floats x 2 pixels of a row (NEON, SSE2: 8
+// of 16).
 template <int K, int MaxB>
 __attribute__((always_inline)) inline void conv_filter_blocks(
     const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
@@ -303,19 +319,39 @@ __attribute__((always_inline)) inline void conv_filter_blocks(
   int b = 0;
   if constexpr (MaxB >= 16) {
     for (; b + 2 <= blocks; b += 2)
-      conv_filter_group<16, 2, 8, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
-                                     ow, b);
+      conv_filter_group<16, 2, 8, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
+                                            out, oh, ow, b, 0, ow);
     for (; b < blocks; ++b)
-      conv_filter_group<16, 1, 16, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
-                                      ow, b);
+      conv_filter_group<16, 1, 16, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
+                                             out, oh, ow, b, 0, ow);
   } else if constexpr (MaxB == 8) {
-    for (; b < blocks; ++b)
-      conv_filter_group<8, 2, 4, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
-                                    ow, b);
+    // Blocks of 6 pixels, then of 4, then of 2: a 16 x 6 block keeps 12 accumulators for the FMA
+    // units' 8 in flight, where 16 x 4 had exactly 8 (xYOLO's 3x3 layers of 32-128 filters on 8x8
+    // and 16x16 maps took 6-16% less time: 0.80-0.99 of oneDNN's speed, against 0.71-0.90;
+    // docs/benchmarks.md). The 6-pixel blocks stop where the rest is a multiple of 4. A 3x3
+    // layer's rows run together (an 8x8 map: 10 x 6 + 4); a 1x1 layer's map is one row already
+    // (conv2d_stride1_fused), read in a row: through offsets its blocks were no faster than 16 x 4.
+    constexpr bool kAcross = K != 1;
+    const int all = kAcross ? oh * ow : ow;
+    int sixes = all / 6 * 6;
+    while (sixes > 0 && (all - sixes) % 4 != 0) sixes -= 6;
+    if ((all - sixes) % 4 != 0) sixes = all / 6 * 6;
+    const int fours = sixes + (all - sixes) / 4 * 4;
+    for (; b < blocks; ++b) {
+      if (sixes > 0)
+        conv_filter_group<8, 2, 6, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                               out, oh, ow, b, 0, sixes);
+      if (fours > sixes)
+        conv_filter_group<8, 2, 4, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                               out, oh, ow, b, sixes, fours);
+      if (all > fours)
+        conv_filter_group<8, 2, 2, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                               out, oh, ow, b, fours, all);
+    }
   } else {
     for (; b < blocks; ++b)
-      conv_filter_group<4, 4, 2, K>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
-                                    ow, b);
+      conv_filter_group<4, 4, 2, K, false>(padded, channels, ph, pw, packed, scale, shift, act, out,
+                                           oh, ow, b, 0, ow);
   }
 }
 

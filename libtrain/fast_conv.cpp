@@ -13,6 +13,7 @@
 
 #include "onednn_conv.h"
 #include "xyolo/infer/kernels.h"
+#include "xyolo/infer/simd.h"
 #include "xyolo/train/fast_kernels.h"
 
 namespace xyolo::train {
@@ -82,21 +83,7 @@ direct_weight_gradient(const float* d_out, const float* padded, int channels, in
 // the whole image (F x 9 vectors), reduced once per channel: the loop above reduces its six sums
 // across lanes after every row, which on xYOLO's first layer (rows of 256) cost more than the
 // multiply-adds. Needs o.w % B == 0 (xYOLO's 256, 128 and 64 px layers).
-typedef float Vec16 __attribute__((vector_size(64)));
-typedef float Vec8 __attribute__((vector_size(32)));
-
-template <typename V>
-__attribute__((always_inline)) inline V load(const float* p) {
-  V v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-
-// Lanes S.. of v followed by the first S lanes of next: the input S pixels on from v.
-template <int S, typename V, size_t... I>
-__attribute__((always_inline)) inline V shifted(V v, V next, std::index_sequence<I...>) {
-  return __builtin_shufflevector(v, next, (int(I) + S)...);
-}
+using infer::simd::Vec16, infer::simd::Vec8, infer::simd::load, infer::simd::shifted;
 
 // With Shift, each kernel row's two vectors are loaded once and the taps 1 and 2 made from them
 // in registers (AVX-512): loading each tap made every load cross a cache line, and the loads bound

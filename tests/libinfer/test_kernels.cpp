@@ -78,6 +78,21 @@ TEST(Kernels, FilterVectorisedConvMatchesReference) {
   }
 }
 
+// Every way the paths split a map into register blocks: AVX2 runs the map's rows together in
+// blocks of 6, then 4, then 2 pixels (8x8: 10 x 6 + 4; 8x13: 16 x 6 + 2 x 4; 3x13: 6 x 6 + 2 + a
+// partial 2; 3x1: a whole 2 and a partial one), AVX-512 and NEON take whole rows; 3x3 and 1x1
+// kernels (a 1x1 map is taken as one row).
+TEST(Kernels, FilterVectorisedConvCoversEveryRowSplit) {
+  if (!kernels::fast_kernels())
+    GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
+  std::mt19937 rng(13);
+  for (const int height : {3, 8})
+    for (const int width : {1, 4, 6, 8, 13, 15, 16, 30, 32})
+      for (const int size : {1, 3})
+        expect_fast_matches_reference({5, height, width}, 32, size, size == 3 ? 1 : 0,
+                                      Activation::kLeaky, true, rng);
+}
+
 TEST(Kernels, XnorCountsSignAgreementsAndPadsWithZero) {
   // 1 channel, 2x2 input (+,-,-,+), one 3x3 filter of all +: at (0,0) the 4 inside taps give
   // +1 -1 -1 +1 = 0; the 5 padded taps give nothing (AlexeyAB's -1 padding would give -5).
