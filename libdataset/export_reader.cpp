@@ -11,6 +11,10 @@ namespace fs = std::filesystem;
 
 namespace xyolo::dataset {
 
+std::string image_path(const ImageEntry& entry) {
+  return entry.images_dir.empty() ? entry.name : (fs::path(entry.images_dir) / entry.name).string();
+}
+
 const char* format_name(ExportFormat format) {
   switch (format) {
     case ExportFormat::kImageTaggerLines:

@@ -130,11 +130,6 @@ Mesh ball_mesh(const std::string& path, double diameter) {
   return path.empty() ? make_football(diameter) : fitted(path, cv::Matx44d::eye(), diameter, false);
 }
 
-// Where a frame's image is.
-std::string frame_path(const ImageEntry& e) {
-  return e.images_dir.empty() ? e.name : (fs::path(e.images_dir) / e.name).string();
-}
-
 }  // namespace
 
 BallRepainter::BallRepainter(Export frames, RepaintOptions options)
@@ -161,7 +156,7 @@ BallRepainter::BallRepainter(Export frames, RepaintOptions options)
 
 Scene BallRepainter::render(std::mt19937_64& rng) const {
   const ImageEntry& e = frames_.images[rng() % frames_.images.size()];
-  const std::string path = frame_path(e);
+  const std::string path = image_path(e);
   const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
   if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
   const CameraProfile camera{frame.cols, frame.rows, options_.horizontal_fov_deg, options_.k1,
@@ -341,7 +336,7 @@ BallPlacer::BallPlacer(Export frames, PlaceOptions options) : options_(std::move
     if (sharp_balls().empty()) continue;
     if (e.width <= 0 || e.height <= 0) {  // the lens needs the frame's size (the line format
                                           // does not record it): from the file's header
-      const std::string path = frame_path(e);
+      const std::string path = image_path(e);
       const ImageHeader header = inspect_image_bytes(read_file_bytes(path));
       if (header.width <= 0 || header.height <= 0)
         throw InputError({path, 0}, "not a JPEG or PNG image");
@@ -375,7 +370,7 @@ constexpr double kDarkestGround = 30;
 Scene BallPlacer::render(std::mt19937_64& rng) const {
   const Frame& f = frames_[rng() % frames_.size()];
   const ImageEntry& e = f.entry;
-  const std::string path = frame_path(e);
+  const std::string path = image_path(e);
   const cv::Mat frame = cv::imread(path, cv::IMREAD_COLOR);
   if (frame.empty()) throw InputError({path, 0}, "image cannot be read");
   if (frame.cols != e.width || frame.rows != e.height)

@@ -32,8 +32,7 @@ TestScore score_test_list(const std::string& cfg, const std::string& weights,
   const auto work = [&](infer::Detector& detector) {
     for (size_t i; (i = next++) < data.images.size();) {
       const dataset::ImageEntry& entry = data.images[i];
-      const std::string path =
-          entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
+      const std::string path = dataset::image_path(entry);
       score.image_paths[i] = path;
       cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
       if (bgr.empty()) throw std::runtime_error(path + ": image cannot be read");

@@ -15,10 +15,6 @@ namespace xyolo::train {
 
 namespace {
 
-std::string path_of(const dataset::ImageEntry& entry) {
-  return entry.images_dir.empty() ? entry.name : entry.images_dir + "/" + entry.name;
-}
-
 // A file's bytes as RGB pixels (imdecode gives imread's pixels).
 void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv::Mat& bgr,
                 cv::Mat& rgb) {
@@ -32,7 +28,7 @@ void decode_rgb(const std::vector<uint8_t>& encoded, const std::string& name, cv
 // (Stretched here once with cv::resize instead, the 416x416 model of docs/benchmarks.md scored
 // 19.3% where xyolo eval gave 22.9%: 40 test images make mAP sensitive to the last bit of a pixel.)
 EvalImage eval_image(const dataset::ImageEntry& entry, const std::vector<std::string>& names) {
-  const std::string path = path_of(entry);
+  const std::string path = dataset::image_path(entry);
   EvalImage image{entry.name, dataset::read_file_bytes(path), 0, 0, {}};
   cv::Mat bgr, rgb;  // decoded once here, so that a bad file stops the run before it trains
   decode_rgb(image.encoded, path, bgr, rgb);
@@ -96,7 +92,7 @@ TrainingData load_training_data(const std::string& path, const TrainingDataOptio
   for (int i : split.train) {
     const auto& entry = train.images[size_t(i)];
     dataset::LoaderItem item;
-    item.path = path_of(entry);
+    item.path = dataset::image_path(entry);
     item.boxes = dataset::boxes_of(entry, data.class_names);
     for (const auto& b : item.boxes)
       if (b.cls < 0 || b.cls >= int(data.class_names.size()))

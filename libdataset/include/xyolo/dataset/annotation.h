@@ -37,6 +37,9 @@ struct ImageEntry {
   SourceLocation where;
 };
 
+// Where an entry's image is: `name` under `images_dir` (`name` itself when there is no folder).
+std::string image_path(const ImageEntry& entry);
+
 enum class ExportFormat { kImageTaggerLines, kImageTaggerYaml, kDarknet };
 
 // "lines", "yaml", "darknet".
