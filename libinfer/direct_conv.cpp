@@ -219,7 +219,9 @@ __attribute__((always_inline)) inline void store_transposed(V r[P], float* dst, 
 // input value is broadcast once for NV multiply-adds, each weight vector loaded once for P. The
 // pixel-vectorised path above leaves half of AVX-512's lanes idle on an 8-wide map, and oneDNN,
 // which vectorises over filters, was 2-3x faster on such layers (docs/benchmarks.md). Weights are
-// pack_filter_major's blocks of 16 filters; NV x L filters span one block, or two.
+// pack_filter_major's blocks of 16 filters; NV x L filters span half a block, one, or two. Of the
+// layer's `filters`, those of the group's lanes past the last are computed (on zero weights) and
+// not stored.
 // Pixels `begin` .. `end` - 1: of every row (x), where a block may reach past the row's end into
 // its padding (padded to a multiple of kFilterRow), computed and not stored; or, kAcrossRows, of
 // the map in row-major order, in blocks that may span rows (a block past `end` repeats the
@@ -229,10 +231,10 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
                                                              int ph, int pw, const float* packed,
                                                              const float* scale, const float* shift,
                                                              Activation act, float* out, int oh,
-                                                             int ow, int block0, int begin,
-                                                             int end) {
+                                                             int ow, int filters, int block0,
+                                                             int begin, int end) {
   using Vec = typename VecFor<L>::type;
-  static_assert((NV * L) % kFilterBlock == 0);
+  static_assert((NV * L) % (kFilterBlock / 2) == 0);  // whole blocks, or a half one at the end
   constexpr int taps = K * K, per_block = kFilterBlock / L;
   const size_t block_stride = size_t(channels) * taps * kFilterBlock, plane = size_t(ph) * pw;
   const size_t pixels = size_t(oh) * ow;
@@ -240,9 +242,15 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
   const float* group = packed + size_t(block0) * block_stride;
   std::ptrdiff_t tap_offset[taps];  // tap (i, j)'s input: i rows down, j columns on
   for (int t = 0; t < taps; ++t) tap_offset[t] = std::ptrdiff_t(t / K) * pw + t % K;
+  int lanes[NV];  // of each vector, the lanes that are filters of the layer
   Vec a[NV], b[NV];
-  for (int v = 0; v < NV; ++v)
-    a[v] = load<Vec>(scale + f0 + v * L), b[v] = load<Vec>(shift + f0 + v * L);
+  for (int v = 0; v < NV; ++v) {
+    lanes[v] = std::clamp(filters - (f0 + v * L), 0, L);
+    float scale_v[L] = {}, shift_v[L] = {};  // a partial vector's scale and shift end early
+    std::copy_n(scale + f0 + v * L, lanes[v], scale_v);
+    std::copy_n(shift + f0 + v * L, lanes[v], shift_v);
+    a[v] = load<Vec>(scale_v), b[v] = load<Vec>(shift_v);
+  }
 
   // One block: pixel p's tap (0, 0) input at in[at[p]] (in[p] without kAcrossRows); its P
   // outputs from pixel `first` of each plane, `valid` of them stored.
@@ -274,6 +282,7 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
     }
     // Channel-major out: each vector's lanes go to L planes.
     for (int v = 0; v < NV; ++v) {
+      if (lanes[v] == 0) continue;
       float* dst = out + size_t(f0 + v * L) * pixels + first;
       for (int p = 0; p < P; ++p) {
         acc[v][p] = acc[v][p] * a[v] + b[v];
@@ -282,11 +291,12 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
       int p = 0;
       constexpr int T = L / 2;  // pixels per transposed tile
       if constexpr (T == 8 || T == 4)
-        for (; p + T <= valid; p += T) store_transposed<Vec, L, T>(acc[v] + p, dst + p, pixels);
+        if (lanes[v] == L)
+          for (; p + T <= valid; p += T) store_transposed<Vec, L, T>(acc[v] + p, dst + p, pixels);
       for (; p < valid; ++p) {
-        float lanes[L];
-        std::memcpy(lanes, &acc[v][p], sizeof lanes);
-        for (int l = 0; l < L; ++l) dst[size_t(l) * pixels + p] = lanes[l];
+        float values[L];
+        std::memcpy(values, &acc[v][p], sizeof values);
+        for (int l = 0; l < lanes[v]; ++l) dst[size_t(l) * pixels + p] = values[l];
       }
     }
   };
@@ -308,50 +318,76 @@ __attribute__((always_inline)) inline void conv_filter_group(const float* padded
   }
 }
 
-// Every whole block of 16 filters, in the groups the target's registers hold: pairs of blocks in
-// 16-float vectors x 8 pixels of a row (AVX-512: 16 of its 32 registers accumulate), or one block
-// of 2 x 8 floats x 6 pixels (AVX2: 12 of 16), or 4 x 4 floats x 2 pixels of a row (NEON, SSE2: 8
-// of 16).
+// Where a run of `all` pixels splits into blocks of `big` pixels, then of 4, then of 2 (the
+// last possibly partial): the blocks of `big` stop where the rest is a multiple of 4.
+struct PixelSplit {
+  int bigs_end, fours_end;
+};
+inline PixelSplit split_pixels(int all, int big) {
+  int bigs = all / big * big;
+  while (bigs > 0 && (all - bigs) % 4 != 0) bigs -= big;
+  if ((all - bigs) % 4 != 0) bigs = all / big * big;
+  return {bigs, bigs + (all - bigs) / 4 * 4};
+}
+
+// One group of NV x L filters (from block b) over `all` pixels in blocks of P, then of 4, then
+// of 2: AVX2's register blocks.
+template <int NV, int P, int K, bool kAcross>
+__attribute__((always_inline)) inline void conv_filter_group_split(
+    const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
+    const float* shift, Activation act, float* out, int oh, int ow, int filters, int b, int all) {
+  const PixelSplit split = split_pixels(all, P);
+  if (split.bigs_end > 0)
+    conv_filter_group<8, NV, P, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                            out, oh, ow, filters, b, 0, split.bigs_end);
+  if (split.fours_end > split.bigs_end)
+    conv_filter_group<8, NV, 4, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                            out, oh, ow, filters, b, split.bigs_end,
+                                            split.fours_end);
+  if (all > split.fours_end)
+    conv_filter_group<8, NV, 2, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                            out, oh, ow, filters, b, split.fours_end, all);
+}
+
+// Every filter, in blocks of 16 (the last may be partial: its missing filters are zero weights,
+// not stored), in the groups the target's registers hold: pairs of blocks in 16-float vectors x 8
+// pixels of a row (AVX-512: 16 of its 32 registers accumulate), or one block of 2 x 8 floats x 6
+// pixels (AVX2: 12 of 16), or 4 x 4 floats x 2 pixels of a row (NEON, SSE2: 8 of 16).
 template <int K, int MaxB>
 __attribute__((always_inline)) inline void conv_filter_blocks(
     const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
-    const float* shift, Activation act, float* out, int oh, int ow, int blocks) {
+    const float* shift, Activation act, float* out, int oh, int ow, int filters) {
+  const int blocks = (filters + kFilterBlock - 1) / kFilterBlock, rest = filters % kFilterBlock;
   int b = 0;
   if constexpr (MaxB >= 16) {
     for (; b + 2 <= blocks; b += 2)
       conv_filter_group<16, 2, 8, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
-                                            out, oh, ow, b, 0, ow);
+                                            out, oh, ow, filters, b, 0, ow);
     for (; b < blocks; ++b)
       conv_filter_group<16, 1, 16, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
-                                             out, oh, ow, b, 0, ow);
+                                             out, oh, ow, filters, b, 0, ow);
   } else if constexpr (MaxB == 8) {
     // Blocks of 6 pixels, then of 4, then of 2: a 16 x 6 block keeps 12 accumulators for the FMA
     // units' 8 in flight, where 16 x 4 had exactly 8 (xYOLO's 3x3 layers of 32-128 filters on 8x8
     // and 16x16 maps took 6-16% less time: 0.80-0.99 of oneDNN's speed, against 0.71-0.90;
-    // docs/benchmarks.md). The 6-pixel blocks stop where the rest is a multiple of 4. A 3x3
-    // layer's rows run together (an 8x8 map: 10 x 6 + 4); a 1x1 layer's map is one row already
-    // (conv2d_stride1_fused), read in a row: through offsets its blocks were no faster than 16 x 4.
+    // docs/benchmarks.md). A 3x3 layer's rows run together (an 8x8 map: 10 x 6 + 4); a 1x1
+    // layer's map is one row already (conv2d_stride1_fused), read in a row: through offsets its
+    // blocks were no faster than 16 x 4.
     constexpr bool kAcross = K != 1;
     const int all = kAcross ? oh * ow : ow;
-    int sixes = all / 6 * 6;
-    while (sixes > 0 && (all - sixes) % 4 != 0) sixes -= 6;
-    if ((all - sixes) % 4 != 0) sixes = all / 6 * 6;
-    const int fours = sixes + (all - sixes) / 4 * 4;
-    for (; b < blocks; ++b) {
-      if (sixes > 0)
-        conv_filter_group<8, 2, 6, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
-                                               out, oh, ow, b, 0, sixes);
-      if (fours > sixes)
-        conv_filter_group<8, 2, 4, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
-                                               out, oh, ow, b, sixes, fours);
-      if (all > fours)
-        conv_filter_group<8, 2, 2, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
-                                               out, oh, ow, b, fours, all);
-    }
+    // A last block of 8 filters or fewer runs with the whole block before it, as 3 vectors x 4
+    // pixels (a head's 21 filters: 24 lanes, the input read once, as oneDNN pads them).
+    const bool half_last = rest > 0 && rest <= 8 && blocks >= 2;
+    for (; b < blocks - (half_last ? 2 : 0); ++b)
+      conv_filter_group_split<2, 6, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                                out, oh, ow, filters, b, all);
+    if (half_last)
+      conv_filter_group_split<3, 4, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                                out, oh, ow, filters, b, all);
   } else {
     for (; b < blocks; ++b)
       conv_filter_group<4, 4, 2, K, false>(padded, channels, ph, pw, packed, scale, shift, act, out,
-                                           oh, ow, b, 0, ow);
+                                           oh, ow, filters, b, 0, ow);
   }
 }
 
@@ -366,13 +402,13 @@ __attribute__((always_inline)) inline void conv_filter_blocks(
   }                                                                                                \
   TARGET void NAME##_blocks(const float* padded, int channels, int ph, int pw,                     \
                             const float* packed, int size, const float* scale, const float* shift, \
-                            Activation act, float* out, int oh, int ow, int blocks) {              \
+                            Activation act, float* out, int oh, int ow, int filters) {             \
     if (size == 3)                                                                                 \
       conv_filter_blocks<3, MAXB>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,    \
-                                  ow, blocks);                                                     \
+                                  ow, filters);                                                    \
     else                                                                                           \
       conv_filter_blocks<1, MAXB>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,    \
-                                  ow, blocks);                                                     \
+                                  ow, filters);                                                    \
   }
 
 #if defined(__x86_64__)
@@ -392,7 +428,7 @@ using Variant = void (*)(const float*, int, int, int, const float*, int, const f
 struct Choice {
   const char* name;
   Variant conv;         // pixel-vectorised, any filter count
-  Variant conv_blocks;  // filter-vectorised, whole blocks of 16 filters
+  Variant conv_blocks;  // filter-vectorised, blocks of 16 filters (the last may be partial)
   // Where the filter-vectorised path is the faster one, measured against oneDNN per layer
   // (bench_onednn, docs/benchmarks.md): maps up to this wide, and 1x1 layers of any width (their
   // map taken as one row). On AVX-512 the pixel path won on xYOLO's 32x32 map (the filter path
@@ -468,14 +504,14 @@ float* pad_planes(const float* in, Shape s, int padding, int pw, std::vector<flo
 
 void pack_filter_major(const float* weights, int filters, int channels, int size,
                        std::vector<float>& packed) {
-  const int blocks = filters / kFilterBlock, taps = size * size;
+  const int blocks = (filters + kFilterBlock - 1) / kFilterBlock, taps = size * size;
   packed.resize(size_t(blocks) * channels * taps * kFilterBlock);
   for (int b = 0; b < blocks; ++b)
     for (int c = 0; c < channels; ++c)
       for (int t = 0; t < taps; ++t)
-        for (int l = 0; l < kFilterBlock; ++l)
+        for (int l = 0, f = b * kFilterBlock; l < kFilterBlock; ++l, ++f)
           packed[((size_t(b) * channels + c) * taps + t) * kFilterBlock + l] =
-              weights[(size_t(b * kFilterBlock + l) * channels + c) * taps + t];
+              f < filters ? weights[(size_t(f) * channels + c) * taps + t] : 0.f;
 }
 
 void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int filters, int size,
@@ -489,22 +525,21 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   }
   // Vectorised over filters where the pixel-vectorised path leaves lanes idle (Choice says where).
   const Choice& choice = chosen();
-  const bool by_filters = o.w <= choice.filter_path_widest || (size == 1 && choice.filter_path_1x1);
-  const int blocks = filter_major && by_filters ? filters / kFilterBlock : 0;
+  const bool by_filters =
+      filter_major && (o.w <= choice.filter_path_widest || (size == 1 && choice.filter_path_1x1));
   // Zero-padded input, wide enough that the last register block reads inside the buffer: the
   // pixel-vectorised path reads blocks of up to 64 pixels, the filter-vectorised one of up to 16.
-  const int widest = blocks > 0 && blocks * kFilterBlock == filters ? kFilterRow : 4 * kBlock;
+  const int widest = by_filters ? kFilterRow : 4 * kBlock;
   // The pixel path's shifted rows read a vector past their last block (conv_rows).
-  const int tail = widest == kFilterRow ? size - 1 : std::max(size - 1, kBlock);
+  const int tail = by_filters ? size - 1 : std::max(size - 1, kBlock);
   const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + tail;
-  const float* planes = pad_planes(in, s, padding, pw, padded);
-  if (blocks > 0)
-    choice.conv_blocks(planes, s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h, o.w,
-                       blocks);
-  const int done = blocks * kFilterBlock;  // the rest, pixel-vectorised
-  if (done < filters)
-    choice.conv(planes, s.c, ph, pw, weights + size_t(done) * s.c * size * size, size, scale + done,
-                shift + done, act, out + size_t(done) * o.h * o.w, o.h, o.w, filters - done);
+  // Without padding, rows as wide as the blocks read the input where it is (a 1x1 layer's whole
+  // map, a multiple of 16: 8x8, 16x16); the copy cost a head's 1x1 layer a fifth of its time.
+  const float* planes =
+      padding == 0 && pw == s.w ? in : pad_planes(in, s, padding, pw, padded);
+  const Variant conv = by_filters ? choice.conv_blocks : choice.conv;
+  conv(planes, s.c, ph, pw, by_filters ? filter_major : weights, size, scale, shift, act, out, o.h,
+       o.w, filters);
 }
 
 }  // namespace xyolo::infer::kernels

@@ -34,7 +34,7 @@ void expect_fast_matches_reference(Shape in, int filters, int size, int padding,
     }
   if (filter_major) {
     kernels::pack_filter_major(w.data(), filters, in.c, size, packed);
-    ASSERT_EQ(packed.size(), size_t(filters / 16) * 16 * in.c * size * size);
+    ASSERT_EQ(packed.size(), size_t(filters + 15) / 16 * 16 * in.c * size * size);
   }
   kernels::conv2d_stride1_fused(x.data(), in, w.data(), filters, size, padding, scale.data(),
                                 shift.data(), act, fast.data(), out, scratch,
@@ -61,9 +61,9 @@ TEST(Kernels, DirectConvMatchesReferenceOnRandomShapes) {
   }
 }
 
-// The filter-vectorised path (whole blocks of 16 filters, the rest pixel-vectorised) on the shapes
-// of layers with 16 filters or more: maps down to 1x1 and 8x8, 1x1 and 3x3 kernels, filter
-// counts with and without a partial block (21: a head's), odd channel counts.
+// The filter-vectorised path (blocks of 16 filters, the last may be partial) on the shapes of
+// layers with 16 filters or more: maps down to 1x1 and 8x8, 1x1 and 3x3 kernels, filter counts
+// with and without a partial block (21: a head's), odd channel counts.
 TEST(Kernels, FilterVectorisedConvMatchesReference) {
   if (!kernels::fast_kernels())
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
@@ -80,8 +80,9 @@ TEST(Kernels, FilterVectorisedConvMatchesReference) {
 
 // Every way the paths split a map into register blocks: AVX2 runs the map's rows together in
 // blocks of 6, then 4, then 2 pixels (8x8: 10 x 6 + 4; 8x13: 16 x 6 + 2 x 4; 3x13: 6 x 6 + 2 + a
-// partial 2; 3x1: a whole 2 and a partial one), AVX-512 and NEON take whole rows; 3x3 and 1x1
-// kernels (a 1x1 map is taken as one row).
+// partial 2; 3x1: a whole 2 and a partial one), and a last block of 8 filters or fewer (21 = 16
+// + 5) in blocks of 12 pixels, then 4, then 2; AVX-512 and NEON take whole rows; 3x3 and 1x1
+// kernels (a 1x1 map is taken as one row); a last block of 5 and of 11 filters.
 TEST(Kernels, FilterVectorisedConvCoversEveryRowSplit) {
   if (!kernels::fast_kernels())
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
@@ -89,8 +90,9 @@ TEST(Kernels, FilterVectorisedConvCoversEveryRowSplit) {
   for (const int height : {3, 8})
     for (const int width : {1, 4, 6, 8, 13, 15, 16, 30, 32})
       for (const int size : {1, 3})
-        expect_fast_matches_reference({5, height, width}, 32, size, size == 3 ? 1 : 0,
-                                      Activation::kLeaky, true, rng);
+        for (const int filters : {32, 21, 27})
+          expect_fast_matches_reference({5, height, width}, filters, size, size == 3 ? 1 : 0,
+                                        Activation::kLeaky, true, rng);
 }
 
 TEST(Kernels, XnorCountsSignAgreementsAndPadsWithZero) {

@@ -41,9 +41,9 @@ void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_
 // zeroed; the interior is copied over.
 float* pad_planes(const float* in, Shape s, int padding, int width, std::vector<float>& padded);
 
-// The weights [n][c][k][k] regrouped for the fast convolution's filter-vectorised path: whole
-// blocks of kFilterBlock filters, [n / 16][c][k][k][16]; the filters after the last whole block
-// are left out (they run the pixel-vectorised path). Made once, when the weights are loaded.
+// The weights [n][c][k][k] regrouped for the fast convolution's filter-vectorised path: blocks of
+// kFilterBlock filters, [ceil(n / 16)][c][k][k][16], the last block's missing filters zero. Made
+// once, when the weights are loaded.
 constexpr int kFilterBlock = 16;
 void pack_filter_major(const float* weights, int filters, int channels, int size,
                        std::vector<float>& packed);
@@ -51,9 +51,8 @@ void pack_filter_major(const float* weights, int filters, int channels, int size
 // The runtime's fast direct convolution (libinfer/direct_conv.cpp; training's forward uses it too):
 // out[f] = act(conv(in, w[f]) * scale[f] + shift[f]) for stride 1. `padded` is scratch for the
 // zero-padded input. With `filter_major` (pack_filter_major's copy of the same weights), maps up
-// to 16 wide run whole blocks of 16 filters vectorised over filters and the rest over pixels;
-// otherwise all runs over pixels. Either gives the same bits. Runs the variant active_kernel()
-// names.
+// to 16 wide (and, on AVX2, 32 wide and 1x1 layers) run vectorised over filters; otherwise over
+// pixels. Either gives the same bits. Runs the variant active_kernel() names.
 void conv2d_stride1_fused(const float* in, Shape in_shape, const float* weights, int filters,
                           int size, int padding, const float* scale, const float* shift,
                           Activation activation, float* out, Shape out_shape,
