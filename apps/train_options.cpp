@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <tuple>
 
 #include "model_files.h"
 #include "xyolo/dataset/darknet_dataset.h"
@@ -76,9 +77,17 @@ void use_family_member(train::TrainOptions& o, const std::string& network, bool 
   dataset::ReadOptions read;
   read.darknet_lists = {"train"};
   train::XyoloCfgOptions cfg;
-  cfg.classes = int(dataset::class_names_of(dataset::read_darknet(o.dataset, read)).size());
+  const dataset::Export train_list = dataset::read_darknet(o.dataset, read);
+  cfg.classes = int(dataset::class_names_of(train_list).size());
+  std::vector<std::pair<int, int>> sizes;
+  for (const dataset::ImageEntry& image : train_list.images)
+    sizes.emplace_back(image.width, image.height);
+  std::tie(cfg.width, cfg.height) = train::member_input(member, sizes);
   o.cfg_text = train::member_cfg(member, cfg);
-  o.cfg_source = "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes";
+  const std::string input = std::to_string(cfg.width) + "x" + std::to_string(cfg.height);
+  o.cfg_source =
+      "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes at " + input;
+  if (!quiet) std::cerr << "train: " << member.name << " at " << input << "\n";
   if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
   if (from_scratch || !o.init_weights.empty()) return;
   const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;

@@ -1,5 +1,7 @@
 #include "xyolo/train/family.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace xyolo::train {
@@ -7,7 +9,11 @@ namespace xyolo::train {
 const std::vector<FamilyMember>& network_family() {
   static const std::vector<FamilyMember> family = {
       {"xyolo-paper", XnorLayers::kPaper},  // the paper's xYOLO (examples/xyolo.cfg)
-      {"xyolo-float", XnorLayers::kNone},   // the same layers in float: the default
+      // The same layers in float: the default. Fine-tuned from its 256x256 base at 288x384 on
+      // robocup_ml's 608x800 frames (1.69x the pixels, 2.2x the latency), it scored 47.4% on the
+      // 4 folds against 37.7% at 256x256 in the same run (37.7-42.2% in four runs), higher on
+      // every fold; at 288x224, across the frames' aspect, 38.3% (docs/accuracy.md).
+      {"xyolo-float", XnorLayers::kNone, 288 * 384},
   };
   return family;
 }
@@ -33,6 +39,25 @@ const FamilyMember& family_member(std::string_view name) {
     if (m.name == name) return m;
   throw std::invalid_argument("no network " + std::string(name) + " in the family (" +
                               family_names() + "), and no such cfg file");
+}
+
+std::pair<int, int> member_input(const FamilyMember& member,
+                                 const std::vector<std::pair<int, int>>& image_sizes) {
+  std::vector<double> aspects, areas;
+  for (const auto& [width, height] : image_sizes)
+    if (width > 0 && height > 0)
+      aspects.push_back(double(width) / height), areas.push_back(double(width) * height);
+  if (member.input_pixels == 0 || aspects.empty()) return {256, 256};
+  const auto median = [](std::vector<double>& v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  // Within 1:2 and 2:1, so that a panorama's input stays a picture, not a strip; and no more
+  // pixels than the images have (upscaling adds time, not detail: --resize 256x256 trains at 256).
+  const double aspect = std::clamp(median(aspects), .5, 2.);
+  const double pixels = std::min(double(member.input_pixels), median(areas));
+  const auto side = [](double length) { return std::max(32, int(std::lround(length / 32)) * 32); };
+  return {side(std::sqrt(pixels * aspect)), side(std::sqrt(pixels / aspect))};
 }
 
 const std::vector<RecipeKey>& recipe_keys() {

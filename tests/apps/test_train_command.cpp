@@ -145,7 +145,10 @@ TEST_F(TrainCommand, TheDefaultNetworkStartsFromItsShippedBase) {
   EXPECT_NE(none.output.find("no shipped base " + models + "/xyolo-float"), std::string::npos)
       << none.output;
   const nlohmann::json first = nlohmann::json::parse(read_text(dir_->path() / "no-base/run.json"));
-  EXPECT_EQ(first["cfg_source"], "built in: xyolo-float for 2 classes");
+  // The scenes were converted at 128x128: the default member trains at their size, not above.
+  EXPECT_EQ(first["cfg_source"], "built in: xyolo-float for 2 classes at 128x128");
+  EXPECT_NE(read_text(dir_->path() / "no-base/train.cfg").find("width=128\nheight=128"),
+            std::string::npos);
   EXPECT_EQ(first["augment"], "light");
   EXPECT_EQ(first["init_from"], "");
   EXPECT_EQ(read_text(dir_->path() / "no-base/train.cfg").find("xnor=1"), std::string::npos);

@@ -21,10 +21,14 @@ struct RecipeKey {
   std::string section, key, value;
 };
 
-// A member is the paper's layers with some of them XNOR (the README's table says what each costs).
+// A member is the paper's layers with some of them XNOR (the README's table says what each costs),
+// and the input it trains at.
 struct FamilyMember {
   std::string name;
   XnorLayers xnor = XnorLayers::kPaper;
+  // 0: the paper's 256x256. Else about this many pixels at the training images' aspect
+  // (member_input).
+  int input_pixels = 0;
 };
 
 // The members, smallest first. xyolo-paper is the paper's network, unchanged.
@@ -44,6 +48,13 @@ bool is_family_member(std::string_view name);
 // the CIoU box loss) and the augmentation preset "light".
 const std::vector<RecipeKey>& recipe_keys();
 inline constexpr const char* kDefaultAugment = "light";
+
+// The input `member` trains at on images of these sizes: 256x256, or about member.input_pixels
+// (at most the median image's) at the images' median width / height within 1:2 and 2:1, each side
+// a multiple of 32 (robocup_ml's 608x800: 288x384; 640x480: 384x288; 256x256: 256x256). 256x256
+// when no image has a size.
+std::pair<int, int> member_input(const FamilyMember& member,
+                                 const std::vector<std::pair<int, int>>& image_sizes);
 
 // The member's cfg for o.classes, o.anchors and the input size, with the recipe's keys.
 std::string member_cfg(const FamilyMember& member, XyoloCfgOptions o);
