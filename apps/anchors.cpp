@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <regex>
 #include <sstream>
 
 #include "command.h"
+#include "train_options.h"
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/dataset/dataset.h"
@@ -24,14 +24,6 @@ struct AnchorOptions {
   uint64_t seed = 1;
   bool default_anchors = false;
 };
-
-std::pair<int, int> parse_size(const std::string& text) {
-  std::smatch m;
-  static const std::regex form(R"(^(\d+)x(\d+)$)");
-  if (!std::regex_match(text, m, form))
-    throw std::invalid_argument("--size " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
-  return {std::stoi(m[1].str()), std::stoi(m[2].str())};
-}
 
 std::string read_network_cfg(const std::string& path) {
   std::ifstream in(path);

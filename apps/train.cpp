@@ -21,7 +21,7 @@ namespace {
 struct TrainCommand {
   train::TrainOptions train;
   std::string budget, checkpoint_every = "2m", eval_every, criteria, criteria_from, network,
-                      stop_at;
+                      stop_at, size;
   std::vector<std::string> init_from;
   double margin = 1.1;
   bool quiet = false, from_scratch = false;
@@ -57,7 +57,12 @@ int run_train(TrainCommand c) {
     throw std::invalid_argument("give --cfg or --network, not both");
   if (c.from_scratch && !c.init_from.empty())
     throw std::invalid_argument("give --from-scratch or --init-from, not both");
-  if (!o.resume && o.cfg.empty()) use_family_member(o, c.network, c.from_scratch, c.quiet);
+  if (!c.size.empty() && !o.cfg.empty())
+    throw std::invalid_argument(
+        "give --cfg or --size, not both (a cfg has its own width and height)");
+  if (!o.resume && o.cfg.empty())
+    use_family_member(o, c.network, c.from_scratch, c.quiet,
+                      c.size.empty() ? std::pair(0, 0) : parse_size(c.size));
   o.progress = c.quiet ? nullptr : &std::cerr;
   o.stop = catch_interrupts();
   const train::TrainResult r = train::train(o);
@@ -89,6 +94,9 @@ void add_train(CLI::App& app, Run& run) {
                     train::default_member().name +
                     "): its cfg for the dataset's classes with the default recipe, from its "
                     "shipped base");
+  s->add_option("--size", c->size,
+                "the network's input WxH (default: xyolo-float about 288x384's pixels in the "
+                "training images' shape, never above theirs; xyolo-paper 256x256)");
   s->add_flag("--from-scratch", c->from_scratch,
               "do not start from the network's shipped base (examples/models/NAME)");
   s->add_option("--budget", c->budget, "time budget, e.g. 45m: plans the iterations that fit");

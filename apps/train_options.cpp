@@ -5,6 +5,7 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
+#include <regex>
 #include <tuple>
 
 #include "model_files.h"
@@ -70,8 +71,16 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
 
 namespace xyolo::apps {
 
+std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
+  std::smatch m;
+  static const std::regex form(R"(^(\d{1,5})x(\d{1,5})$)");
+  if (!std::regex_match(text, m, form) || std::stoi(m[1].str()) < 1 || std::stoi(m[2].str()) < 1)
+    throw std::invalid_argument(option + " " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
+  return {std::stoi(m[1].str()), std::stoi(m[2].str())};
+}
+
 void use_family_member(train::TrainOptions& o, const std::string& network, bool from_scratch,
-                       bool quiet) {
+                       bool quiet, std::pair<int, int> input) {
   const train::FamilyMember& member =
       network.empty() ? train::default_member() : train::family_member(network);
   dataset::ReadOptions read;
@@ -82,12 +91,12 @@ void use_family_member(train::TrainOptions& o, const std::string& network, bool 
   std::vector<std::pair<int, int>> sizes;
   for (const dataset::ImageEntry& image : train_list.images)
     sizes.emplace_back(image.width, image.height);
-  std::tie(cfg.width, cfg.height) = train::member_input(member, sizes);
+  std::tie(cfg.width, cfg.height) = input.first > 0 ? input : train::member_input(member, sizes);
   o.cfg_text = train::member_cfg(member, cfg);
-  const std::string input = std::to_string(cfg.width) + "x" + std::to_string(cfg.height);
+  const std::string size = std::to_string(cfg.width) + "x" + std::to_string(cfg.height);
   o.cfg_source =
-      "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes at " + input;
-  if (!quiet) std::cerr << "train: " << member.name << " at " << input << "\n";
+      "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes at " + size;
+  if (!quiet) std::cerr << "train: " << member.name << " at " << size << "\n";
   if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
   if (from_scratch || !o.init_weights.empty()) return;
   const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;

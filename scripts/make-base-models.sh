@@ -52,7 +52,9 @@ train_member() {  # train_member NAME: trains it in $work/NAME and ships it in e
   mkdir -p "$dir"
   # No validation split: held out by whole groups, it took 4 of robocup_ml's 9 sessions (259 of
   # its 573 frames) from a base that is to see every session. The model is the last weights.
-  local flags=(--network "$name" --budget "$budget" --from-scratch --validation-fraction 0 --seed 1)
+  # At 256x256, as the fold bases of docs/accuracy.md: the fine-tune takes the images' shape.
+  local flags=(--network "$name" --size 256x256 --budget "$budget" --from-scratch
+    --validation-fraction 0 --seed 1)
   local command="xyolo train DATA -o RUN ${flags[*]}"
   if [ ! -f "$dir/done" ]; then  # a stopped run continues
     if [ -f "$dir/run/checkpoint.bin" ]; then

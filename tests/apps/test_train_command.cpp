@@ -47,6 +47,28 @@ TEST_F(TrainCommand, AnchorsAndInitCfg) {
   EXPECT_NE(bad.output.find("WIDTHxHEIGHT"), std::string::npos) << bad.output;
 }
 
+// --size overrides the member's input; with --cfg (which has its own) or in a bad form it is one
+// error line.
+TEST_F(TrainCommand, SizeSetsTheMembersInput) {
+  const std::string models = "XYOLO_MODELS='" + dir_->str("no-models") + "' ";
+  const CommandResult sized =
+      run_shell(models + "'" XYOLO_BINARY "' train " + dir_->str("data") + " -o " +
+                dir_->str("sized") + " --size 96x64 --iterations 1 --threads 1 2>&1");
+  ASSERT_EQ(sized.exit_code, 0) << sized.output;
+  EXPECT_NE(sized.output.find("train: xyolo-float at 96x64"), std::string::npos) << sized.output;
+  EXPECT_NE(read_text(dir_->path() / "sized/train.cfg").find("width=96\nheight=64"),
+            std::string::npos);
+  const CommandResult both = run_xyolo("train " + dir_->str("data") + " -o " + dir_->str("both") +
+                                       " --size 96x64 --cfg " + dir_->str("x.cfg"));
+  EXPECT_EQ(both.exit_code, 1);
+  EXPECT_NE(both.output.find("give --cfg or --size, not both"), std::string::npos) << both.output;
+  const CommandResult bad =
+      run_xyolo("train " + dir_->str("data") + " -o " + dir_->str("bad") + " --size 0x64");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("--size 0x64: expected WIDTHxHEIGHT"), std::string::npos) << bad.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "bad/run.json")) << "nothing written for a bad option";
+}
+
 TEST_F(TrainCommand, AShortRunGivesAModelEvalReads) {
   const CommandResult train =
       run_xyolo("train " + dir_->str("data") + " --cfg " + dir_->str("x.cfg") + " -o " +
