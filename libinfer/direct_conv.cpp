@@ -534,9 +534,8 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   const int tail = by_filters ? size - 1 : std::max(size - 1, kBlock);
   const int ph = s.h + 2 * padding, pw = (o.w + widest - 1) / widest * widest + tail;
   // Without padding, rows as wide as the blocks read the input where it is (a 1x1 layer's whole
-  // map, a multiple of 16: 8x8, 16x16); the copy cost a head's 1x1 layer a fifth of its time.
-  const float* planes =
-      padding == 0 && pw == s.w ? in : pad_planes(in, s, padding, pw, padded);
+  // map, a multiple of 16: 8x8, 16x16); the copy cost a head's 1x1 layer a tenth of its time.
+  const float* planes = padding == 0 && pw == s.w ? in : pad_planes(in, s, padding, pw, padded);
   const Variant conv = by_filters ? choice.conv_blocks : choice.conv;
   conv(planes, s.c, ph, pw, by_filters ? filter_major : weights, size, scale, shift, act, out, o.h,
        o.w, filters);

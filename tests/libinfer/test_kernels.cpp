@@ -81,8 +81,9 @@ TEST(Kernels, FilterVectorisedConvMatchesReference) {
 // Every way the paths split a map into register blocks: AVX2 runs the map's rows together in
 // blocks of 6, then 4, then 2 pixels (8x8: 10 x 6 + 4; 8x13: 16 x 6 + 2 x 4; 3x13: 6 x 6 + 2 + a
 // partial 2; 3x1: a whole 2 and a partial one), and a last block of 8 filters or fewer (21 = 16
-// + 5) in blocks of 12 pixels, then 4, then 2; AVX-512 and NEON take whole rows; 3x3 and 1x1
-// kernels (a 1x1 map is taken as one row); a last block of 5 and of 11 filters.
+// + 5) with the block before it, 3 vectors in blocks of 4 pixels, then 2; AVX-512 and NEON take
+// whole rows; 3x3 and 1x1 kernels (a 1x1 map is taken as one row); a last block of 5 and of 11
+// filters.
 TEST(Kernels, FilterVectorisedConvCoversEveryRowSplit) {
   if (!kernels::fast_kernels())
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
