@@ -52,13 +52,15 @@ struct VecFor<4> {
 // cache line, and the loads, not the multiply-adds, bounded xYOLO's first two layers (3 -> 2
 // filters at 256x256 took 0.127 ms a frame, now 0.077; 2 -> 4 at 128x128 0.041, now 0.021; the
 // wider layers did not move; docs/benchmarks.md). This reads B floats past a row's last block:
-// conv2d_stride1_fused pads the rows for it.
+// conv2d_stride1_fused pads the rows for it. Columns x_begin .. x_end - 1 of every row, in steps
+// of X blocks (the last step may reach past x_end: computed, stored up to out_w).
 template <int F, int K, int B, int X>
 __attribute__((always_inline)) inline void conv_rows(const float* padded, int channels,
                                                      int padded_h, int padded_w,
                                                      const float* weights, const float* scale,
                                                      const float* shift, Activation act, float* out,
-                                                     int out_h, int out_w, int f0) {
+                                                     int out_h, int out_w, int f0, int x_begin,
+                                                     int x_end) {
   using Vec = typename VecFor<B>::type;
   static_assert(sizeof(Vec) == B * sizeof(float));
   constexpr int taps = K * K;
@@ -66,7 +68,7 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   const float* w = weights + size_t(f0) * channels * taps;
   const size_t filter_stride = size_t(channels) * taps;
   for (int y = 0; y < out_h; ++y) {
-    for (int x0 = 0; x0 < out_w; x0 += B * X) {
+    for (int x0 = x_begin; x0 < x_end; x0 += B * X) {
       Vec acc[F][X] = {};
       for (int c = 0; c < channels; ++c) {
         const float* plane = padded + (size_t(c) * padded_h + y) * padded_w + x0;
@@ -113,11 +115,55 @@ __attribute__((always_inline)) inline void conv_rows(const float* padded, int ch
   }
 }
 
+// One row's columns for F filters: steps of X blocks of B pixels (kRest false), then (kRest true)
+// the rest in fewer blocks, the last of them a block of 8 where at most 8 pixels are left
+// (AVX-512), so that a row the steps do not divide computes less than a block more than it
+// stores: 288x384's maps are 144, 72 and 36 wide, which whole steps computed as 192, 128 and 64
+// columns. The rest runs in a function of its own (conv2d_stride1_fused calls both): its
+// instances inlined beside the steps' made every layer of 256x256, which has no rest, 2-7% slower.
+template <int F, int K, int B, int X, bool kRest>
+__attribute__((always_inline)) inline void conv_row_steps(const float* padded, int channels, int ph,
+                                                          int pw, const float* w,
+                                                          const float* scale, const float* shift,
+                                                          Activation act, float* out, int oh,
+                                                          int ow, int f) {
+  int steps_end = ow / (B * X) * (B * X);
+  const int rest = ow - steps_end;
+  constexpr bool kHalfTail = B == 16;
+  const bool half_tail = kHalfTail && rest % B != 0 && rest % B <= 8;
+  int blocks = half_tail ? rest / B : (rest + B - 1) / B;
+  // A row shorter than a step is one step (18 wide as 16 + 8 took 1.2x); a rest of nearly a
+  // step, one more.
+  if (steps_end == 0 || blocks == X) steps_end = ow, blocks = 0;
+  if constexpr (!kRest) {
+    conv_rows<F, K, B, X>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f, 0,
+                          steps_end);
+    return;
+  }
+  const int blocks_end = std::min(ow, steps_end + blocks * B);
+  if constexpr (X > 1)
+    if (blocks == 1)
+      conv_rows<F, K, B, 1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f,
+                            steps_end, blocks_end);
+  if constexpr (X > 2)
+    if (blocks == 2)
+      conv_rows<F, K, B, 2>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f,
+                            steps_end, blocks_end);
+  if constexpr (X > 3)
+    if (blocks == 3)
+      conv_rows<F, K, B, 3>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f,
+                            steps_end, blocks_end);
+  if constexpr (kHalfTail)
+    if (half_tail && blocks_end < ow)
+      conv_rows<F, K, 8, 1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f,
+                            blocks_end, ow);
+}
+
 // Blocks of 8, 4, 2, 1 filters; with fewer filters per block, more pixel blocks side by side.
 // Rows of 4 pixel blocks or more first take 4 filters x 4 blocks, rows of 2-3 blocks 8 x 2: 16
 // accumulators, for which each input vector and weight is read once per 4 or 2 multiply-adds,
 // against once per 1 for an 8 x 1 block.
-template <int K, int B>
+template <int K, int B, bool kRest>
 __attribute__((always_inline)) inline void conv_filters(const float* padded, int channels, int ph,
                                                         int pw, const float* w, const float* scale,
                                                         const float* shift, Activation act,
@@ -126,34 +172,40 @@ __attribute__((always_inline)) inline void conv_filters(const float* padded, int
   const int row_blocks = (ow + B - 1) / B;
   if (row_blocks >= 4)
     for (; f + 4 <= filters; f += 4)
-      conv_rows<4, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+      conv_row_steps<4, K, B, 4, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                        f);
   else if (row_blocks >= 2)
     for (; f + 8 <= filters; f += 8)
-      conv_rows<8, K, B, 2>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+      conv_row_steps<8, K, B, 2, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                        f);
   for (; f + 8 <= filters; f += 8)
-    conv_rows<8, K, B, 1>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_row_steps<8, K, B, 1, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                      f);
   for (; f + 4 <= filters; f += 4)
-    conv_rows<4, K, B, 2>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_row_steps<4, K, B, 2, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                      f);
   for (; f + 2 <= filters; f += 2)
-    conv_rows<2, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_row_steps<2, K, B, 4, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                      f);
   for (; f < filters; ++f)
-    conv_rows<1, K, B, 4>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, f);
+    conv_row_steps<1, K, B, 4, kRest>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,
+                                      f);
 }
 
 // MaxB is the widest vector the target has (16 floats for AVX-512, 8 for AVX2, 4 for SSE2 and
 // NEON): a wider GCC vector type would be lowered piecewise (the AVX2 path ran 6x slower with
 // 16-float vectors).
-template <int K, int MaxB>
+template <int K, int MaxB, bool kRest>
 __attribute__((always_inline)) inline void conv_all(const float* padded, int channels, int ph,
                                                     int pw, const float* w, const float* scale,
                                                     const float* shift, Activation act, float* out,
                                                     int oh, int ow, int filters) {
   if (MaxB >= 16 && ow > 8)
-    conv_filters<K, (MaxB >= 16 ? 16 : MaxB)>(padded, channels, ph, pw, w, scale, shift, act, out,
-                                              oh, ow, filters);
+    conv_filters<K, (MaxB >= 16 ? 16 : MaxB), kRest>(padded, channels, ph, pw, w, scale, shift, act,
+                                                     out, oh, ow, filters);
   else
-    conv_filters<K, (MaxB >= 8 ? 8 : MaxB)>(padded, channels, ph, pw, w, scale, shift, act, out, oh,
-                                            ow, filters);
+    conv_filters<K, (MaxB >= 8 ? 8 : MaxB), kRest>(padded, channels, ph, pw, w, scale, shift, act,
+                                                   out, oh, ow, filters);
 }
 
 // The shuffles' masks: int vectors of V's lanes, the type V's comparisons give.
@@ -349,10 +401,26 @@ __attribute__((always_inline)) inline void conv_filter_group_split(
                                             out, oh, ow, filters, b, split.fours_end, all);
 }
 
+// AVX-512's groups: pairs of blocks of 16 filters x 8 pixels (16 of its 32 registers accumulate),
+// a last lone block x 16 pixels; pixels 0 .. all - 1 of each row, or of the map (kAcross).
+template <int K, bool kAcross>
+__attribute__((always_inline)) inline void conv_filter_blocks_16(
+    const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
+    const float* shift, Activation act, float* out, int oh, int ow, int filters, int all) {
+  const int blocks = (filters + kFilterBlock - 1) / kFilterBlock;
+  int b = 0;
+  for (; b + 2 <= blocks; b += 2)
+    conv_filter_group<16, 2, 8, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                            out, oh, ow, filters, b, 0, all);
+  for (; b < blocks; ++b)
+    conv_filter_group<16, 1, 16, K, kAcross>(padded, channels, ph, pw, packed, scale, shift, act,
+                                             out, oh, ow, filters, b, 0, all);
+}
+
 // Every filter, in blocks of 16 (the last may be partial: its missing filters are zero weights,
 // not stored), in the groups the target's registers hold: pairs of blocks in 16-float vectors x 8
-// pixels of a row (AVX-512: 16 of its 32 registers accumulate), or one block of 2 x 8 floats x 6
-// pixels (AVX2: 12 of 16), or 4 x 4 floats x 2 pixels of a row (NEON, SSE2: 8 of 16).
+// pixels (AVX-512: 16 of its 32 registers accumulate), or one block of 2 x 8 floats x 6 pixels
+// (AVX2: 12 of 16), or 4 x 4 floats x 2 pixels of a row (NEON, SSE2: 8 of 16).
 template <int K, int MaxB>
 __attribute__((always_inline)) inline void conv_filter_blocks(
     const float* padded, int channels, int ph, int pw, const float* packed, const float* scale,
@@ -360,12 +428,14 @@ __attribute__((always_inline)) inline void conv_filter_blocks(
   const int blocks = (filters + kFilterBlock - 1) / kFilterBlock, rest = filters % kFilterBlock;
   int b = 0;
   if constexpr (MaxB >= 16) {
-    for (; b + 2 <= blocks; b += 2)
-      conv_filter_group<16, 2, 8, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
-                                            out, oh, ow, filters, b, 0, ow);
-    for (; b < blocks; ++b)
-      conv_filter_group<16, 1, 16, K, false>(padded, channels, ph, pw, packed, scale, shift, act,
-                                             out, oh, ow, filters, b, 0, ow);
+    // Rows that blocks of 8 do not divide (9 wide: 288x384's last layers) run together, in
+    // blocks that span rows: row by row, a 9-pixel row took two blocks, 16 pixels' work.
+    if (K != 1 && ow % 8 != 0)
+      conv_filter_blocks_16<K, true>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                     ow, filters, oh * ow);
+    else
+      conv_filter_blocks_16<K, false>(padded, channels, ph, pw, packed, scale, shift, act, out, oh,
+                                      ow, filters, ow);
   } else if constexpr (MaxB == 8) {
     // Blocks of 6 pixels, then of 4, then of 2: a 16 x 6 block keeps 12 accumulators for the FMA
     // units' 8 in flight, where 16 x 4 had exactly 8 (xYOLO's 3x3 layers of 32-128 filters on 8x8
@@ -391,15 +461,20 @@ __attribute__((always_inline)) inline void conv_filter_blocks(
   }
 }
 
+#define XYOLO_CONV_PIXELS(NAME, TARGET, MAXB, REST)                                             \
+  TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size, \
+                   const float* scale, const float* shift, Activation act, float* out, int oh,  \
+                   int ow, int filters) {                                                       \
+    if (size == 3)                                                                              \
+      conv_all<3, MAXB, REST>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,      \
+                              filters);                                                         \
+    else                                                                                        \
+      conv_all<1, MAXB, REST>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow,      \
+                              filters);                                                         \
+  }
 #define XYOLO_CONV_VARIANT(NAME, TARGET, MAXB)                                                     \
-  TARGET void NAME(const float* padded, int channels, int ph, int pw, const float* w, int size,    \
-                   const float* scale, const float* shift, Activation act, float* out, int oh,     \
-                   int ow, int filters) {                                                          \
-    if (size == 3)                                                                                 \
-      conv_all<3, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);     \
-    else                                                                                           \
-      conv_all<1, MAXB>(padded, channels, ph, pw, w, scale, shift, act, out, oh, ow, filters);     \
-  }                                                                                                \
+  XYOLO_CONV_PIXELS(NAME, TARGET, MAXB, false)                                                     \
+  XYOLO_CONV_PIXELS(NAME##_rest, TARGET, MAXB, true)                                               \
   TARGET void NAME##_blocks(const float* padded, int channels, int ph, int pw,                     \
                             const float* packed, int size, const float* scale, const float* shift, \
                             Activation act, float* out, int oh, int ow, int filters) {             \
@@ -427,14 +502,17 @@ using Variant = void (*)(const float*, int, int, int, const float*, int, const f
 
 struct Choice {
   const char* name;
-  Variant conv;         // pixel-vectorised, any filter count
+  Variant conv;         // pixel-vectorised, any filter count: the rows' whole steps
+  Variant conv_rest;    // and the columns they leave
   Variant conv_blocks;  // filter-vectorised, blocks of 16 filters (the last may be partial)
   // Where the filter-vectorised path is the faster one, measured against oneDNN per layer
   // (bench_onednn, docs/benchmarks.md): maps up to this wide, and 1x1 layers of any width (their
   // map taken as one row). On AVX-512 the pixel path won on xYOLO's 32x32 map (the filter path
   // took 4x as long) and on its 1x1 layers (0.78-1.05 of oneDNN by filters, 0.86-1.34 by
   // pixels); on AVX2 the filter path took the 32x32 layer from 0.57 to 0.86-0.97 of oneDNN and
-  // the 1x1 layers from 0.48-0.71 to 0.61-0.97.
+  // the 1x1 layers from 0.48-0.71 to 0.61-0.97. At 288x384 and 384x288 the filter path took
+  // AVX-512's 18- and 24-wide layers from 0.49 and 0.60 to 0.82-0.86 (its 36-wide one stays on
+  // pixels: 0.68 against 0.62), and AVX2's 36-wide one from 0.62 to 0.98.
   int filter_path_widest = 16;
   bool filter_path_1x1 = false;
 };
@@ -445,19 +523,20 @@ Choice choose() {
 #if defined(__x86_64__)
   __builtin_cpu_init();
   if ((want.empty() || want == "avx512") && __builtin_cpu_supports("avx512f"))
-    return {"avx512", conv_avx512, conv_avx512_blocks};
+    return {"avx512", conv_avx512, conv_avx512_rest, conv_avx512_blocks, 24};
   if ((want.empty() || want == "avx2" || want == "avx512") && __builtin_cpu_supports("avx2") &&
       __builtin_cpu_supports("fma"))
-    return {"avx2", conv_avx2, conv_avx2_blocks, 32, true};
+    return {"avx2", conv_avx2, conv_avx2_rest, conv_avx2_blocks, 36, true};
 #endif
 #if defined(__aarch64__)
   if (want.empty() || want == "neon")
-    return {"neon", conv_default, conv_default_blocks};  // NEON is baseline on AArch64
+    return {"neon", conv_default, conv_default_rest,
+            conv_default_blocks};  // NEON is baseline on AArch64
 #elif defined(__arm__)
   if ((want.empty() || want == "neon") && (getauxval(AT_HWCAP) & HWCAP_NEON))
-    return {"neon", conv_neon, conv_neon_blocks};
+    return {"neon", conv_neon, conv_neon_rest, conv_neon_blocks};
 #endif
-  return {"reference", nullptr, nullptr};
+  return {"reference", nullptr, nullptr, nullptr};
 }
 
 const Choice& chosen() {
@@ -536,9 +615,13 @@ void conv2d_stride1_fused(const float* in, Shape s, const float* weights, int fi
   // Without padding, rows as wide as the blocks read the input where it is (a 1x1 layer's whole
   // map, a multiple of 16: 8x8, 16x16); the copy cost a head's 1x1 layer a tenth of its time.
   const float* planes = padding == 0 && pw == s.w ? in : pad_planes(in, s, padding, pw, padded);
-  const Variant conv = by_filters ? choice.conv_blocks : choice.conv;
-  conv(planes, s.c, ph, pw, by_filters ? filter_major : weights, size, scale, shift, act, out, o.h,
-       o.w, filters);
+  if (by_filters) {
+    choice.conv_blocks(planes, s.c, ph, pw, filter_major, size, scale, shift, act, out, o.h, o.w,
+                       filters);
+    return;
+  }
+  choice.conv(planes, s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w, filters);
+  choice.conv_rest(planes, s.c, ph, pw, weights, size, scale, shift, act, out, o.h, o.w, filters);
 }
 
 }  // namespace xyolo::infer::kernels

@@ -61,6 +61,20 @@ TEST(Kernels, DirectConvMatchesReferenceOnRandomShapes) {
   }
 }
 
+// Every way the pixel-vectorised path splits a row: whole steps of its blocks, fewer blocks for
+// the rest, and on AVX-512 a last block of 8 where at most 8 pixels are left (288x384's maps are
+// 288, 144, 72, 36, 18 and 9 wide); every filter grouping (8, 4, 2, 1 and what is left).
+TEST(Kernels, DirectConvCoversEveryRowTail) {
+  if (!kernels::fast_kernels())
+    GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
+  std::mt19937 rng(17);
+  for (const int width : {9, 17, 18, 24, 30, 36, 40, 56, 72, 100, 120, 144, 288})
+    for (const int size : {1, 3})
+      for (const int filters : {1, 2, 3, 4, 7, 8, 12})
+        expect_fast_matches_reference({3, 2, width}, filters, size, size == 3 ? 1 : 0,
+                                      Activation::kLeaky, false, rng);
+}
+
 // The filter-vectorised path (blocks of 16 filters, the last may be partial) on the shapes of
 // layers with 16 filters or more: maps down to 1x1 and 8x8, 1x1 and 3x3 kernels, filter counts
 // with and without a partial block (21: a head's), odd channel counts.
@@ -89,7 +103,7 @@ TEST(Kernels, FilterVectorisedConvCoversEveryRowSplit) {
     GTEST_SKIP() << "no fast kernel on this CPU (" << kernels::active_kernel() << ")";
   std::mt19937 rng(13);
   for (const int height : {3, 8})
-    for (const int width : {1, 4, 6, 8, 13, 15, 16, 30, 32})
+    for (const int width : {1, 4, 6, 8, 9, 13, 15, 16, 18, 30, 32, 36})
       for (const int size : {1, 3})
         for (const int filters : {32, 21, 27})
           expect_fast_matches_reference({5, height, width}, filters, size, size == 3 ? 1 : 0,
