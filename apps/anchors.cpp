@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "command.h"
+#include "dataset_options.h"
 #include "train_options.h"
 #include "xyolo/dataset/anchors.h"
 #include "xyolo/dataset/darknet_dataset.h"

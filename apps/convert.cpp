@@ -17,14 +17,7 @@ struct ConvertOptions {
 
 static dataset::WriteOptions write_options(const ConvertOptions& o) {
   dataset::WriteOptions w;
-  if (!o.resize.empty()) {
-    int width = 0, height = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(o.resize.c_str(), "%d%c%d%c", &width, &x, &height, &extra) != 3 ||
-        (x != 'x' && x != 'X') || width < 1 || height < 1)
-      throw std::invalid_argument("--resize " + o.resize + ": expected WxH, e.g. 256x256");
-    w.resize = std::make_pair(width, height);
-  }
+  if (!o.resize.empty()) w.resize = parse_size(o.resize, "--resize");
   w.absolute_paths = o.absolute_paths;
   w.overwrite = o.overwrite;
   if (o.image_mode == "hardlink")

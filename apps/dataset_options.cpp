@@ -1,9 +1,18 @@
 #include "dataset_options.h"
 
 #include <iostream>
+#include <regex>
 #include <stdexcept>
 
 namespace xyolo::apps {
+
+std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
+  std::smatch m;
+  static const std::regex form(R"(^(\d{1,5})[xX](\d{1,5})$)");
+  if (!std::regex_match(text, m, form) || std::stoi(m[1].str()) < 1 || std::stoi(m[2].str()) < 1)
+    throw std::invalid_argument(option + " " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
+  return {std::stoi(m[1].str()), std::stoi(m[2].str())};
+}
 
 void add_export_options(CLI::App& c, ExportOptions& o, bool exports_required) {
   CLI::Option* exports = c.add_option(

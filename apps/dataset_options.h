@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -32,6 +33,9 @@ struct ExportOptions {
 
 // `exports_required` false: a command that can run without them (retrain --resume).
 void add_export_options(CLI::App& command, ExportOptions& options, bool exports_required = true);
+
+// "320x240" (or "320X240") as {320, 240}; throws std::invalid_argument naming `option` otherwise.
+std::pair<int, int> parse_size(const std::string& text, const std::string& option = "--size");
 
 // The library's options and inputs from the command line; throws std::invalid_argument.
 dataset::DatasetOptions dataset_options(const ExportOptions& options);

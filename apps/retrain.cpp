@@ -21,6 +21,7 @@
 #include "train_options.h"
 #include "xyolo/dataset/augment.h"
 #include "xyolo/dataset/draw.h"
+#include "xyolo/dataset/schema.h"
 #include "xyolo/train/augment_from_cfg.h"
 #include "xyolo/train/report.h"
 
@@ -53,7 +54,7 @@ std::string criteria_run_of(const std::string& base) {
 
 struct RetrainCommand {
   ExportOptions input;
-  std::string out, budget = "45m", baseline, network, init_from, resize, criteria_from;
+  std::string out, budget = "45m", baseline, network, init_from, resize, size, criteria_from;
   int iterations = 0;
   double noise = kDefaultNoise;
   bool resume = false, early_abort = false, from_scratch = false;
@@ -66,6 +67,19 @@ std::string clock_time_in(double seconds) {
   char text[16];
   std::strftime(text, sizeof text, "%H:%M:%S", std::localtime(&at));
   return text;
+}
+
+// A run's retrain.json, checked against schemas/retrain.schema.json: one error naming the file.
+nlohmann::json read_retrain_record(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::invalid_argument(path.string() + ": no retrain run to resume");
+  const nlohmann::json record = nlohmann::json::parse(in, nullptr, false);
+  if (record.is_discarded()) throw std::invalid_argument(path.string() + ": not JSON");
+  const auto problems = dataset::validate_against_schema(record, "retrain.schema.json");
+  if (!problems.empty())
+    throw std::invalid_argument(path.string() + ": not a retrain run record (" +
+                                problems.front().message + ")");
+  return record;
 }
 
 // The run's own record: the command's options (so --resume needs only -o), and each finished
@@ -111,7 +125,8 @@ nlohmann::json options_json(const RetrainCommand& c, double budget_s) {
           {"criteria_from", c.criteria_from},
           {"from_scratch", c.from_scratch},
           {"noise", c.noise},
-          {"resize", c.resize}};
+          {"resize", c.resize},
+          {"size", c.size}};
 }
 
 void options_from_json(const nlohmann::json& j, RetrainCommand& c) {
@@ -126,6 +141,7 @@ void options_from_json(const nlohmann::json& j, RetrainCommand& c) {
   c.init_from = j["init_from"], c.early_abort = j["early_abort"];
   c.criteria_from = j.value("criteria_from", "");
   c.from_scratch = j["from_scratch"], c.noise = j["noise"], c.resize = j.value("resize", "");
+  c.size = j.value("size", "");
 }
 
 std::string reproduce_command(const RetrainCommand& c, double budget_s) {
@@ -143,6 +159,7 @@ std::string reproduce_command(const RetrainCommand& c, double budget_s) {
   if (c.from_scratch) command += " --from-scratch";
   if (!c.criteria_from.empty()) command += " --criteria-from " + c.criteria_from;
   if (!c.resize.empty()) command += " --resize " + c.resize;
+  if (!c.size.empty()) command += " --size " + c.size;
   if (c.early_abort) command += " --early-abort";
   command += " --seed " + std::to_string(c.input.seed);
   return command;
@@ -234,9 +251,7 @@ int run_retrain(RetrainCommand c) {
   RunRecord record{nlohmann::json::object(), run / "retrain.json"};
   double budget_s = 0;
   if (c.resume) {
-    std::ifstream in(record.path);
-    if (!in) throw std::invalid_argument(record.path.string() + ": no retrain run to resume");
-    record.json = nlohmann::json::parse(in);
+    record.json = read_retrain_record(record.path);
     options_from_json(record.json["options"], c);
     budget_s = record.json["options"]["budget_s"];
   } else {
@@ -244,6 +259,8 @@ int run_retrain(RetrainCommand c) {
     if (fs::exists(run) && !fs::is_empty(run))
       throw std::invalid_argument(run.string() + " exists: choose another -o, or --resume");
     if (c.iterations <= 0) budget_s = parse_duration(c.budget, "--budget");
+    if (!c.size.empty()) parse_size(c.size);  // a bad form stops the run before it starts
+    if (!c.resize.empty()) parse_size(c.resize, "--resize");
     fs::create_directories(run);
     record.json = {{"version", 1},
                    {"options", options_json(c, budget_s)},
@@ -272,12 +289,7 @@ int run_retrain(RetrainCommand c) {
     }
     dataset::WriteOptions write;
     write.overwrite = true;  // a conversion a killed run left half done
-    if (!c.resize.empty()) {
-      int width = 0, height = 0;
-      if (std::sscanf(c.resize.c_str(), "%dx%d", &width, &height) != 2 || width < 1 || height < 1)
-        throw std::invalid_argument("--resize " + c.resize + ": expected WxH, e.g. 256x256");
-      write.resize = std::make_pair(width, height);
-    }
+    if (!c.resize.empty()) write.resize = parse_size(c.resize, "--resize");
     const dataset::WriteSummary summary =
         dataset::write_darknet_dataset(data, dataset_dir.string(), options, write, report);
     if (!quiet) std::cerr << summary.text();
@@ -304,7 +316,8 @@ int run_retrain(RetrainCommand c) {
         o.init_cfg = files.cfg, o.init_weights = files.weights;
         base = c.init_from;
       }
-      use_family_member(o, c.network, c.from_scratch, quiet);
+      use_family_member(o, c.network, c.from_scratch, quiet,
+                        c.size.empty() ? std::pair(0, 0) : parse_size(c.size));
       if (base.empty() && !o.init_weights.empty())
         base = fs::path(o.init_weights).parent_path().string();
       const std::string reference =
@@ -373,8 +386,7 @@ int run_report(const std::string& run_dir, int threads, bool quiet) {
   nlohmann::json stages = nlohmann::json::object();
   std::vector<std::string> commands = {"xyolo report " + run_dir};
   if (fs::exists(run / "retrain.json")) {
-    std::ifstream in(run / "retrain.json");
-    const nlohmann::json record = nlohmann::json::parse(in);
+    const nlohmann::json record = read_retrain_record(run / "retrain.json");
     dataset_dir = run / "dataset", train_dir = run / "train";
     baseline = record["options"].value("baseline", "");
     noise = record["options"].value("noise", kDefaultNoise);
@@ -418,6 +430,8 @@ void add_retrain(CLI::App& app, Run& run) {
   s->add_option("--iterations", c->iterations, "a fixed number of iterations instead of --budget");
   s->add_option("--resize", c->resize,
                 "stretch the images to WxH as they are converted (faster training)");
+  s->add_option("--size", c->size,
+                "the network's input WxH (default: as xyolo train chooses it from the images)");
   s->add_option("--baseline", c->baseline,
                 "the model brought from home, scored on the same test split");
   s->add_option("--network", c->network, "a member of the family (default: the default member)");

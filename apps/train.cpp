@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "dataset_options.h"
 #include "model_files.h"
 #include "train_options.h"
 #include "xyolo/dataset/darknet_dataset.h"

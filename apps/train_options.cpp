@@ -5,7 +5,6 @@
 #include <atomic>
 #include <csignal>
 #include <iostream>
-#include <regex>
 #include <tuple>
 
 #include "model_files.h"
@@ -15,7 +14,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <regex>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -70,14 +68,6 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
 }  // namespace xyolo::apps
 
 namespace xyolo::apps {
-
-std::pair<int, int> parse_size(const std::string& text, const std::string& option) {
-  std::smatch m;
-  static const std::regex form(R"(^(\d{1,5})x(\d{1,5})$)");
-  if (!std::regex_match(text, m, form) || std::stoi(m[1].str()) < 1 || std::stoi(m[2].str()) < 1)
-    throw std::invalid_argument(option + " " + text + ": expected WIDTHxHEIGHT, e.g. 256x256");
-  return {std::stoi(m[1].str()), std::stoi(m[2].str())};
-}
 
 void use_family_member(train::TrainOptions& o, const std::string& network, bool from_scratch,
                        bool quiet, std::pair<int, int> input) {

@@ -27,9 +27,6 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
 
 namespace xyolo::apps {
 
-// "320x240" as {320, 240}; throws std::invalid_argument naming `option` otherwise.
-std::pair<int, int> parse_size(const std::string& text, const std::string& option = "--size");
-
 // A family member's cfg for the dataset's classes (o.dataset) at `input` (0x0: the member's own,
 // train::member_input from the training images), the default recipe's augmentation, and its
 // shipped base to start from (unless from_scratch, or o.init_weights is set already). `network`

@@ -88,6 +88,17 @@ TEST_F(ConvertFixture, OverwriteReplacesOnlyOurDatasets) {
   EXPECT_EQ(read_text(mine / "holiday.jpg"), "not ours");
 }
 
+// --resize takes WxH (or WXH) and nothing after it; a bad form is one line, and nothing written.
+TEST_F(ConvertFixture, ResizeTakesWidthByHeight) {
+  const CommandResult r = convert(ball, "export.txt", "--resize 32X24");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(cv::imread(out() + "/images/a.jpg").size(), cv::Size(32, 24));
+  fs::remove_all(out());
+  for (const char* bad : {"32x24junk", "32x", "0x24"})
+    expect_failure(convert(ball, "export.txt", std::string("--resize ") + bad),
+                   std::string("--resize ") + bad, "expected WIDTHxHEIGHT, e.g. 256x256");
+}
+
 TEST_F(ConvertFixture, MalformedLine) {
   expect_failure(convert(ball + "a.jpg|ball\n"), dir.str("export.txt") + ":2:", "field(s)");
 }

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
+#include "xyolo/dataset/schema.h"
 
 namespace fs = std::filesystem;
 using namespace xyolo::testing;
@@ -210,18 +211,34 @@ TEST_F(Retrain, ErrorsInTheExportStopTheRunBeforeTraining) {
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find(dir_->str("bad.txt") + ":1"), std::string::npos) << bad.output;
   EXPECT_FALSE(fs::exists(dir_->path() / "bad-run/train"));
+  const CommandResult size =
+      run_xyolo("retrain " + export_ + " -o " + dir_->str("bad-size") + " --size 128x");
+  EXPECT_EQ(size.exit_code, 1) << size.output;
+  EXPECT_NE(size.output.find("--size 128x: expected WIDTHxHEIGHT"), std::string::npos)
+      << size.output;
+  EXPECT_FALSE(fs::exists(dir_->path() / "bad-size"));
+  fs::create_directories(dir_->path() / "broken-record");
+  write_text(dir_->path() / "broken-record/retrain.json",
+             R"({"version": 1, "options": {"exports": []}, "stages": {}})");
+  const CommandResult broken = run_xyolo("retrain --resume -o " + dir_->str("broken-record"));
+  EXPECT_EQ(broken.exit_code, 1) << broken.output;
+  EXPECT_NE(
+      broken.output.find(dir_->str("broken-record/retrain.json") + ": not a retrain run record"),
+      std::string::npos)
+      << broken.output;
   const CommandResult exists = run_xyolo("retrain " + export_ + " -o " + dir_->str("run"));
   EXPECT_EQ(exists.exit_code, 1);
   EXPECT_NE(exists.output.find("--resume"), std::string::npos) << exists.output;
 }
 
-// Ctrl-C during training leaves a run that --resume finishes, with only -o given.
+// Ctrl-C during training leaves a run that --resume finishes, with only -o given (and the
+// network's input that --size chose).
 TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
   const std::string run = dir_->str("interrupted");
   // Ctrl-C once training has logged 5 iterations (a fixed delay would race a fast machine).
   const CommandResult stopped =
       run_shell("'" XYOLO_BINARY "' retrain " + export_ + " -o " + run +
-                " --iterations 40 --threads 2 > " + run +
+                " --iterations 40 --size 128x96 --threads 2 > " + run +
                 ".log 2>&1 & pid=$!; "
                 "for i in $(seq 600); do [ \"$(wc -l < " +
                 run +
@@ -240,6 +257,13 @@ TEST_F(Retrain, CtrlCThenResumeFinishesTheRun) {
   EXPECT_TRUE(fs::exists(fs::path(run) / "report.html"));
   const nlohmann::json record = nlohmann::json::parse(read_text(fs::path(run) / "retrain.json"));
   EXPECT_EQ(record["options"]["iterations"], 40);
+  EXPECT_TRUE(xyolo::dataset::validate_against_schema(record, "retrain.schema.json").empty())
+      << record.dump(2);
+  const std::string cfg = read_text(fs::path(run) / "train/train.cfg");
+  EXPECT_NE(cfg.find("width=128"), std::string::npos);
+  EXPECT_NE(cfg.find("height=96"), std::string::npos);
+  EXPECT_NE(read_text(fs::path(run) / "report.html").find("--size 128x96"), std::string::npos)
+      << "the report's command reproduces it";
 }
 
 // kill -9 during training, then --resume: with a fixed iteration count the report's figures are an
