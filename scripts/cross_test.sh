@@ -20,5 +20,9 @@ cmake -S libinfer -B "$dir" -DCMAKE_TOOLCHAIN_FILE="$PWD/cmake/toolchain-$arch.c
 cmake --build "$dir" -j "$(nproc)" >> "$dir.log" 2>&1 || { tail -30 "$dir.log"; exit 1; }
 file "$dir/xyolo_infer_selftest" 2>/dev/null | sed 's/^/built: /' || true
 "$qemu" "$dir/xyolo_infer_selftest" examples/xyolo.cfg --expect-kernel neon
+# At 288x384 (the default's input) the maps are 288 ... 9 wide: rows the kernels' blocks do not
+# divide.
+sed -e 's/^width=.*/width=288/' -e 's/^height=.*/height=384/' examples/xyolo.cfg > "$dir/xyolo-288x384.cfg"
+"$qemu" "$dir/xyolo_infer_selftest" "$dir/xyolo-288x384.cfg" --expect-kernel neon
 "$qemu" "$dir/xyolo_infer_bench" examples/xyolo.cfg 3 | tee "$dir/bench.json"
 grep -q '"kernel": "neon"' "$dir/bench.json"
