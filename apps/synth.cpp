@@ -5,8 +5,10 @@
 // xyolo meshes -o DIR: the project's own meshes as glTF (ball, goal post, robot).
 #include <filesystem>
 #include <iostream>
+#include <tuple>
 
 #include "command.h"
+#include "dataset_options.h"
 #include "xyolo/dataset/readers.h"
 #include "xyolo/dataset/real_frames.h"
 #include "xyolo/dataset/scene.h"
@@ -72,8 +74,8 @@ static int run_on_frames(const SynthOptions& o) {
 static int run_synth(SynthOptions o) {
   if (o.balls.size() > 1 && o.place_balls.empty())
     throw std::invalid_argument("--ball: one mesh (several only with --place-balls)");
-  if (std::sscanf(o.size.c_str(), "%dx%d", &o.synth.width, &o.synth.height) != 2 ||
-      o.synth.width < 32 || o.synth.height < 32)
+  std::tie(o.synth.width, o.synth.height) = parse_size(o.size);
+  if (o.synth.width < 32 || o.synth.height < 32)
     throw std::invalid_argument("--size " + o.size + ": expected WxH of at least 32x32");
   o.synth.progress = o.quiet ? nullptr : &std::cerr;
   if (!o.repaint.empty() || !o.place_balls.empty()) return run_on_frames(o);

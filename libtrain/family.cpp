@@ -47,7 +47,8 @@ std::pair<int, int> member_input(const FamilyMember& member,
   for (const auto& [width, height] : image_sizes)
     if (width > 0 && height > 0)
       aspects.push_back(double(width) / height), areas.push_back(double(width) * height);
-  if (member.input_pixels == 0 || aspects.empty()) return {256, 256};
+  if (member.input_pixels == 0 || aspects.empty())
+    return {XyoloCfgOptions{}.width, XyoloCfgOptions{}.height};
   const auto median = [](std::vector<double>& v) {
     std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
     return v[v.size() / 2];

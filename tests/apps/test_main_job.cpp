@@ -51,6 +51,17 @@ TEST(MainJob, SynthValidateConvertStatsShow) {
   EXPECT_EQ(drawn, 5);
 }
 
+// synth --size: WxH of at least 32x32, nothing after it; a bad one is one line, nothing written.
+TEST(MainJob, SynthSizeIsChecked) {
+  TempDir dir{"xyolo-synth-size"};
+  for (const std::string bad : {"320x240junk", "16x240", "320"}) {
+    const CommandResult r = run_xyolo("synth -n 2 --size " + bad + " -o '" + dir.str("s") + "'");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("--size " + bad + ": expected W"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(dir.path() / "s")) << bad;
+  }
+}
+
 TEST(MainJob, AugmentCopiesAndPreview) {
   TempDir dir{"xyolo-augment"};
   ASSERT_EQ(run_xyolo("synth -n 10 --size 320x240 -o '" + dir.str("s") + "' --quiet").exit_code, 0);
