@@ -96,7 +96,7 @@ void add_train(CLI::App& app, Run& run) {
                     "): its cfg for the dataset's classes with the default recipe, from its "
                     "shipped base");
   s->add_option("--size", c->size,
-                "the network's input WxH (default: xyolo-float about 288x384's pixels in the "
+                "the network's input WxH (default: xyolo-float about 352x448's pixels in the "
                 "training images' shape, never above theirs; xyolo-paper 256x256)");
   s->add_flag("--from-scratch", c->from_scratch,
               "do not start from the network's shipped base (examples/models/NAME)");

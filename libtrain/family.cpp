@@ -9,11 +9,12 @@ namespace xyolo::train {
 const std::vector<FamilyMember>& network_family() {
   static const std::vector<FamilyMember> family = {
       {"xyolo-paper", XnorLayers::kPaper},  // the paper's xYOLO (examples/xyolo.cfg)
-      // The same layers in float: the default. Fine-tuned from its 256x256 base at 288x384 on
-      // robocup_ml's 608x800 frames (1.69x the pixels, 2.2x the latency), it scored 47.4% on the
-      // 4 folds against 37.7% at 256x256 in the same run (37.7-42.2% in four runs), higher on
-      // every fold; at 288x224, across the frames' aspect, 38.3% (docs/accuracy.md).
-      {"xyolo-float", XnorLayers::kNone, 288 * 384},
+      // The same layers in float: the default. Fine-tuned from its 256x256 base on robocup_ml's
+      // 608x800 frames for 15 minutes, it scored 37.7% at 256x256, 47.4% at 288x384 and 54.1%
+      // at 352x448 (2.4x the pixels, 2.5x xyolo-paper's latency, the family's bar being 3x) on
+      // the 4 folds, each higher on every fold; the frames' aspect at 256x256's pixels (224x288)
+      // 36.5%, across it (288x224) 38.3% (docs/accuracy.md).
+      {"xyolo-float", XnorLayers::kNone, 352 * 448},
   };
   return family;
 }

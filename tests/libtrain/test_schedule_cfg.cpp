@@ -116,16 +116,17 @@ TEST(Family, MembersAndTheDefaultRecipe) {
   EXPECT_FALSE(is_family_member("examples/xyolo.cfg"));
 }
 
-// The default member trains at about 288x384's pixels in the shape of its images (the median
+// The default member trains at about 352x448's pixels in the shape of its images (the median
 // image's, within 1:2 and 2:1; no more pixels than they have), sides a multiple of 32;
 // xyolo-paper at the paper's 256x256 whatever the images.
 TEST(Family, TheDefaultMemberTrainsAtItsImagesAspect) {
   const FamilyMember& xyolo_float = default_member();
   using Size = std::pair<int, int>;
-  EXPECT_EQ(member_input(xyolo_float, {{608, 800}, {608, 800}, {640, 480}}), Size(288, 384));
-  EXPECT_EQ(member_input(xyolo_float, {{640, 480}}), Size(384, 288));
-  EXPECT_EQ(member_input(xyolo_float, {{416, 320}, {0, 0}}), Size(384, 288)) << "unknown: left out";
-  EXPECT_EQ(member_input(xyolo_float, {{500, 500}}), Size(320, 320));
+  EXPECT_EQ(member_input(xyolo_float, {{608, 800}, {608, 800}, {640, 480}}), Size(352, 448));
+  EXPECT_EQ(member_input(xyolo_float, {{640, 480}}), Size(448, 352));
+  EXPECT_EQ(member_input(xyolo_float, {{416, 320}, {0, 0}}), Size(416, 320))
+      << "unknown: left out; no more pixels than the image";
+  EXPECT_EQ(member_input(xyolo_float, {{500, 500}}), Size(384, 384));
   EXPECT_EQ(member_input(xyolo_float, {{256, 256}}), Size(256, 256)) << "not upscaled";
   EXPECT_EQ(member_input(xyolo_float, {{128, 96}}), Size(128, 96));
   EXPECT_EQ(member_input(xyolo_float, {{4000, 10}}), Size(288, 128)) << "at most 2:1";

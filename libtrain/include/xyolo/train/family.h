@@ -51,7 +51,7 @@ inline constexpr const char* kDefaultAugment = "light";
 
 // The input `member` trains at on images of these sizes: 256x256, or about member.input_pixels
 // (at most the median image's) at the images' median width / height within 1:2 and 2:1, each side
-// a multiple of 32 (robocup_ml's 608x800: 288x384; 640x480: 384x288; 256x256: 256x256). 256x256
+// a multiple of 32 (robocup_ml's 608x800: 352x448; 640x480: 448x352; 256x256: 256x256). 256x256
 // when no image has a size.
 std::pair<int, int> member_input(const FamilyMember& member,
                                  const std::vector<std::pair<int, int>>& image_sizes);
