@@ -1,4 +1,5 @@
-// Options shared by the commands that read exports (validate, convert).
+// Options shared by the commands that read exports (validate, convert, retrain), and the WxH
+// parser of every command's size options.
 #pragma once
 
 #include <string>

@@ -12,8 +12,8 @@ const std::vector<FamilyMember>& network_family() {
       // The same layers in float: the default. Fine-tuned from its 256x256 base on robocup_ml's
       // 608x800 frames for 15 minutes, it scored 37.7% at 256x256, 47.4% at 288x384 and 54.1%
       // at 352x448 (2.4x the pixels, 2.5x xyolo-paper's latency, the family's bar being 3x) on
-      // the 4 folds, each higher on every fold; the frames' aspect at 256x256's pixels (224x288)
-      // 36.5%, across it (288x224) 38.3% (docs/accuracy.md).
+      // the 4 folds, each above the one before on every fold; the frames' aspect at 256x256's
+      // pixels (224x288) 36.5%, across it (288x224) 38.3% (docs/accuracy.md).
       {"xyolo-float", XnorLayers::kNone, 352 * 448},
   };
   return family;
