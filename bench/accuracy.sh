@@ -17,6 +17,8 @@
 #                      1001, as scripts/make-base-models.sh) for 15m; then `cfg: base` is the base's
 #                      cfg, and BASE in `train:` its model folder (e.g. `--init-from BASE`)
 #   budget: 5m         this recipe's budget (default: --budget)
+#   seed: 2            this recipe's training seed (default: --seed; a base keeps its own recipe's),
+#                      so that a second run of a row lives beside the first
 #   convert: --foot-side-scale 2   `xyolo convert` flags of the recipe's data (and test labels)
 #   synth: --size 320x416   `xyolo synth` flags of the base's 2,000 flat synthetic scenes (default:
 #                      synth's own, 416x320 landscape; robocup_ml's frames are 608x800 portrait)
@@ -248,7 +250,9 @@ train_run() {
       fi
     done
   fi
-  local command="$x train $ds -o $dir/run $cfg_flag --budget $run_budget --threads $threads --seed $seed --quiet $flags"
+  local run_seed
+  run_seed=$(recipe_value "$recipe" seed); run_seed=${run_seed:-$seed}
+  local command="$x train $ds -o $dir/run $cfg_flag --budget $run_budget --threads $threads --seed $run_seed --quiet $flags"
   echo "$command" > "$dir/command.txt"
   rm -rf "$dir/run"
   (cd "$root" && eval "$command") > "$dir/train.log" 2>&1
