@@ -25,6 +25,9 @@ target_include_directories(xyolo_infer PUBLIC include)
 target_compile_options(xyolo_infer PRIVATE -Wall -Wextra)
 # NMS's vectorised IoU must round as iou() does (no fused multiply-adds in one of them).
 set_source_files_properties(detector.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+# logistic_in_place's clamp vectorises only where a comparison may not trap (we never read the
+# floating-point exception flags): under the default -ftrapping-math, GCC kept that loop scalar.
+set_source_files_properties(kernels.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 set_target_properties(xyolo_infer PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The robot-side example, built with the library alone.

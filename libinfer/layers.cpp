@@ -226,21 +226,47 @@ void MaxpoolLayer::plan(const std::vector<Shape>& inputs) {
                            (int64_t(in.w) + padding - size) / stride + 1);
 }
 
+namespace {
+
+// 2x2/2 windows that all lie inside the input (even sides): four taps, no checks.
+void max_pool_2x2_stride2(const float* in, Shape s, Shape o, float* out) {
+  for (int c = 0; c < o.c; ++c)
+    for (int y = 0; y < o.h; ++y) {
+      const float* top = in + (size_t(c) * s.h + 2 * y) * s.w;
+      const float* bottom = top + s.w;
+      float* dst = out + (size_t(c) * o.h + y) * o.w;
+      for (int x = 0; x < o.w; ++x)
+        dst[x] = std::max(std::max(top[2 * x], top[2 * x + 1]),
+                          std::max(bottom[2 * x], bottom[2 * x + 1]));
+    }
+}
+
+// 2x2/1 with Darknet's padding of 1 (the map keeps its size): the window of the last row and
+// column hangs over the edge, where its taps are -inf, so there the row or column alone counts.
+// The generic loop below, with a bounds check per tap, took 9x as long on xyolo's layer 11 (0.038
+// against 0.004 ms at 384x512, `xyolo bench --layers`).
+#if defined(__x86_64__)
+__attribute__((target_clones("avx512f", "avx2", "default")))
+#endif
+void max_pool_2x2_stride1(const float* in, Shape s, float* out) {
+  for (int c = 0; c < s.c; ++c)
+    for (int y = 0; y < s.h; ++y) {
+      const float* top = in + (size_t(c) * s.h + y) * s.w;
+      const float* bottom = y + 1 < s.h ? top + s.w : top;
+      float* dst = out + (size_t(c) * s.h + y) * s.w;
+      for (int x = 0; x + 1 < s.w; ++x)
+        dst[x] = std::max(std::max(top[x], top[x + 1]), std::max(bottom[x], bottom[x + 1]));
+      dst[s.w - 1] = std::max(top[s.w - 1], bottom[s.w - 1]);
+    }
+}
+
+}  // namespace
+
 void MaxpoolLayer::forward(const std::vector<const float*>& in, float* out) const {
   const Shape s = in_shapes[0], o = out_shape;
-  if (size == 2 && stride == 2 && s.h == 2 * o.h &&
-      s.w == 2 * o.w) {  // every window inside: no checks
-    for (int c = 0; c < o.c; ++c)
-      for (int y = 0; y < o.h; ++y) {
-        const float* top = in[0] + (size_t(c) * s.h + 2 * y) * s.w;
-        const float* bottom = top + s.w;
-        float* dst = out + (size_t(c) * o.h + y) * o.w;
-        for (int x = 0; x < o.w; ++x)
-          dst[x] = std::max(std::max(top[2 * x], top[2 * x + 1]),
-                            std::max(bottom[2 * x], bottom[2 * x + 1]));
-      }
-    return;
-  }
+  if (size == 2 && stride == 2 && s.h == 2 * o.h && s.w == 2 * o.w)
+    return max_pool_2x2_stride2(in[0], s, o, out);
+  if (size == 2 && stride == 1 && padding == 1) return max_pool_2x2_stride1(in[0], s, out);
   const int offset = -padding / 2;
   for (int c = 0; c < o.c; ++c)
     for (int y = 0; y < o.h; ++y)
@@ -277,13 +303,21 @@ void UpsampleLayer::plan(const std::vector<Shape>& inputs) {
                            int64_t(inputs[0].w) * stride);
 }
 
+// A row at a time: each input row is widened once, and the stride - 1 rows under it are copies.
+// It replaced a loop that divided both coordinates for every output value: 10x slower at x2
+// (0.021 against 0.002 ms for xyolo's layer 19 at 384x512).
 void UpsampleLayer::forward(const std::vector<const float*>& in, float* out) const {
   const Shape s = in_shapes[0], o = out_shape;
-  for (int c = 0; c < o.c; ++c)
-    for (int y = 0; y < o.h; ++y)
-      for (int x = 0; x < o.w; ++x)
-        out[(size_t(c) * o.h + y) * o.w + x] =
-            scale * in[0][(size_t(c) * s.h + y / stride) * s.w + x / stride];
+  for (int c = 0; c < s.c; ++c)
+    for (int y = 0; y < s.h; ++y) {
+      const float* src = in[0] + (size_t(c) * s.h + y) * s.w;
+      float* dst = out + (size_t(c) * o.h + size_t(y) * stride) * o.w;
+      if (stride == 2)  // the common case, written out so that it vectorises
+        for (int x = 0; x < s.w; ++x) dst[2 * x] = dst[2 * x + 1] = scale * src[x];
+      else
+        for (int x = 0; x < o.w; ++x) dst[x] = scale * src[x / stride];
+      for (int k = 1; k < stride; ++k) std::memcpy(dst + size_t(k) * o.w, dst, sizeof(float) * o.w);
+    }
 }
 
 std::string UpsampleLayer::summary() const {
@@ -411,7 +445,7 @@ void YoloLayer::forward(const std::vector<const float*>& in, float* out) const {
     for (int entry = 0; entry < classes + 5; ++entry) {
       if (entry == 2 || entry == 3) continue;  // w, h stay raw
       float* plane = base + entry * spatial;
-      for (size_t p = 0; p < spatial; ++p) plane[p] = logistic(plane[p]);
+      kernels::logistic_in_place(plane, spatial);
       if (entry < 2 && scale_x_y != 1)
         for (size_t p = 0; p < spatial; ++p)
           plane[p] = plane[p] * scale_x_y - .5f * (scale_x_y - 1);

@@ -70,6 +70,7 @@ xyolo_test(test_infer
   libinfer/test_detector.cpp
   libinfer/test_evaluate.cpp
   libinfer/test_kernels.cpp
+  libinfer/test_layers.cpp
 )
 target_link_libraries(test_infer PRIVATE xyolo_infer_test_support)
 # The kernels' AVX2 path as well, on a machine that would choose AVX-512 (XYOLO_KERNEL narrows the

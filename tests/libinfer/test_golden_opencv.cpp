@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <opencv2/dnn.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "infer_support.h"
 #include "test_support.h"
@@ -31,13 +34,16 @@ std::string opencv_name(const Layer& layer, size_t i) {
 
 }  // namespace
 
-// Our forward and OpenCV's on the same files: every layer OpenCV names.
-// OpenCV reads `opencv_weights` (by default the same file).
+// Our forward and OpenCV's on the same files: every layer OpenCV names, on `image` (RGB planes at
+// the network's size; empty: random values drawn from `seed`). OpenCV reads `opencv_weights` (by
+// default the same file).
 void expect_same_as_opencv(const std::string& cfg, const std::string& weights, uint64_t seed,
-                           double abs, double rel, std::string opencv_weights = "") {
+                           double abs, double rel, std::string opencv_weights = "",
+                           std::vector<float> image = {}) {
   Network ours = Network::from_cfg_file(cfg);
   ours.load_weights(weights);
-  std::vector<float> image = random_image(ours.input_shape(), seed);
+  if (image.empty()) image = random_image(ours.input_shape(), seed);
+  ASSERT_EQ(image.size(), ours.input_shape().size());
   ours.forward(image.data());
   if (opencv_weights.empty()) opencv_weights = weights;
   cv::dnn::Net net = cv::dnn::readNetFromDarknet(cfg, opencv_weights);
@@ -62,6 +68,23 @@ void expect_same_as_opencv(const std::string& cfg, const std::string& weights, u
                             << m.ours << " opencv " << m.reference;
   }
   EXPECT_GE(names.size(), 20u);
+}
+
+// `path` as the network's input: RGB planes of `shape`'s size, in [0, 1].
+std::vector<float> image_planes(const std::string& path, Shape shape) {
+  cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
+  if (bgr.empty()) {
+    ADD_FAILURE() << "cannot read " << path;
+    return {};
+  }
+  cv::resize(bgr, bgr, cv::Size(shape.w, shape.h), 0, 0, cv::INTER_AREA);
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  std::vector<float> planes(shape.size());
+  for (int y = 0; y < shape.h; ++y)
+    for (int x = 0; x < shape.w; ++x)
+      for (int c = 0; c < 3; ++c)
+        planes[(size_t(c) * shape.h + y) * shape.w + x] = rgb.at<cv::Vec3b>(y, x)[c] / 255.f;
+  return planes;
 }
 
 // OpenCV normalises by sqrt(variance + 1e-6) where Darknet (and we) use sqrt(variance) + 1e-6;
@@ -112,8 +135,17 @@ TEST(GoldenOpenCV, WeightsXyoloTrainsLoadInOpenCv) {
   ASSERT_EQ(trained.exit_code, 0) << trained.output;
   const std::string cfg = dir.str("run/model/model.cfg"),
                     weights = dir.str("run/model/model.weights");
-  expect_same_as_opencv(cfg, weights, 13, 1e-3, 3e-2,
-                        weights_for_opencv(cfg, weights, dir.str("opencv.weights")));
+  // On one of the scenes it trained on, not on random values: 20 iterations' batch-norm scales,
+  // fed noise, grew the layers' outputs to millions by layer 13, and the few values near zero
+  // there are differences of such numbers, which two correct implementations round apart (1.52
+  // against 1.74 seen at layer 14, when a change to the logistic's last bit moved the weights).
+  std::string first_image;
+  for (const auto& entry : std::filesystem::directory_iterator(dir.path() / "synth/images"))
+    if (first_image.empty() || entry.path().string() < first_image) first_image = entry.path();
+  const std::vector<float> image =
+      image_planes(first_image, Network::from_cfg_file(cfg).input_shape());
+  expect_same_as_opencv(cfg, weights, 0, 1e-3, 3e-2,
+                        weights_for_opencv(cfg, weights, dir.str("opencv.weights")), image);
 }
 
 TEST(GoldenOpenCV, XyoloFloatEveryLayer) {

@@ -1,4 +1,5 @@
 // Fast kernels against the portable reference over random shapes (ncnn's test_convolution habit).
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -126,4 +127,18 @@ TEST(Kernels, XnorCountsSignAgreementsAndPadsWithZero) {
   kernels::xnor_conv2d(packed.data(), {1, 2, 2}, weights.data(), 1, 3, 1, 1, 1, out.data(),
                        {1, 2, 2});
   EXPECT_EQ(out, (std::vector<float>{-4, -4, -4, -4}));
+}
+
+TEST(Kernels, LogisticInPlaceIsStdExpsLogistic) {
+  std::vector<float> x;
+  for (float v = -120; v <= 120; v += .01f) x.push_back(v);
+  for (float v : {0.f, -0.f, 1e-30f, -1e-30f, 86.9f, -86.9f, 87.1f, -87.1f, 1e30f, -1e30f})
+    x.push_back(v);
+  std::vector<float> y = x;
+  kernels::logistic_in_place(y.data(), y.size());  // odd length: the vector loop's tail as well
+  ASSERT_EQ(y.size() % 2, 1u);
+  for (size_t i = 0; i < x.size(); ++i) {
+    const double expected = 1 / (1 + std::exp(-double(x[i])));
+    ASSERT_NEAR(y[i], expected, std::max(1e-6 * expected, 1e-37)) << "logistic(" << x[i] << ")";
+  }
 }

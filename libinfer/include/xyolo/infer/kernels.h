@@ -41,6 +41,10 @@ void xnor_conv2d(const uint64_t* packed, Shape in_shape, const uint64_t* weight_
 // zeroed; the interior is copied over.
 float* pad_planes(const float* in, Shape s, int padding, int width, std::vector<float>& padded);
 
+// values[i] = 1 / (1 + e^-values[i]) (Darknet's logistic), vectorised: within 1e-6 of the value, or
+// 1e-37, of the same with std::exp. The [yolo] layer's activation.
+void logistic_in_place(float* values, size_t n);
+
 // The weights [n][c][k][k] regrouped for the fast convolution's filter-vectorised path: blocks of
 // kFilterBlock filters, [ceil(n / 16)][c][k][k][16], the last block's missing filters zero. Made
 // once, when the weights are loaded.
