@@ -316,8 +316,7 @@ int run_retrain(RetrainCommand c) {
         o.init_cfg = files.cfg, o.init_weights = files.weights;
         base = c.init_from;
       }
-      use_family_member(o, c.network, c.from_scratch, quiet,
-                        c.size.empty() ? std::pair(0, 0) : parse_size(c.size));
+      use_family_member(o, c.network, c.from_scratch, quiet, c.size);
       if (base.empty() && !o.init_weights.empty())
         base = fs::path(o.init_weights).parent_path().string();
       const std::string reference =

@@ -7,7 +7,6 @@
 #include <iostream>
 
 #include "command.h"
-#include "dataset_options.h"
 #include "model_files.h"
 #include "train_options.h"
 #include "xyolo/dataset/darknet_dataset.h"
@@ -61,9 +60,7 @@ int run_train(TrainCommand c) {
   if (!c.size.empty() && !o.cfg.empty())
     throw std::invalid_argument(
         "give --cfg or --size, not both (a cfg has its own width and height)");
-  if (!o.resume && o.cfg.empty())
-    use_family_member(o, c.network, c.from_scratch, c.quiet,
-                      c.size.empty() ? std::pair(0, 0) : parse_size(c.size));
+  if (!o.resume && o.cfg.empty()) use_family_member(o, c.network, c.from_scratch, c.quiet, c.size);
   o.progress = c.quiet ? nullptr : &std::cerr;
   o.stop = catch_interrupts();
   const train::TrainResult r = train::train(o);

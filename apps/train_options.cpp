@@ -7,6 +7,7 @@
 #include <iostream>
 #include <tuple>
 
+#include "dataset_options.h"
 #include "model_files.h"
 #include "xyolo/dataset/darknet_dataset.h"
 #include "xyolo/train/family.h"
@@ -70,7 +71,7 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
 namespace xyolo::apps {
 
 void use_family_member(train::TrainOptions& o, const std::string& network, bool from_scratch,
-                       bool quiet, std::pair<int, int> input) {
+                       bool quiet, const std::string& size) {
   const train::FamilyMember& member =
       network.empty() ? train::default_member() : train::family_member(network);
   dataset::ReadOptions read;
@@ -81,12 +82,13 @@ void use_family_member(train::TrainOptions& o, const std::string& network, bool 
   std::vector<std::pair<int, int>> sizes;
   for (const dataset::ImageEntry& image : train_list.images)
     sizes.emplace_back(image.width, image.height);
-  std::tie(cfg.width, cfg.height) = input.first > 0 ? input : train::member_input(member, sizes);
+  std::tie(cfg.width, cfg.height) =
+      size.empty() ? train::member_input(member, sizes) : parse_size(size);
   o.cfg_text = train::member_cfg(member, cfg);
-  const std::string size = std::to_string(cfg.width) + "x" + std::to_string(cfg.height);
+  const std::string input = std::to_string(cfg.width) + "x" + std::to_string(cfg.height);
   o.cfg_source =
-      "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes at " + size;
-  if (!quiet) std::cerr << "train: " << member.name << " at " << size << "\n";
+      "built in: " + member.name + " for " + std::to_string(cfg.classes) + " classes at " + input;
+  if (!quiet) std::cerr << "train: " << member.name << " at " << input << "\n";
   if (o.augment_config.empty()) o.augment_config = train::kDefaultAugment;
   if (from_scratch || !o.init_weights.empty()) return;
   const std::filesystem::path base = std::filesystem::path(shipped_models_dir()) / member.name;

@@ -27,12 +27,12 @@ train::Criteria criteria_from(const std::string& run, double margin, int default
 
 namespace xyolo::apps {
 
-// A family member's cfg for the dataset's classes (o.dataset) at `input` (0x0: the member's own,
-// train::member_input from the training images), the default recipe's augmentation, and its
-// shipped base to start from (unless from_scratch, or o.init_weights is set already). `network`
-// empty: the default member.
+// A family member's cfg for the dataset's classes (o.dataset) at `size` (WxH, parse_size's forms;
+// empty: the member's own, train::member_input from the training images), the default recipe's
+// augmentation, and its shipped base to start from (unless from_scratch, or o.init_weights is set
+// already). `network` empty: the default member.
 void use_family_member(train::TrainOptions& o, const std::string& network, bool from_scratch,
-                       bool quiet, std::pair<int, int> input = {0, 0});
+                       bool quiet, const std::string& size = "");
 
 // Installs the Ctrl-C handler: the first Ctrl-C sets the flag returned (a run checkpoints and
 // stops); another one 2 s or more later kills as usual.
