@@ -1,6 +1,8 @@
 // The runtime's self-test with nothing but libinfer, for the robot's CPU or an emulator of it:
 // the fast kernels against the portable reference, on random shapes and on the whole xYOLO
-// network (float and XNOR variants). Prints the kernel that ran; exits 1 on any mismatch.
+// network (float and XNOR variants), and the vectorised logistic against std::exp's. Prints the
+// kernel that ran; exits 1 on any mismatch.
+//
 // Usage: infer_selftest XYOLO_CFG [--expect-kernel NAME]
 #include <cmath>
 #include <cstdio>
@@ -60,6 +62,17 @@ void random_shapes(std::mt19937& rng) {
   }
 }
 
+// The [yolo] layer's vectorised logistic against std::exp's, on this CPU's vector unit (its
+// polynomial is compiled per target, and may be fused into multiply-adds).
+void logistic() {
+  std::vector<float> x;
+  for (float v = -100; v <= 100; v += .37f) x.push_back(v);
+  std::vector<float> fast = x, reference(x.size());
+  kernels::logistic_in_place(fast.data(), fast.size());
+  for (size_t i = 0; i < x.size(); ++i) reference[i] = 1 / (1 + std::exp(-x[i]));
+  check("logistic", fast, reference);
+}
+
 void whole_network(const std::string& cfg_text, const char* name, std::mt19937& rng) {
   Network net = Network::from_cfg(parse_cfg(cfg_text, name));
   std::normal_distribution<float> normal(0, 1);
@@ -104,6 +117,7 @@ int main(int argc, char** argv) {
   }
   std::mt19937 rng(5);
   random_shapes(rng);
+  logistic();
   whole_network(cfg, "xyolo xnor", rng);
   whole_network(float_cfg, "xyolo float", rng);
   std::printf("%s: %d failure(s)\n", failures ? "FAILED" : "passed", failures);
