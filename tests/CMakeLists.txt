@@ -42,7 +42,9 @@ xyolo_test(test_dataset
   libdataset/test_scene.cpp
   libdataset/test_real_frames.cpp
 )
-target_link_libraries(test_dataset PRIVATE xyolo_dataset)
+# assimp directly too: a mesh test exports an FBX with it (mesh.cpp reads it back).
+find_package(assimp REQUIRED)
+target_link_libraries(test_dataset PRIVATE xyolo_dataset assimp::assimp)
 
 xyolo_test(test_golden_darknet_hsv libdataset/test_golden_darknet_hsv.cpp)
 target_link_libraries(test_golden_darknet_hsv PRIVATE xyolo_dataset ${CMAKE_DL_LIBS})

@@ -4,6 +4,11 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <assimp/Exporter.hpp>
+#include <assimp/Importer.hpp>
+
 #include "test_support.h"
 #include "xyolo/dataset/error.h"
 #include "xyolo/dataset/mesh.h"
@@ -53,6 +58,49 @@ TEST(Mesh, LoadsAnObjWithItsMaterial) {
     red |= m.name == "red" && m.diffuse == cv::Vec3f(1, 0, 0);
   EXPECT_TRUE(red);
   for (int m : cube.triangle_material) EXPECT_EQ(cube.materials[size_t(m)].name, "red");
+}
+
+// The other formats the issue names, each the same unit cube: STL and PLY written by hand (ASCII),
+// FBX exported by assimp from the OBJ, as ASCII FBX: assimp 5.2 does not read back the binary FBX
+// its own exporter writes ("FBX-Tokenize ... block offset is out of range").
+TEST(Mesh, LoadsStlPlyAndFbx) {
+  TempDir dir;
+  write_cube(dir);
+  const Mesh obj = load_mesh(dir.str("cube.obj"));
+  std::string stl = "solid cube\n";
+  for (const cv::Vec3i& t : obj.triangles) {
+    stl += " facet normal 0 0 0\n  outer loop\n";
+    for (int k = 0; k < 3; ++k) {
+      const cv::Vec3f& p = obj.positions[size_t(t[k])];
+      stl += "   vertex " + std::to_string(p[0]) + " " + std::to_string(p[1]) + " " +
+             std::to_string(p[2]) + "\n";
+    }
+    stl += "  endloop\n endfacet\n";
+  }
+  write_text(dir.path() / "cube.stl", stl + "endsolid cube\n");
+  write_text(
+      dir.path() / "cube.ply",
+      "ply\nformat ascii 1.0\nelement vertex 8\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 6\nproperty list uchar int vertex_indices\nend_header\n"
+      "-1 -1 -1\n1 -1 -1\n1 1 -1\n-1 1 -1\n-1 -1 1\n1 -1 1\n1 1 1\n-1 1 1\n"
+      "4 0 1 2 3\n4 4 7 6 5\n4 0 4 5 1\n4 1 5 6 2\n4 2 6 7 3\n4 3 7 4 0\n");
+  Assimp::Importer importer;
+  const aiScene* scene = importer.ReadFile(dir.str("cube.obj"), aiProcess_Triangulate);
+  ASSERT_NE(scene, nullptr) << importer.GetErrorString();
+  Assimp::Exporter exporter;
+  ASSERT_EQ(exporter.Export(scene, "fbxa", dir.str("cube.fbx")), AI_SUCCESS)
+      << exporter.GetErrorString();
+  for (const char* name : {"cube.stl", "cube.ply", "cube.fbx"}) {
+    const Mesh cube = load_mesh(dir.str(name));
+    EXPECT_EQ(cube.triangles.size(), 12u) << name;
+    EXPECT_EQ(cube.positions.size(), cube.normals.size()) << name;
+    // FBX keeps centimetres or metres as the exporter chose: the box's shape, not its unit.
+    const cv::Vec3f size = cube.highest() - cube.lowest();
+    EXPECT_GT(size[0], 0) << name;
+    EXPECT_FLOAT_EQ(size[0], size[1]) << name;
+    EXPECT_FLOAT_EQ(size[0], size[2]) << name;
+    if (std::string(name) != "cube.fbx") EXPECT_FLOAT_EQ(size[0], 2) << name;
+  }
 }
 
 TEST(Mesh, BadFilesAreOneErrorNamingTheFile) {
