@@ -228,7 +228,8 @@ void MaxpoolLayer::plan(const std::vector<Shape>& inputs) {
 
 namespace {
 
-// 2x2/2 windows that all lie inside the input (even sides): four taps, no checks.
+// 2x2/2 windows that all lie inside the input (even sides): four taps, no checks. The baseline's
+// vectorised loop: an AVX-512 clone of it took layers 1-5 25-30% longer (docs/benchmarks.md).
 void max_pool_2x2_stride2(const float* in, Shape s, Shape o, float* out) {
   for (int c = 0; c < o.c; ++c)
     for (int y = 0; y < o.h; ++y) {
