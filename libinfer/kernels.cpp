@@ -159,7 +159,7 @@ __attribute__((target_clones("avx512f", "avx2", "default")))
 #endif
 void logistic_in_place(float* __restrict values, size_t n) {
   constexpr float kRound = 12582912.f;  // 1.5 * 2^23: float's integers at spacing 1 around it
-  constexpr int32_t kRoundBits = 0x4B400000;
+  constexpr uint32_t kRoundBits = 0x4B400000;
   for (size_t i = 0; i < n; ++i) {
     float x = -values[i];
     x = x < -87.f ? -87.f : x;  // selects, with -fno-trapping-math (libinfer/CMakeLists.txt)
@@ -174,9 +174,9 @@ void logistic_in_place(float* __restrict values, size_t n) {
     e = e * r + .5f;
     e = e * r + 1;
     e = e * r + 1;
-    int32_t bits;
+    uint32_t bits;  // unsigned: a NaN's bits wrap instead of overflowing
     std::memcpy(&bits, &rounded, sizeof bits);
-    bits = (bits - kRoundBits + 127) * (1 << 23);  // 2^k's exponent field
+    bits = (bits - kRoundBits + 127) << 23;  // 2^k's exponent field
     float power;
     std::memcpy(&power, &bits, sizeof power);
     values[i] = 1.f / (1.f + e * power);
