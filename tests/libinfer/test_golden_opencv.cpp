@@ -10,6 +10,7 @@
 
 #include "infer_support.h"
 #include "test_support.h"
+#include "xyolo/infer/detector.h"
 #include "xyolo/infer/network.h"
 
 using namespace xyolo::testing;
@@ -70,20 +71,17 @@ void expect_same_as_opencv(const std::string& cfg, const std::string& weights, u
   EXPECT_GE(names.size(), 20u);
 }
 
-// `path` as the network's input: RGB planes of `shape`'s size, in [0, 1].
+// `path` as the network's input: RGB planes of `shape`'s size, in [0, 1] (the runtime's own
+// prepare_input, as the detector feeds it).
 std::vector<float> image_planes(const std::string& path, Shape shape) {
   cv::Mat bgr = cv::imread(path, cv::IMREAD_COLOR), rgb;
   if (bgr.empty()) {
     ADD_FAILURE() << "cannot read " << path;
     return {};
   }
-  cv::resize(bgr, bgr, cv::Size(shape.w, shape.h), 0, 0, cv::INTER_AREA);
   cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
   std::vector<float> planes(shape.size());
-  for (int y = 0; y < shape.h; ++y)
-    for (int x = 0; x < shape.w; ++x)
-      for (int c = 0; c < 3; ++c)
-        planes[(size_t(c) * shape.h + y) * shape.w + x] = rgb.at<cv::Vec3b>(y, x)[c] / 255.f;
+  prepare_input(rgb.data, rgb.cols, rgb.rows, shape.w, shape.h, false, planes.data());
   return planes;
 }
 
